@@ -25,6 +25,7 @@ if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
   }
 }
 const jf = await import('../src/lib/jointfit.js');
+const { jsonResult, csvRow, CSV_HEADER } = await import('../src/lib/results.js');
 
 const USAGE = `usage:
   jointfit info FILE... [--json]
@@ -68,22 +69,6 @@ async function load(path) {
 }
 
 // ---- per-file work (also run inside worker threads) ------------------------------------------
-const vec = (a) => Array.from(a);
-function jsonResult(file, r) {
-  const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: r.warnings };
-  if (r.status !== 'ok') { o.message = r.message; return o; }
-  if (r.axis) o.axis = {
-    lab: { point: vec(r.axis.lab.point), direction: vec(r.axis.lab.direction), frame: r.axis.lab.frame },
-    reference: { point: vec(r.axis.reference.point), direction: vec(r.axis.reference.direction) },
-    moving: { point: vec(r.axis.moving.point), direction: vec(r.axis.moving.direction) },
-  };
-  if (r.centre) o.centre = { lab: vec(r.centre.lab), frame: r.centre.frame, reference: vec(r.centre.reference), moving: vec(r.centre.moving) };
-  Object.assign(o, { singularValues: vec(r.singularValues), residualRmsMm: r.residualRmsMm, romDeg: r.romDeg,
-    secondaryRomDeg: r.secondaryRomDeg, axisMismatchDeg: r.axisMismatchDeg, pairsUsed: r.pairsUsed, iterations: r.iterations });
-  if (r.bootstrap) o.bootstrap = r.bootstrap;
-  return o;
-}
-
 async function estimateFile(path, opts) {
   const rec = await load(path);
   if (!rec.ok) return { ok: false, message: `${path}: ${rec.error.message} [${rec.error.code}]` };
@@ -170,18 +155,14 @@ async function main(argv) {
       if (opts['at-frame'] != null) intOpt(opts, 'at-frame');
       const all = await runFiles(files, opts);
       let code = 0;
-      if (opts.csv) process.stdout.write('file,method,status,frame,lab_x,lab_y,lab_z,lab_dx,lab_dy,lab_dz,ref_x,ref_y,ref_z,ref_dx,ref_dy,ref_dz,mov_x,mov_y,mov_z,mov_dx,mov_dy,mov_dz,rom_deg,frames_used,residual_rms_mm,cone_deg,spread_mm,warnings\n');
+      if (opts.csv) process.stdout.write(CSV_HEADER + '\n');
       for (const r of all) {
         for (const n of r.notes ?? []) process.stderr.write(`note: ${n}\n`);
         if (!r.ok) { process.stderr.write(r.message + '\n'); code = 1; }
         for (const x of r.results ?? []) {
           if (opts.json) process.stdout.write(JSON.stringify(x) + '\n');
-          else if (opts.csv) {
-            const geo = x.axis ? [x.axis.lab.frame, ...x.axis.lab.point, ...x.axis.lab.direction, ...x.axis.reference.point, ...x.axis.reference.direction, ...x.axis.moving.point, ...x.axis.moving.direction]
-              : x.centre ? [x.centre.frame, ...x.centre.lab, '', '', '', ...x.centre.reference, '', '', '', ...x.centre.moving, '', '', ''] : new Array(19).fill('');
-            process.stdout.write([x.file, x.method, x.status, ...geo, x.romDeg ?? '', x.framesUsed, x.residualRmsMm ?? '',
-              x.bootstrap?.coneHalfAngleDeg ?? '', x.bootstrap?.pointSpreadMm ?? '', `"${(x.warnings ?? []).join('; ').replace(/"/g, "'")}"`].join(',') + '\n');
-          } else if (x.status !== 'ok') process.stdout.write(`${x.file}  ${x.method}: ${x.status}: ${x.message}\n`);
+          else if (opts.csv) process.stdout.write(csvRow(x) + '\n');
+          else if (x.status !== 'ok') process.stdout.write(`${x.file}  ${x.method}: ${x.status}: ${x.message}\n`);
           else {
             const where = x.axis ? `axis at frame ${x.axis.lab.frame}: point ${fmtVec(x.axis.lab.point)} mm, direction ${fmtVec(x.axis.lab.direction, 4)}`
               : `centre at frame ${x.centre.frame}: ${fmtVec(x.centre.lab)} mm`;

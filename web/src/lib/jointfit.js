@@ -19,10 +19,8 @@ export function loadModule() {
   return modulePromise;
 }
 
-export const AXIS_METHODS = ['sara', 'att', 'mha', 'mha-unweighted', 'schwartz-mean', 'schwartz-median',
-  'schwartz-mode', 'geometric', 'cylinder', 'algebraic'];
-export const CENTRE_METHODS = ['score', 'sphere-algebraic', 'sphere-bias-compensated', 'sphere-geometric'];
-export const ALL_METHODS = [...AXIS_METHODS, ...CENTRE_METHODS];
+export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, describe, formatG, reproductionCsv } from './results.js';
+import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS } from './results.js';
 
 const fail = (code, message) => ({ ok: false, error: { code, message } });
 
@@ -69,28 +67,6 @@ export function gapsPerMarker(trial) {
     }
   }
   return gaps;
-}
-
-/** A plain summary of a recording, as `jointfit info` prints it. */
-export function describe(recording) {
-  const t = recording.trial;
-  return {
-    file: recording.fileName ?? '',
-    format: recording.format,
-    markers: t.markers,
-    labels: t.labels,
-    frames: t.frames,
-    firstFrame: t.firstFrame,
-    lastFrame: t.firstFrame + t.frames - 1,
-    rateHz: t.rateHz,
-    units: 'mm',
-    sourceUnits: recording.sourceUnits,
-    subjects: recording.subjects,
-    gaps: Object.fromEntries(t.labels.map((l, i) => [l, recording.gaps?.[i] ?? 0])),
-    events: recording.events,
-    modelOutputs: recording.modelOutputs,
-    notes: recording.notes,
-  };
 }
 
 // ---- estimation ---------------------------------------------------------------------------
@@ -233,34 +209,6 @@ export async function reproduce(options = {}, onProgress = () => {}) {
     onProgress(c + 1, cells);
   }
   return { ok: true, value: rows };
-}
-
-/** The reproduction CSV, byte for byte as the native program writes it. */
-export function reproductionCsv(rows) {
-  const g = (x) => formatG(x, 6);
-  return 'scenario,noise,rom_deg,method,rms_cm,n_trials,failures\n' +
-    rows.map((r) => `${r.scenario},${r.noise},${formatG(r.romDeg, 6)},${r.method},${g(r.rmsCm)},${r.trials},${r.failures}\n`).join('');
-}
-
-/** printf("%.Ng") for finite numbers, "nan"/"inf" like glibc otherwise. */
-export function formatG(x, precision = 6) {
-  if (Number.isNaN(x)) return 'nan';
-  if (!Number.isFinite(x)) return x > 0 ? 'inf' : '-inf';
-  if (x === 0) return '0';
-  const exp = Math.floor(Math.log10(Math.abs(x)));
-  let s;
-  const e = Number(x.toExponential(precision - 1).split('e')[1]);
-  if (e < -4 || e >= precision) {
-    let [mant, ex] = x.toExponential(precision - 1).split('e');
-    if (mant.includes('.')) mant = mant.replace(/0+$/, '').replace(/\.$/, '');
-    const n = Number(ex);
-    s = `${mant}e${n < 0 ? '-' : '+'}${String(Math.abs(n)).padStart(2, '0')}`;
-  } else {
-    s = x.toFixed(Math.max(0, precision - 1 - e));
-    if (s.includes('.')) s = s.replace(/0+$/, '').replace(/\.$/, '');
-  }
-  void exp;
-  return s;
 }
 
 // ---- conversion -----------------------------------------------------------------------------

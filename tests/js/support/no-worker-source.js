@@ -1,0 +1,3 @@
+// Stands in for virtual:jointfit-core-worker (the bundled worker source) under Vitest, where the
+// worker runs as a Node worker thread instead (spawn-node-worker.mjs).
+export default '';

@@ -1,0 +1,1 @@
+export function mountTeaching(root) { root.textContent = 'teaching mode'; }

@@ -1,0 +1,64 @@
+// The worker's side of the one message protocol: a request { id, type, data } yields progress
+// messages { id, type: 'progress', done, total, stage } and then exactly one
+// { id, type: 'result', ok, value | error }. Every core call goes through the jointfit library,
+// which never throws for bad input; anything that does throw here is reported, not lost.
+import * as jf from '../lib/jointfit.js';
+import { buffersOf } from './transfer.js';
+
+// Estimating one method at a time lets the page show progress over "all methods"; the results
+// are the same as one call with every method (each method sees the same poses).
+async function* estimate({ trial, request }) {
+  const methods = request.method === 'all' ? jf.ALL_METHODS : request.method === 'axes' ? jf.AXIS_METHODS
+    : request.method === 'centres' ? jf.CENTRE_METHODS : Array.isArray(request.method) ? request.method : [request.method ?? 'sara'];
+  let first = null;
+  for (let i = 0; i < methods.length; i++) {
+    yield { progress: { done: i, total: methods.length, stage: methods[i] } };
+    const r = await jf.estimate(trial, { ...request, method: methods[i], perFrame: i === 0 && request.perFrame });
+    if (!r.ok) return r;
+    if (!first) first = r;
+    else first.value.results.push(...r.value.results);
+  }
+  return first;
+}
+
+const simple = {
+  readTrial: ({ bytes, fileName }) => jf.readTrial(new Uint8Array(bytes), fileName),
+  detectSegments: ({ trial }) => jf.detectSegments(trial),
+  simulate: ({ options }) => jf.simulate(options),
+  reproductionGrid: () => jf.reproductionGrid(),
+  reproduceCell: ({ options, cell, begin, end }) => jf.reproduceCell(options, cell, begin, end),
+  summariseCell: ({ cell, distances, trials }) => jf.summariseCell(cell, distances, trials),
+  convert: ({ trial, format }) => jf.convert(trial, format),
+  ping: async () => { await jf.loadModule(); return { ok: true, value: 'ready' }; },
+};
+
+/** Runs one request; yields progress objects and returns the outcome. */
+export async function* handle(type, data) {
+  if (type === 'estimate') return yield* estimate(data);
+  const fn = simple[type];
+  if (!fn) return { ok: false, error: { code: 'invalid-input', message: `unknown worker request "${type}"` } };
+  return await fn(data ?? {});
+}
+
+/** Wires the protocol to a port ({ postMessage }); returns the onmessage handler. */
+export function serve(port) {
+  return async ({ data: msg }) => {
+    const { id, type, data } = msg ?? {};
+    let outcome;
+    try {
+      const it = handle(type, data);
+      for (;;) {
+        const step = await it.next();
+        if (step.done) { outcome = step.value; break; }
+        port.postMessage({ id, type: 'progress', ...step.value.progress });
+      }
+    } catch (e) {
+      outcome = { ok: false, error: { code: 'internal', message: `worker error: ${e?.message ?? e}` } };
+    }
+    const reply = outcome.ok ? { id, type: 'result', ok: true, value: outcome.value } : { id, type: 'result', ok: false, error: outcome.error };
+    // After an internal error (a trap in the core) the module's state cannot be trusted: ask the
+    // page to replace this worker.
+    if (!outcome.ok && outcome.error.code === 'internal') reply.fatal = true;
+    port.postMessage(reply, [...buffersOf(outcome.value)]);
+  };
+}
