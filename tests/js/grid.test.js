@@ -1,0 +1,145 @@
+// Teaching mode's experiment and live trial through the real worker protocol (the core worker in
+// Node worker threads, as the page runs it in Web Workers): the grid split across a pool gives the
+// CLI's CSV byte for byte, the split does not change a number, cancel stops it; the liveTrial
+// request scores every axis method by Eq. 3.
+import { describe, it, expect, afterAll } from 'vitest';
+import { spawnSync } from 'node:child_process';
+import { mkdtempSync, readFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { CoreWorker } from '../../web/src/worker/client.js';
+import { GridRunner, planChunks, defaultChunk } from '../../web/src/teach/grid-runner.js';
+import { eq3DistanceMm, rigidFit, applyRigid } from '../../web/src/teach/geometry.js';
+import { reproductionCsv, AXIS_METHODS } from '../../web/src/lib/results.js';
+import { spawnNodeCoreWorker } from './support/spawn-node-worker.mjs';
+
+const TRIALS = 4, SEED = 7;
+const cliCsv = (() => {
+  let text;
+  return () => {
+    if (text) return text;
+    const out = join(mkdtempSync(join(tmpdir(), 'jf-grid-')), 'cli.csv');
+    const r = spawnSync('node', ['web/cli/jointfit.mjs', 'reproduce', '--trials', String(TRIALS), '--seed', String(SEED), '--out', out], { encoding: 'utf8' });
+    expect(r.status, r.stderr).toBe(0);
+    text = readFileSync(out, 'utf8');
+    return text;
+  };
+})();
+
+const runners = [];
+const runner = (o) => { const r = new GridRunner({ spawn: spawnNodeCoreWorker, ...o }); runners.push(r); return r; };
+afterAll(() => { for (const r of runners) r.dispose(); });
+
+describe('the grid on a pool of core workers', () => {
+  it('cuts every cell into chunks covering its trials once, in cell order', () => {
+    expect(defaultChunk(1000, 2)).toBe(250);
+    expect(defaultChunk(1, 8)).toBe(1);
+    const plan = planChunks(3, 10, 4);
+    expect(plan.map((p) => [p.cell, p.begin, p.end])).toEqual([[0, 0, 4], [0, 4, 8], [0, 8, 10], [1, 0, 4], [1, 4, 8], [1, 8, 10], [2, 0, 4], [2, 4, 8], [2, 8, 10]]);
+  });
+
+  it('gives the same CSV, byte for byte, as `jointfit reproduce` with the same seed and trials, each cell reported once', async () => {
+    const cells = [], progress = [];
+    const r = await runner({ workers: 2 }).run({ trials: TRIALS, seed: SEED }, {
+      onCell: (c, rows) => cells.push([c, rows.length]),
+      onProgress: (done, total) => progress.push([done, total]),
+    });
+    expect(r.ok).toBe(true);
+    expect(r.value.length).toBe(36 * AXIS_METHODS.length);
+    expect(reproductionCsv(r.value)).toBe(cliCsv());
+    expect(cells.length).toBe(36);
+    expect(cells.every(([, n]) => n === AXIS_METHODS.length)).toBe(true);
+    expect(cells.map(([c]) => c).sort((a, b) => a - b)).toEqual([...Array(36).keys()]);
+    expect(progress.at(-1)).toEqual([36 * TRIALS, 36 * TRIALS]);
+  });
+
+  it('gives the same numbers on one worker with whole cells as on two with one-trial chunks', async () => {
+    const one = await runner({ workers: 1 }).run({ trials: 3, seed: 11, chunk: 3 });
+    const two = await runner({ workers: 2 }).run({ trials: 3, seed: 11, chunk: 1 });
+    expect(one.ok && two.ok).toBe(true);
+    expect(reproductionCsv(two.value)).toBe(reproductionCsv(one.value));
+  });
+
+  it('stops at once on cancel(), reports "cancelled", and runs again afterwards', async () => {
+    const g = runner({ workers: 2 });
+    let cellsSeen = 0;
+    const t0 = performance.now();
+    const pending = g.run({ trials: 400, seed: 1 }, { onCell: () => cellsSeen++ });
+    setTimeout(() => g.cancel(), 300);
+    const r = await pending;
+    expect(r).toEqual({ ok: false, error: { code: 'cancelled', message: 'cancelled' } });
+    expect(performance.now() - t0).toBeLessThan(5000); // 400 trials × 36 cells would take minutes
+    expect(cellsSeen).toBeLessThan(36);
+    const again = await g.run({ trials: 2, seed: 5 });
+    expect(again.ok).toBe(true);
+    expect(again.value.every((row) => row.trials === 2)).toBe(true);
+  });
+
+  it('refuses a second run while one is going, and bad trial counts', async () => {
+    const g = runner({ workers: 1 });
+    const first = g.run({ trials: 1, seed: 1 });
+    expect(await g.run({ trials: 1, seed: 1 })).toMatchObject({ ok: false, error: { code: 'busy' } });
+    expect((await first).ok).toBe(true);
+    expect(await g.run({ trials: 0, seed: 1 })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+  });
+});
+
+describe('the liveTrial request', () => {
+  const core = new CoreWorker(spawnNodeCoreWorker);
+  afterAll(() => core.dispose());
+  const base = { scenario: 'A', noise: 'collective', romDeg: 5, frames: 200, noiseSdMm: 1, seed: 1 };
+
+  it('returns every axis method with its Eq. 3 error and the markers in the design frame', async () => {
+    const r = await core.call('liveTrial', { options: base });
+    expect(r.ok).toBe(true);
+    const v = r.value;
+    expect(v.methods.map((m) => m.method)).toEqual(AXIS_METHODS);
+    expect(v.markersDesign).toBeInstanceOf(Float32Array);
+    expect(v.markersDesign.length).toBe(200 * 8 * 3);
+    // Scenario A: the reference segment stands still at its design position (METHODS §5).
+    expect(Array.from(v.markersDesign.slice(0, 3), (x) => Math.round(x))).toEqual([30, 105, 25]);
+    const byName = Object.fromEntries(v.methods.map((m) => [m.method, m]));
+    // Scenario A: SARA reduces to ATT (paper §3).
+    expect(byName.sara.eq3Mm).toBeCloseTo(byName.att.eq3Mm, 9);
+    // The lecture's point: collective skin artefact at 5° — SARA a few mm, the algebraic and cylinder fits far off.
+    expect(byName.sara.eq3Mm).toBeLessThan(5);
+    expect(byName.algebraic.eq3Mm).toBeGreaterThan(5 * byName.sara.eq3Mm);
+    expect(byName.cylinder.eq3Mm).toBeGreaterThan(5 * byName.sara.eq3Mm);
+    for (const m of v.methods) if (m.status === 'ok') expect(eq3DistanceMm(m.axis)).toBe(m.eq3Mm);
+  });
+
+  it('finds the exact axis in every method without noise, with the joint moving in space (scenario B)', async () => {
+    const r = await core.call('liveTrial', { options: { ...base, scenario: 'B', noise: 'combined', noiseSdMm: 0, romDeg: 45 } });
+    expect(r.ok).toBe(true);
+    for (const m of r.value.methods) {
+      expect(m.status, m.method).toBe('ok');
+      expect(m.eq3Mm, m.method).toBeLessThan(1e-6);
+    }
+  });
+
+  it('answers bad options with invalid-input, not NaN', async () => {
+    expect(await core.call('liveTrial', { options: { ...base, romDeg: -3 } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+    expect(await core.call('liveTrial', { options: { ...base, noise: 'pink' } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+    expect(await core.call('liveTrial', { options: { ...base, frames: 2.5 } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+  });
+});
+
+describe('Eq. 3 and the rigid map', () => {
+  it('scores a parallel axis 3 mm off as 3 mm, a tilted one by its plane crossings, a perpendicular one as a failure', () => {
+    expect(eq3DistanceMm({ point: [3, 0, 50], direction: [0, 0, -2] })).toBeCloseTo(3, 12);
+    // Through the origin, tilted by atan(0.1): crossings 1 mm from the axis at z = ±10.
+    expect(eq3DistanceMm({ point: [0, 0, 0], direction: [0.1, 0, 1] })).toBeCloseTo(1, 12);
+    expect(eq3DistanceMm({ point: [0, 0, 0], direction: [1, 0, 0] })).toBe(Infinity);
+  });
+
+  it('recovers a known rotation and translation', () => {
+    const c = Math.cos(0.7), s = Math.sin(0.7);
+    const T = { R: [c, -s, 0, s, c, 0, 0, 0, 1], t: [10, -4, 3] };
+    const from = [30, 105, 25, -25, 95, 30, 5, 120, -30, -5, 80, -25];
+    const to = [];
+    for (let i = 0; i < 4; i++) to.push(...applyRigid(T, from.slice(3 * i, 3 * i + 3)));
+    const fit = rigidFit(from, to);
+    fit.R.forEach((x, i) => expect(x).toBeCloseTo(T.R[i], 10));
+    fit.t.forEach((x, i) => expect(x).toBeCloseTo(T.t[i], 8));
+  });
+});

@@ -1,0 +1,135 @@
+// The paper's experiment (§2.3) on a pool of core workers, for teaching mode.
+//
+// Each of the 36 cells' trials is cut into chunks that the workers pull from one queue in cell
+// order, so both cores stay busy and the cells complete one after another (the plots fill in as
+// they go). Every trial is seeded by (seed, cell, trial) in the core, so the split does not change
+// a number: a cell's distances are put back in trial order and summarised by the core exactly as
+// `jointfit reproduce` does, and the rows give the same CSV byte for byte.
+//
+// No WebAssembly on this side: the workers hold the module.
+import { CoreWorker } from '../worker/client.js';
+
+const CANCELLED = { ok: false, error: { code: 'cancelled', message: 'cancelled' } };
+
+/** Trials per chunk: about two chunks per worker per cell, at least one trial. */
+export function defaultChunk(trials, workers) {
+  return Math.max(1, Math.ceil(trials / (2 * workers)));
+}
+
+/** The chunks [begin, end) of every cell, in the order the workers take them. */
+export function planChunks(cells, trials, chunk) {
+  const out = [];
+  for (let cell = 0; cell < cells; cell++)
+    for (let begin = 0; begin < trials; begin += chunk) out.push({ cell, begin, end: Math.min(trials, begin + chunk) });
+  return out;
+}
+
+export class GridRunner {
+  /**
+   * @param workers  how many core workers (default navigator.hardwareConcurrency, at least 1)
+   * @param spawn    Worker factory for CoreWorker (default: the page's inlined core worker)
+   */
+  constructor({ workers, spawn } = {}) {
+    const n = workers ?? (globalThis.navigator?.hardwareConcurrency || 2);
+    this.size = Math.max(1, Math.floor(n));
+    this.spawn = spawn;
+    this.pool = [];
+    this.generation = 0;
+    this.running = false;
+    this.grid = null;
+  }
+
+  workersReady() {
+    while (this.pool.length < this.size) this.pool.push(this.spawn ? new CoreWorker(this.spawn) : new CoreWorker());
+    return this.pool;
+  }
+
+  /** { cells: [{scenario, noise, romDeg}], methods } from the core (asked once). */
+  async gridSpec() {
+    if (this.grid) return { ok: true, value: this.grid };
+    const r = await this.workersReady()[0].call('reproductionGrid');
+    if (r.ok) this.grid = r.value;
+    return r;
+  }
+
+  /**
+   * Runs the grid. options: { trials, seed, chunk? } (plus any ReproductionOptions).
+   * callbacks: onCell(cellIndex, rows) as each cell completes; onProgress(trialsDone, trialsTotal, cellsDone).
+   * Resolves { ok, value: rows in grid order (the CLI's order) } or { ok: false, error } —
+   * code 'cancelled' after cancel().
+   */
+  async run(options, { onCell = () => {}, onProgress = () => {} } = {}) {
+    const { trials, seed, chunk: chunkOption, ...rest } = options ?? {};
+    if (!Number.isInteger(trials) || trials < 1) return { ok: false, error: { code: 'invalid-input', message: `trials must be a whole number ≥ 1, got ${trials}` } };
+    if (!Number.isInteger(seed) || seed < 0) return { ok: false, error: { code: 'invalid-input', message: `seed must be a whole number ≥ 0, got ${seed}` } };
+    if (this.running) return { ok: false, error: { code: 'busy', message: 'a grid is already running' } };
+    this.running = true;
+    const generation = ++this.generation;
+    const live = () => generation === this.generation;
+    try {
+      const spec = await this.gridSpec();
+      if (!live()) return CANCELLED;
+      if (!spec.ok) return spec;
+      const cells = spec.value.cells.length, methods = spec.value.methods.length;
+      const chunk = chunkOption ?? defaultChunk(trials, this.size);
+      const queue = planChunks(cells, trials, chunk);
+      const cellOptions = { ...rest, trials, seed };
+      const pieces = Array.from({ length: cells }, () => []);
+      const left = Array.from({ length: cells }, (_, c) => queue.filter((q) => q.cell === c).length);
+      const rows = new Array(cells);
+      let trialsDone = 0, cellsDone = 0, error = null;
+      const total = cells * trials;
+
+      const work = async (w) => {
+        while (queue.length && !error && live()) {
+          const job = queue.shift();
+          const d = await w.call('reproduceCell', { options: cellOptions, cell: job.cell, begin: job.begin, end: job.end });
+          if (!live()) return;
+          if (!d.ok) { error = error ?? d.error; return; }
+          pieces[job.cell].push({ begin: job.begin, distances: d.value });
+          trialsDone += job.end - job.begin;
+          onProgress(trialsDone, total, cellsDone);
+          if (--left[job.cell] > 0) continue;
+          // The cell is complete: its distances in trial order, summarised by the core.
+          const all = new Float64Array(trials * methods);
+          for (const p of pieces[job.cell]) all.set(p.distances, p.begin * methods);
+          pieces[job.cell] = null;
+          const s = await w.call('summariseCell', { cell: job.cell, distances: all, trials }, { transfer: true });
+          if (!live()) return;
+          if (!s.ok) { error = error ?? s.error; return; }
+          rows[job.cell] = s.value;
+          cellsDone++;
+          onCell(job.cell, s.value);
+          onProgress(trialsDone, total, cellsDone);
+        }
+      };
+      await Promise.all(this.workersReady().map(work));
+      if (!live()) return CANCELLED;
+      if (error) {
+        this.stopWorkers();
+        return { ok: false, error };
+      }
+      return { ok: true, value: rows.flat() };
+    } finally {
+      if (live()) this.running = false;
+    }
+  }
+
+  stopWorkers() {
+    for (const w of this.pool) w.cancel();
+  }
+
+  /** Stops a running grid at once (the workers are terminated; the next run starts fresh ones). */
+  cancel() {
+    if (!this.running) return;
+    this.generation++;
+    this.running = false;
+    this.stopWorkers();
+  }
+
+  dispose() {
+    this.cancel();
+    for (const w of this.pool) w.dispose();
+    this.pool = [];
+  }
+}
