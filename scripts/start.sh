@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # npm start: sets up, builds the core and the app, writes dist/jointfit.html (one self-contained
-# file for offline use from file://), and serves the app on http://127.0.0.1:5173/.
+# file for offline use from file://: open it by double-click), and serves dist/app on
+# http://127.0.0.1:5173/ (PORT=... to change). For development with live reload: npx vite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh
-SINGLE=1 npx vite build --logLevel warn
-cp dist/single/index.html dist/jointfit.html
-echo "wrote dist/jointfit.html ($(du -k dist/jointfit.html | cut -f1) KB): open it by double-click, no server needed"
-exec npx vite --host 127.0.0.1 --port "${PORT:-5173}"
+bash scripts/build-app.sh
+echo "serving the app on http://127.0.0.1:${PORT:-5173}/ (Ctrl-C to stop); offline copy: dist/jointfit.html"
+exec npx vite preview --host 127.0.0.1 --port "${PORT:-5173}" --strictPort

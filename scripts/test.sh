@@ -29,8 +29,8 @@ if [ -x scripts/fuzz.sh ] && [ -d tests/fuzz ]; then
   count "$fp" "$ff"
 fi
 
-echo "== single-file app build (for the end-to-end tests)"
-if SINGLE=1 npx vite build --logLevel warn && cp dist/single/index.html dist/jointfit.html; then :; else count 0 1; fi
+echo "== app builds (dist/app for the served tests, dist/jointfit.html for file://)"
+if bash scripts/build-app.sh; then :; else count 0 1; fi
 
 echo "== JavaScript tests (Vitest: real wasm module, CLI, Chromium end to end)"
 rm -f build-native/reports/vitest.json

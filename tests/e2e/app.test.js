@@ -1,74 +1,216 @@
-// End to end in Debian's Chromium (playwright-core): the single-file app from file://, offline.
-// Run by `npm test` after `SINGLE=1 vite build` (scripts/test.sh); skipped when there is no build.
+// End to end in Debian's Chromium (playwright-core), twice: the served app (dist/app through
+// `vite preview`, what `npm start` serves) and the single file dist/jointfit.html from file://.
+// Run by `npm test` after scripts/build-app.sh; skipped when there is no build.
+//
+// What a user does: open the page, load right_knee.c3d, accept the suggested segments, estimate,
+// read the axis (equal to `jointfit estimate --json`), export, load a corrupt file (error shown,
+// trial kept), click markers, play, brush a frame range — and no request leaves the page.
 import { describe, it, expect, beforeAll, afterAll } from 'vitest';
 import { chromium } from 'playwright-core';
-import { existsSync, mkdtempSync } from 'node:fs';
+import { existsSync, mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
-import { spawnSync } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 
 const HTML = resolve('dist/jointfit.html');
+const APP = resolve('dist/app/index.html');
 const KNEE = resolve('../shared/data/c3d/right_knee.c3d');
-let ctx, page;
-const errors = [], requests = [];
+const REPORTS = resolve('build-native/reports');
+mkdirSync(REPORTS, { recursive: true });
 
-beforeAll(async () => {
-  ctx = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), 'jf-chromium-')), {
-    executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1200, height: 900 },
+// The suggested segments of right_knee.c3d (asserted below, then used for the CLI run).
+const SUGGESTED = { reference: 'RLFE,RTHI2,RTHI3', moving: 'RLM,RSPH,RATT,RLEG1,RLEG2' };
+const cli = (...args) => spawnSync('node', ['web/cli/jointfit.mjs', ...args], { encoding: 'utf8' }).stdout;
+const cliJson = (method) => cli('estimate', KNEE, '--reference', SUGGESTED.reference, '--moving', SUGGESTED.moving, '--method', method, '--json')
+  .trim().split('\n').map((l) => JSON.parse(l));
+
+function launch() {
+  return chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), 'jf-chromium-')), {
+    executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1400, height: 1000 }, acceptDownloads: true,
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
       '--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'],
   });
-  page = ctx.pages()[0] ?? (await ctx.newPage());
-  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-  page.on('pageerror', (e) => errors.push(e.message));
-  page.on('request', (r) => requests.push(r.url()));
-  await page.goto('file://' + HTML);
-  await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('Ready'), null, { timeout: 30000 });
-}, 60000);
-afterAll(async () => { await ctx?.close(); });
+}
 
-const statusText = () => page.textContent('#status');
-const waitStatus = (prefix) => page.waitForFunction((p) => document.getElementById('status').textContent.startsWith(p), prefix, { timeout: 60000 });
+// Serves dist/app with the same command `npm start` ends with.
+async function preview() {
+  const port = 4300 + Math.floor(Math.random() * 500);
+  // vite itself (not through npx) so that kill() stops the server; --bypass-lock lets a user's
+  // own `npm start` keep running meanwhile.
+  const proc = spawn(process.execPath, ['node_modules/vite/bin/vite.js', 'preview', '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'],
+    { stdio: ['ignore', 'ignore', 'inherit'] });
+  const url = `http://127.0.0.1:${port}/`;
+  for (let i = 0; i < 100; i++) {
+    try { if ((await fetch(url)).ok) return { url, proc }; } catch { /* not up yet */ }
+    await new Promise((r) => setTimeout(r, 200));
+  }
+  proc.kill();
+  throw new Error('vite preview did not start');
+}
 
-describe.skipIf(!existsSync(HTML))('the app from file://', () => {
-  it('estimates the knee axis of right_knee.c3d equal to `jointfit estimate --json`', async () => {
-    await page.setInputFiles('#file', KNEE);
-    await waitStatus('Loaded');
-    await page.fill('#reference', 'RTHI1,RTHI2,RTHI3');
-    await page.fill('#moving', 'RLEG1,RLEG2,RLEG3');
-    await page.selectOption('#method', 'sara');
-    await page.fill('#bootstrap', '0');
-    await page.click('#run');
-    await waitStatus('Done');
-    const cells = await page.$$eval('#results tr:nth-child(2) td', (tds) => tds.map((td) => td.textContent));
-    expect(cells[0]).toBe('sara');
-    const cli = JSON.parse(spawnSync('node', ['web/cli/jointfit.mjs', 'estimate', KNEE, '--reference', 'RTHI1,RTHI2,RTHI3',
-      '--moving', 'RLEG1,RLEG2,RLEG3', '--json'], { encoding: 'utf8' }).stdout);
-    const shown = cells[1].replace(/[()]/g, '').split(',').map(Number);
-    for (let i = 0; i < 3; i++) expect(shown[i]).toBeCloseTo(cli.axis.lab.point[i], 1);
-    const dir = cells[2].replace(/[()]/g, '').split(',').map(Number);
-    for (let i = 0; i < 3; i++) expect(dir[i]).toBeCloseTo(cli.axis.lab.direction[i], 3);
-    await page.screenshot({ path: 'build-native/reports/app-knee.png', fullPage: true });
+function suite(name, target) {
+  describe.skipIf(!existsSync(target.file))(name, () => {
+    let ctx, page, server, origin;
+    const errors = [], requests = [];
+    const waitStatus = (re) => page.waitForFunction((s) => new RegExp(s).test(document.getElementById('status').textContent), re.source, { timeout: 90000 });
+    const shot = (n) => page.screenshot({ path: join(REPORTS, `${target.tag}-${n}.png`), fullPage: true });
+
+    beforeAll(async () => {
+      if (target.serve) { server = await preview(); origin = server.url; } else origin = 'file://' + target.file;
+      ctx = await launch();
+      page = ctx.pages()[0] ?? (await ctx.newPage());
+      page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+      page.on('pageerror', (e) => errors.push(e.message));
+      page.on('request', (r) => requests.push(r.url()));
+      const t0 = Date.now();
+      await page.goto(origin);
+      await waitStatus(/^Ready/);
+      target.readyMs = Date.now() - t0;
+    }, 120000);
+    afterAll(async () => { await ctx?.close(); server?.proc.kill(); });
+
+    it('is ready (core loaded in its worker) within a few seconds', () => {
+      expect(target.readyMs).toBeLessThan(10000);
+    });
+
+    it('runs the built-in example: segments suggested, SARA axis drawn', async () => {
+      await page.click('#example');
+      await waitStatus(/^Done/);
+      expect(await page.inputValue('#reference')).toBe('THI1,THI2,THI3,THI4');
+      expect(await page.inputValue('#moving')).toBe('SHK1,SHK2,SHK3,SHK4');
+      const drawn = await page.evaluate(() => window.jointfit.viewer.methods.map((m) => m.method));
+      expect(drawn).toEqual(['sara']);
+      // The example's knee axis is the lab X axis (scripts/make-example.mjs) to within a few degrees.
+      const d = JSON.parse(await page.getAttribute('#results-table tr[data-method="sara"] .lab-direction', 'data-value'));
+      expect(Math.abs(d[0])).toBeGreaterThan(0.99);
+      await shot('example');
+    });
+
+    it('estimates right_knee.c3d with the suggested segments and shows the axis `jointfit estimate --json` gives', async () => {
+      await page.setInputFiles('#file', KNEE);
+      await waitStatus(/^Done/);
+      expect(await page.inputValue('#reference')).toBe(SUGGESTED.reference);
+      expect(await page.inputValue('#moving')).toBe(SUGGESTED.moving);
+      const [sara] = cliJson('sara');
+      const row = '#results-table tr[data-method="sara"]';
+      expect(await page.textContent('#results-frame')).toBe(String(sara.axis.lab.frame));
+      const point = JSON.parse(await page.getAttribute(`${row} .lab-point`, 'data-value'));
+      const dir = JSON.parse(await page.getAttribute(`${row} .lab-direction`, 'data-value'));
+      for (let k = 0; k < 3; k++) {
+        expect(point[k]).toBeCloseTo(sara.axis.lab.point[k], 6);
+        expect(dir[k]).toBeCloseTo(sara.axis.lab.direction[k], 9);
+      }
+      // The text the user reads is the same number, rounded.
+      expect(await page.textContent(`${row} .lab-direction`)).toBe(`(${sara.axis.lab.direction.map((x) => x.toFixed(4)).join(', ')})`);
+      await page.waitForTimeout(300);
+      await shot('knee-sara');
+    });
+
+    it('compares every method side by side, equal to the CLI, and exports JSON and CSV with the CLI\'s fields', async () => {
+      await page.selectOption('#method', 'all');
+      await page.fill('#bootstrap', '0');
+      await page.click('#run');
+      await waitStatus(/^Done/);
+      const all = cliJson('all');
+      expect(await page.$$eval('#results-table tbody tr', (r) => r.map((x) => x.dataset.method))).toEqual(all.map((x) => x.method));
+      const [download] = await Promise.all([page.waitForEvent('download'), page.click('#export-json')]);
+      const exported = JSON.parse(readFileSync(await download.path(), 'utf8'));
+      expect(exported.length).toBe(all.length);
+      for (let i = 0; i < all.length; i++) {
+        expect(Object.keys(exported[i]).sort()).toEqual(Object.keys(all[i]).sort());
+        expect(exported[i].status).toBe(all[i].status);
+        expect(exported[i].warnings).toEqual(all[i].warnings);
+        const a = all[i].axis?.lab.direction ?? all[i].centre?.lab, b = exported[i].axis?.lab.direction ?? exported[i].centre?.lab;
+        if (a) for (let k = 0; k < 3; k++) expect(b[k]).toBeCloseTo(a[k], 6);
+      }
+      const [csv] = await Promise.all([page.waitForEvent('download'), page.click('#export-csv')]);
+      const lines = readFileSync(await csv.path(), 'utf8').trim().split('\n');
+      const cliCsv = cli('estimate', KNEE, '--reference', SUGGESTED.reference, '--moving', SUGGESTED.moving, '--method', 'all', '--csv').trim().split('\n');
+      expect(lines[0]).toBe(cliCsv[0]);
+      expect(lines.length).toBe(cliCsv.length);
+      expect(lines.map((l) => l.split(',').slice(0, 3).join(','))).toEqual(cliCsv.map((l) => l.split(',').slice(0, 3).join(',')));
+      const [png] = await Promise.all([page.waitForEvent('download'), page.click('#export-png')]);
+      const bytes = readFileSync(await png.path());
+      expect([...bytes.subarray(0, 4)]).toEqual([0x89, 0x50, 0x4e, 0x47]);
+      expect(bytes.length).toBeGreaterThan(5000);
+      const [txt] = await Promise.all([page.waitForEvent('download'), page.click('#export-report')]);
+      const report = readFileSync(await txt.path(), 'utf8');
+      expect(report).toContain('file: right_knee.c3d');
+      expect(report).toMatch(/SARA: axis through \(/);
+      expect(await page.textContent('#report')).toBe(report);
+      await page.waitForTimeout(300);
+      await shot('knee-all');
+    });
+
+    it('shows a corrupt file\'s error and keeps the previous trial and result', async () => {
+      await page.setInputFiles('#file', { name: 'broken.c3d', mimeType: 'application/octet-stream', buffer: Buffer.from([0x02, 0x50, 1, 2, 3, 4, 5]) });
+      await page.waitForFunction(() => document.getElementById('status').classList.contains('error'), null, { timeout: 20000 });
+      expect(await page.textContent('#status')).toMatch(/Could not read broken\.c3d: .+\[.+\] — right_knee\.c3d is still loaded/);
+      expect(await page.textContent('#summary')).toMatch(/right_knee\.c3d/);
+      expect(await page.$$eval('#results-table tbody tr', (r) => r.length)).toBe(14);
+      await shot('corrupt');
+    });
+
+    it('assigns markers by clicking them in the list and in the 3D view', async () => {
+      await page.check('input[name=assign][value=moving]');
+      await page.click('#marker-list [data-m]:has-text("RLEG3")');
+      expect((await page.inputValue('#moving')).split(',')).toContain('RLEG3');
+      expect(await page.textContent('#results')).toMatch(/segments changed since this estimate/);
+      // In the view: click where the viewer draws RLEG3, which removes it again.
+      const m = await page.evaluate(() => window.jointfit.store.recording.trial.labels.indexOf('RLEG3'));
+      await page.locator('#viewer canvas').scrollIntoViewIfNeeded();
+      const box = await page.locator('#viewer canvas').boundingBox();
+      const [x, y] = await page.evaluate((i) => window.jointfit.viewer.markerScreenPosition(i), m);
+      const picked = await page.evaluate(([cx, cy]) => {
+        const r = window.jointfit.viewer.renderer.domElement.getBoundingClientRect();
+        return window.jointfit.viewer.pick({ clientX: r.left + cx, clientY: r.top + cy });
+      }, [x, y]);
+      expect(picked).toBe(m);
+      const under = await page.evaluate(([px, py]) => document.elementFromPoint(px, py)?.tagName, [box.x + x, box.y + y]);
+      expect(under).toBe('CANVAS');
+      await page.mouse.click(box.x + x, box.y + y);
+      expect((await page.inputValue('#moving')).split(',')).not.toContain('RLEG3');
+      await page.click('#swap');
+      expect(await page.inputValue('#reference')).toBe(SUGGESTED.moving);
+      await page.click('#swap');
+      expect(await page.inputValue('#reference')).toBe(SUGGESTED.reference);
+    });
+
+    it('plays, scrubs, and chooses frames with a brush on the angle plot', async () => {
+      const frame0 = await page.evaluate(() => window.jointfit.store.frame);
+      await page.click('#play');
+      await page.waitForTimeout(600);
+      await page.click('#play');
+      const frame1 = await page.evaluate(() => window.jointfit.store.frame);
+      expect(frame1).not.toBe(frame0);
+      // The lab axis follows the frame shown.
+      expect(await page.textContent('#results-frame')).toBe(String(frame1 + 100));
+      const over = await page.locator('#plot-angle .u-over').boundingBox();
+      await page.mouse.move(over.x + over.width * 0.2, over.y + over.height / 2);
+      await page.mouse.down();
+      await page.mouse.move(over.x + over.width * 0.6, over.y + over.height / 2, { steps: 8 });
+      await page.mouse.up();
+      const frames = await page.inputValue('#frames');
+      const m = /^(\d+)-(\d+)$/.exec(frames);
+      expect(m).not.toBeNull();
+      const [a, b] = [Number(m[1]), Number(m[2])];
+      expect(a).toBeGreaterThan(200); expect(b).toBeLessThan(800); expect(b - a).toBeGreaterThan(250);
+      await page.selectOption('#method', 'sara');
+      await page.click('#run');
+      await waitStatus(/^Done/);
+      const used = await page.evaluate(() => window.jointfit.store.analysis.framesUsed);
+      expect(used).toBeLessThanOrEqual(b - a + 1);
+      expect(used).toBeGreaterThan((b - a) * 0.9);
+      await shot('brushed');
+    });
+
+    it('made no network request beyond the page itself and logged no error', () => {
+      const foreign = requests.filter((u) => !u.startsWith('data:') && !u.startsWith('blob:') && !(target.serve ? u.startsWith(origin) : u.startsWith('file:')));
+      expect(foreign).toEqual([]);
+      expect(errors).toEqual([]);
+    });
   });
+}
 
-  it('shows a corrupt file\'s error and keeps the previous trial', async () => {
-    await page.setInputFiles('#file', { name: 'broken.c3d', mimeType: 'application/octet-stream', buffer: Buffer.from([0x02, 0x50, 1, 2, 3, 4, 5]) });
-    await page.waitForFunction(() => document.getElementById('status').classList.contains('error'), null, { timeout: 20000 });
-    expect(await statusText()).toMatch(/broken\.c3d.*previous trial is still loaded/);
-    expect(await page.textContent('#summary')).toMatch(/right_knee\.c3d/);
-  });
-
-  it('runs the built-in example', async () => {
-    await page.click('#example');
-    await waitStatus('Loaded');
-    await page.selectOption('#method', 'all');
-    await page.click('#run');
-    await waitStatus('Done');
-    expect(await page.$$eval('#results tr', (r) => r.length)).toBe(1 + 14);
-  });
-
-  it('made no network request and logged no error', () => {
-    expect(requests.filter((u) => !u.startsWith('file:') && !u.startsWith('data:') && !u.startsWith('blob:'))).toEqual([]);
-    expect(errors).toEqual([]);
-  });
-});
+suite('the single-file app from file://', { file: HTML, tag: 'file' });
+suite('the app served by npm start', { file: APP, tag: 'served', serve: true });

@@ -61,12 +61,15 @@ describe('readTrial in wasm', () => {
 });
 
 describe('the committed example trial', () => {
-  it('public/examples/virtual-knee.csv reads and gives a SARA axis along the simulated z axis', async () => {
+  it('public/examples/virtual-knee.csv reads and gives a SARA axis along its knee axis (lab X) over its 5-90 deg flexion', async () => {
     const r = await jf.readTrial(new Uint8Array(readFileSync('public/examples/virtual-knee.csv')), 'virtual-knee.csv');
     expect(r.ok).toBe(true);
     expect(r.value.gaps).toEqual([0, 5, 0, 0, 0, 0, 12, 0]);
     const e = await jf.estimate(r.value.trial, { reference: ['THI1', 'THI2', 'THI3', 'THI4'], moving: ['SHK1', 'SHK2', 'SHK3', 'SHK4'] });
     expect(e.ok).toBe(true);
-    expect(Math.abs(e.value.results[0].axis.lab.direction[2])).toBeGreaterThan(0.999);
+    // scripts/make-example.mjs: knee axis along lab X, hip abduction within ±4 deg, flexion 5..90 deg.
+    expect(Math.abs(e.value.results[0].axis.lab.direction[0])).toBeGreaterThan(Math.cos((5 * Math.PI) / 180));
+    expect(e.value.results[0].romDeg).toBeGreaterThan(80);
+    expect(e.value.results[0].romDeg).toBeLessThan(90);
   });
 });

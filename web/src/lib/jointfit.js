@@ -7,11 +7,21 @@
 import createJointfit from '../wasm/jointfit.mjs';
 
 let modulePromise = null;
+let moduleOptions = () => ({});
+
+/**
+ * Options for creating the Emscripten module (e.g. { wasmBinary }), as a function that may
+ * return a promise; called once, before the module loads. The web worker uses it to hand over
+ * the wasm it unpacked itself.
+ */
+export function configureModule(fn) {
+  moduleOptions = fn;
+}
 
 /** Loads the WebAssembly module once (memoised). */
 export function loadModule() {
   if (!modulePromise) {
-    modulePromise = createJointfit().catch((e) => {
+    modulePromise = Promise.resolve().then(moduleOptions).then((o) => createJointfit(o)).catch((e) => {
       modulePromise = null;
       throw e;
     });

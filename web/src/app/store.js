@@ -1,0 +1,57 @@
+// The page's one store: plain state plus a handful of named events. Panels change state through
+// the setters and redraw on the events; nothing renders unless something changed.
+//   trialLoaded     a new recording replaced the old one
+//   segmentsChanged the reference / moving marker lists changed
+//   rangeChanged    the frame range to use changed (file frame numbers, or null = all)
+//   resultReady     a new analysis arrived
+//   frameChanged    the frame shown changed (playback, scrubber, plots)
+export class Store extends EventTarget {
+  constructor() {
+    super();
+    this.recording = null;   // what readTrial returned (+ fileName)
+    this.suggestion = null;  // detectSegments' answer
+    this.segments = { reference: [], moving: [] }; // marker labels
+    this.range = null;       // [first, last] file frames
+    this.analysis = null;    // estimate()'s value for the segments/range it was asked with
+    this.asked = null;       // that request
+    this.frame = 0;          // trial frame index shown
+  }
+
+  emit(name, detail) { this.dispatchEvent(new CustomEvent(name, { detail })); }
+  on(name, fn) { this.addEventListener(name, (e) => fn(e.detail)); }
+
+  setRecording(recording, suggestion) {
+    this.recording = recording;
+    this.suggestion = suggestion;
+    this.analysis = null;
+    this.asked = null;
+    this.range = null;
+    this.frame = 0;
+    this.emit('trialLoaded');
+  }
+
+  setSegments(reference, moving) {
+    this.segments = { reference: [...reference], moving: [...moving] };
+    this.emit('segmentsChanged');
+  }
+
+  setRange(range) {
+    this.range = range;
+    this.emit('rangeChanged');
+  }
+
+  setAnalysis(analysis, asked) {
+    this.analysis = analysis;
+    this.asked = asked;
+    this.emit('resultReady');
+  }
+
+  setFrame(index) {
+    const t = this.recording?.trial;
+    if (!t) return;
+    const f = Math.max(0, Math.min(t.frames - 1, Math.round(index)));
+    if (f === this.frame) return;
+    this.frame = f;
+    this.emit('frameChanged');
+  }
+}
