@@ -1,1 +1,376 @@
-export function mountTeaching(root) { root.textContent = 'teaching mode'; }
+// Teaching mode: jointfit becomes the paper's virtual hinge joint (Ehrig et al. 2007, §2.1–§3).
+//   1. One trial, live — controls for the simulation, every axis method's estimate drawn against
+//      the true axis in a 3D view with its Eq. 3 error (the page's core worker, request liveTrial).
+//   2. The experiment — the paper's grid on a pool of workers, Figs. 3 and 4 filling in as cells
+//      finish, the paper's §3 statements beside the curves, and the CSV of `jointfit reproduce`.
+//
+// For tests and scripts the DOM carries the state: #teach-live[data-state] ('computing' | 'ready'
+// | 'error') with data-seq (answers drawn so far); #teach-grid[data-state] ('idle' | 'running' |
+// 'done' | 'cancelled' | 'error') with data-elapsed-ms and data-trials/data-seed of the finished
+// run; the CSV text is the value of <textarea id="teach-csv">.
+//
+// No WebAssembly on this side (the page bundle stays small): the workers hold the module.
+import { CoreWorker } from '../worker/client.js';
+import { reproductionCsv } from '../lib/results.js';
+import { METHODS } from './methods.js';
+import { GridRunner } from './grid-runner.js';
+import { GridPlots } from './plots.js';
+import { LiveView } from './live-view.js';
+import { indexRows, HEADLINE, STATE_WORDS } from './annotations.js';
+import './teach.css';
+
+const DEBOUNCE_MS = 150;
+const PAPER = 'Ehrig et al. 2007, J Biomech 40:2150–2157';
+
+function el(tag, attrs = {}, ...children) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (v == null || v === false) continue;
+    if (k === 'class') e.className = v; else if (k === 'text') e.textContent = v; else if (k === 'html') e.innerHTML = v; else e.setAttribute(k, v === true ? '' : v);
+  }
+  for (const c of children) if (c != null) e.append(c);
+  return e;
+}
+
+/** mm → the friendliest unit, 3 significant digits. */
+export function formatMm(mm) {
+  if (!Number.isFinite(mm)) return '–';
+  const a = Math.abs(mm);
+  if (a < 10) return `${mm.toPrecision(3)} mm`;
+  if (a < 1000) return `${(mm / 10).toPrecision(3)} cm`;
+  if (a < 1e5) return `${(mm / 1000).toPrecision(3)} m`;
+  return `${(mm / 1000).toExponential(1).replace('e+', 'e')} m`;
+}
+const formatS = (s) => (s < 60 ? `${s.toFixed(1)} s` : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`);
+
+const PRESETS = [
+  { label: 'Skin artefact, small RoM', hint: 'A, collective noise, 5°', set: { scenario: 'A', noise: 'collective', romDeg: 5, noiseSdMm: 1 },
+    notice: 'SARA, ATT and the mean helical axis stay within about 2 mm of the true axis; the cylinder and algebraic fits miss it by centimetres or more.' },
+  { label: 'Marker noise, small RoM', hint: 'A, independent noise, 5°', set: { scenario: 'A', noise: 'independent', romDeg: 5, noiseSdMm: 1 },
+    notice: 'Every method now errs by centimetres: 5° of arc with 1 mm of noise on each marker pins the axis down poorly. The geometric fit does best here (paper: “maximum RMS error of 1.16 cm”).' },
+  { label: 'Both segments moving', hint: 'B, combined noise, 10°', set: { scenario: 'B', noise: 'combined', romDeg: 10, noiseSdMm: 1 },
+    notice: 'With noise on both segments the fits break down (errors of metres), SARA and ATT stay within a centimetre or so: they use both segments’ poses at once.' },
+  { label: 'Large RoM', hint: 'A, independent noise, 90°', set: { scenario: 'A', noise: 'independent', romDeg: 90, noiseSdMm: 1 },
+    notice: 'With 90° of motion nearly every method lands within 1 mm of the true axis (paper: “within an RMS error of 0.1 cm”).' },
+];
+
+/** What the student should look for with these settings (the trial is random: "typically"). */
+export function noticeFor(o) {
+  const preset = PRESETS.find((p) => Object.entries(p.set).every(([k, v]) => o[k] === v));
+  if (preset) return preset.notice;
+  if (o.noiseSdMm === 0) return 'Without noise every method finds the true axis exactly (errors of round-off size): the methods differ only in how they cope with noise.';
+  if (o.romDeg >= 45) return `With ±${o.romDeg}° of motion the arcs are long, and nearly every method lands within a millimetre or two of the true axis.`;
+  if (o.romDeg >= 20) return 'Between 20° and 45° most methods are within a few millimetres. Lower the RoM and watch the fitting methods fall behind first.';
+  if (o.noise === 'collective') return `Collective (skin) noise at ±${o.romDeg}°: SARA, ATT and the mean helical axis typically stay within a few millimetres; the fitting methods, the cylinder and algebraic fits above all, are centimetres or more off.`;
+  if (o.scenario === 'B') return 'Both segments noisy at a small RoM: the fitting methods typically break down (errors of many centimetres or metres); SARA and ATT, which use both segments’ poses, hold up best.';
+  return 'Marker noise at a small RoM: every method errs by millimetres to centimetres; a new draw shows how much one trial varies. The geometric fit is typically the best here.';
+}
+
+function buildLive(root) {
+  const num = (id, attrs) => el('input', { id, type: 'number', ...attrs });
+  const help = (text) => el('p', { class: 'teach-help', text });
+  const controls = el('form', { id: 'teach-controls', class: 'teach-controls', autocomplete: 'off' },
+    el('fieldset', {}, el('legend', { text: 'Scenario' }),
+      el('label', { class: 'teach-radio' }, el('input', { type: 'radio', name: 'teach-scenario', value: 'A', id: 'teach-scenario-A', checked: true }), ' A — one segment still'),
+      el('label', { class: 'teach-radio' }, el('input', { type: 'radio', name: 'teach-scenario', value: 'B', id: 'teach-scenario-B' }), ' B — both moving'),
+      help('A: the thigh stands still and only the shank’s markers are noisy. B: both marker sets are noisy and the whole joint jumps up to ±100 mm in space every frame (drawn here in the thigh’s frame, which removes that jump).')),
+    el('fieldset', {}, el('legend', { text: 'Noise' }),
+      el('label', {}, 'type ', el('select', { id: 'teach-noise' },
+        el('option', { value: 'independent', text: 'independent (each marker)' }),
+        el('option', { value: 'collective', text: 'collective (whole cluster)', selected: true }),
+        el('option', { value: 'combined', text: 'combined (both)' }))),
+      el('label', {}, 'size ', el('input', { id: 'teach-sd', type: 'range', min: '0', max: '5', step: '0.1', value: '1' }), ' ', el('output', { id: 'teach-sd-out', text: '1.0 mm' })),
+      help('Independent: every marker wobbles on its own (tracking error). Collective: all four markers of a segment shift together, as skin sliding over the bone does. The size is the SD per coordinate; the paper uses 1 mm.')),
+    el('fieldset', {}, el('legend', { text: 'Motion' }),
+      el('label', {}, 'RoM ', el('input', { id: 'teach-rom', type: 'range', min: '1', max: '120', step: '1', value: '5', list: 'teach-rom-ticks' }), ' ', el('output', { id: 'teach-rom-out', text: '±5°' })),
+      el('datalist', { id: 'teach-rom-ticks' }, ...[5, 10, 20, 30, 45, 90].map((v) => el('option', { value: String(v) }))),
+      el('label', {}, 'frames ', num('teach-frames', { min: '10', max: '20000', step: '10', value: '200' })),
+      help('Each frame the shank is turned to an angle drawn at random in ±RoM about the true axis. The paper’s grid uses 5, 10, 20, 30, 45 and 90°, 200 frames per trial.')),
+    el('fieldset', {}, el('legend', { text: 'Random draw' }),
+      el('label', {}, 'seed ', num('teach-seed', { min: '0', step: '1', value: '1' })), ' ',
+      el('button', { type: 'button', id: 'teach-reseed', title: 'a new random trial with the same settings', text: 'new draw' }),
+      help('The same seed gives the same trial on every computer. A new draw shows how much one trial varies; the experiment below averages 1000 of them.')),
+  );
+  const view = el('div', { class: 'teach-view-col' },
+    el('div', { class: 'teach-view-tools' },
+      el('label', {}, el('input', { type: 'checkbox', id: 'teach-animate', checked: true }), ' sweep through the frames'),
+      el('label', {}, 'axis offsets drawn ', el('select', { id: 'teach-exaggerate' },
+        el('option', { value: '1', text: 'true size', selected: true }), el('option', { value: '10', text: '10× larger' }), el('option', { value: '100', text: '100× larger' }))),
+      el('button', { type: 'button', id: 'teach-reset-view', text: 'reset view' })),
+    el('div', { id: 'teach-view', class: 'teach-view' }),
+    el('div', { class: 'teach-view-key' },
+      el('span', { class: 'k-true', text: '━ true axis' }), el('span', { class: 'k-ref', text: '● thigh markers' }),
+      el('span', { class: 'k-mov', text: '● shank markers' }), el('span', { text: 'faint dots: the markers in every frame; coloured rods: the estimated axes; drag to turn, wheel to zoom' })));
+  const table = el('table', { id: 'teach-errors', class: 'teach-errors' },
+    el('thead', {}, el('tr', {}, el('th', { text: 'method' }), el('th', { text: 'Eq. 3 error' }), el('th', { text: 'tilt' }), el('th', { class: 'bar', title: 'log scale: 0.01 mm to 10 m, a tick every factor of ten', text: 'log bar 0.01 mm–10 m' }))),
+    el('tbody'));
+  const side = el('div', { class: 'teach-side' }, table,
+    el('p', { class: 'teach-help', text: 'Eq. 3 error: where each estimated axis pierces the two planes 1 cm either side of the joint centre, the RMS distance from the true axis there (paper Fig. 2). Tilt: its angle to the true axis. Untick a method to hide it.' }),
+    el('p', { id: 'teach-live-status', class: 'teach-status', role: 'status', text: 'Simulating…' }));
+  const presets = el('div', { class: 'teach-presets' }, el('strong', { text: 'Try: ' }),
+    ...PRESETS.map((p, i) => el('button', { type: 'button', 'data-preset': String(i), title: p.hint, text: p.label })));
+  const notice = el('div', { class: 'teach-notice' },
+    el('h3', { text: 'What to notice' }),
+    el('p', { id: 'teach-notice-text', text: PRESETS[0].notice }),
+    el('p', { class: 'teach-why', text: 'Why: the fitting methods (geometric, cylinder, algebraic fit) fit a circle to each marker’s path separately, and a short arc whose markers all drift together says little about where its centre is. The transformation methods (SARA, ATT, mean helical axis, Schwartz) first find each segment’s pose from all four markers at once; a shift shared by the whole cluster leaves the pose’s rotation exact, so the axis survives the skin artefact.' }),
+    presets);
+  const section = el('section', { id: 'teach-live', class: 'teach-card', 'data-state': 'computing', 'data-seq': '0' },
+    el('h2', { text: '1. One trial, live: the virtual hinge joint' }),
+    el('p', { class: 'teach-lead', text: `Two segments with four markers each turn about a known axis (${PAPER}, §2.1). Noise stands in for marker error and skin artefact. Every method estimates the axis from the noisy markers; the view shows how far each lands from the true one.` }),
+    el('div', { class: 'teach-live-grid' }, controls, view, side),
+    notice);
+  root.append(section);
+  return section;
+}
+
+function buildGrid(root) {
+  const section = el('section', { id: 'teach-grid', class: 'teach-card', 'data-state': 'idle' },
+    el('h2', { text: '2. The experiment: the paper’s Figs. 3 and 4' }),
+    el('p', { class: 'teach-lead', text: 'The paper repeats the trial 1000 times for every combination of scenario (A, B), noise type and RoM (5–90°), 200 frames, 1 mm noise, and reports each method’s RMS error over the trials (Eq. 4). Run it here on all processor cores; each curve is one method, and each point appears as its cell finishes. The same seed and trial count give exactly the numbers of `npm run reproduce`.' }),
+    el('div', { class: 'teach-run' },
+      el('label', {}, 'trials per cell ', el('input', { id: 'teach-trials', type: 'number', min: '1', max: '5000', step: '1', value: '100', list: 'teach-trial-choices' })),
+      el('datalist', { id: 'teach-trial-choices' }, ...[10, 100, 1000].map((v) => el('option', { value: String(v) }))),
+      el('label', {}, 'seed ', el('input', { id: 'teach-grid-seed', type: 'number', min: '0', step: '1', value: '1' })),
+      el('button', { type: 'button', id: 'teach-run', class: 'primary', text: 'Run the experiment' }),
+      el('button', { type: 'button', id: 'teach-cancel', disabled: true, text: 'Cancel' }),
+      el('button', { type: 'button', id: 'teach-export', disabled: true, text: 'Export CSV' }),
+      el('progress', { id: 'teach-progress', max: '1', value: '0' }),
+      el('span', { id: 'teach-grid-status', class: 'teach-status', role: 'status', text: '100 trials take a few seconds per cell on two cores; the paper used 1000.' })),
+    el('div', { id: 'teach-legend', class: 'teach-legend' }),
+    el('p', { class: 'teach-help', html: 'Solid lines: transformation methods; dashed: fitting methods (SARA wide, ATT short-dashed on top of it). <b>◇</b> and <b>black dashed bars</b>: numbers the paper states in §3, quoted under each plot with a check of this run against them. Both axes are logarithmic.' }),
+    el('blockquote', { id: 'teach-headline', class: 'teach-headline' },
+      el('q', { text: HEADLINE.quote }), ' ', el('span', { class: 'teach-cite', text: `(${HEADLINE.where})` }), ' ',
+      el('span', { class: 'teach-verdict waiting', text: STATE_WORDS.waiting }), ' ', el('span', { class: 'teach-measured' })),
+    el('div', { id: 'teach-figs', class: 'teach-figs' }),
+    el('details', { class: 'teach-table' }, el('summary', { text: 'The table (CSV: scenario, noise, rom_deg, method, rms_cm, n_trials, failures)' }),
+      el('textarea', { id: 'teach-csv', readonly: true, rows: '12', spellcheck: 'false', placeholder: 'Run the experiment to fill the table.' })));
+  root.append(section);
+  return section;
+}
+
+/** Legend rows shared by the error table and the plot legend. */
+function swatch(m) {
+  const s = el('span', { class: `teach-swatch ${m.group}` });
+  s.style.setProperty('--c', m.colour);
+  return s;
+}
+
+export function mountTeaching(root, { core } = {}) {
+  if (root.teaching) return root.teaching;
+  root.classList.add('teach-root');
+  let disposed = false;
+  const ownCore = !core;
+  core = core ?? new CoreWorker();
+  const $ = (id) => root.querySelector(`#${id}`);
+  const wrap = el('div', { class: 'teach-wrap' });
+  root.append(wrap);
+  wrap.append(el('p', { class: 'teach-intro', text: 'Why does SARA survive skin-marker artefact when the fits do not? Change the simulated trial below and watch, then run the paper’s whole experiment.' }));
+  const live = buildLive(wrap);
+  const grid = buildGrid(wrap);
+
+  // ---- 1. the live trial ---------------------------------------------------------------------
+  const view = new LiveView($('teach-view'));
+  const tbody = $('teach-errors').querySelector('tbody');
+  const rows = new Map();
+  for (const group of ['transformation', 'fitting']) {
+    tbody.append(el('tr', { class: 'teach-group' }, el('td', { colspan: '4', text: group === 'fitting' ? 'fitting methods' : 'transformation methods' })));
+    for (const m of METHODS.filter((x) => x.group === group)) {
+      const box = el('input', { type: 'checkbox', checked: true, 'data-method': m.id, title: `show ${m.name}` });
+      box.addEventListener('change', () => view.setVisible(m.id, box.checked));
+      const err = el('td', { class: 'err', text: '…' }), tilt = el('td', { class: 'tilt', text: '' });
+      const bar = el('span', { class: 'teach-bar' });
+      bar.style.setProperty('--c', m.colour);
+      const tr = el('tr', { 'data-method': m.id }, el('td', { class: 'name' }, el('label', {}, box, swatch(m), ` ${m.short}`)), err, tilt,
+        el('td', { class: 'bar' }, el('span', { class: 'teach-bar-track' }, bar)));
+      tr.title = m.name;
+      tbody.append(tr);
+      rows.set(m.id, { tr, err, tilt, bar });
+    }
+  }
+
+  const liveStatus = $('teach-live-status');
+  const readOptions = () => {
+    const frames = Number($('teach-frames').value), seed = Number($('teach-seed').value);
+    const o = {
+      scenario: root.querySelector('input[name="teach-scenario"]:checked').value,
+      noise: $('teach-noise').value,
+      romDeg: Number($('teach-rom').value),
+      noiseSdMm: Number($('teach-sd').value),
+      frames, seed,
+    };
+    if (!Number.isInteger(frames) || frames < 10 || frames > 20000) return { error: 'frames must be a whole number from 10 to 20000' };
+    if (!Number.isInteger(seed) || seed < 0) return { error: 'the seed must be a whole number ≥ 0' };
+    return { options: o };
+  };
+  const showOutputs = () => {
+    $('teach-sd-out').textContent = `${Number($('teach-sd').value).toFixed(1)} mm`;
+    $('teach-rom-out').textContent = `±${$('teach-rom').value}°`;
+  };
+
+  // Only the latest request's answer is drawn: while one is computing, further changes wait and
+  // then send once; an answer that arrives after the controls moved is dropped.
+  let seq = 0, drawn = 0, inFlight = false, again = false, timer = 0;
+  let lastLive = null; // the last answer drawn, to redraw at another scale without recomputing
+  const setLive = (state, text) => { live.dataset.state = state; liveStatus.textContent = text; liveStatus.classList.toggle('error', state === 'error'); };
+  function draw(v) {
+    lastLive = v;
+    view.setTrial(v);
+    view.setEstimates(v.methods);
+    const off = view.offView();
+    const finite = v.methods.filter((m) => Number.isFinite(m.eq3Mm)).map((m) => m.eq3Mm);
+    const bestMm = finite.length ? Math.min(...finite) : NaN;
+    for (const m of v.methods) {
+      const r = rows.get(m.method);
+      if (!r) continue;
+      const ok = Number.isFinite(m.eq3Mm);
+      r.tr.classList.toggle('failed', !ok);
+      r.tr.classList.toggle('best', ok && m.eq3Mm === bestMm);
+      r.err.textContent = ok ? formatMm(m.eq3Mm) : `failed: ${m.message || m.status}`;
+      if (ok && off.has(m.method)) r.err.append(el('small', { text: 'off the view' }));
+      r.err.title = ok ? `${m.eq3Mm} mm${m.warnings.length ? `\n${m.warnings.join('\n')}` : ''}` : `${m.status}: ${m.message}`;
+      r.tilt.textContent = ok ? `${m.angleErrorDeg < 0.1 ? m.angleErrorDeg.toFixed(3) : m.angleErrorDeg.toPrecision(2)}°` : '';
+      const frac = ok ? Math.max(0.02, Math.min(1, (Math.log10(Math.max(m.eq3Mm, 1e-3)) + 2) / 6)) : 0;
+      r.bar.style.width = `${(100 * frac).toFixed(1)}%`;
+    }
+    const o = v.options;
+    $('teach-notice-text').textContent = noticeFor(o);
+    root.querySelectorAll('[data-preset]').forEach((b) => b.classList.toggle('active', PRESETS[Number(b.dataset.preset)].notice === noticeFor(o)));
+    setLive('ready', `Scenario ${o.scenario}, ${o.noise} noise ${o.noiseSdMm.toFixed(1)} mm, angles in ±${o.romDeg}° (measured range ${v.romDeg.toFixed(1)}°), ${v.frames} frames, seed ${o.seed} — computed in ${Math.round(v.elapsedMs)} ms.`);
+    drawn++;
+    live.dataset.seq = String(drawn);
+  }
+  async function send() {
+    if (inFlight) { again = true; return; }
+    const read = readOptions();
+    if (read.error) { setLive('error', `Not simulated: ${read.error}.`); return; }
+    inFlight = true;
+    const mine = ++seq;
+    setLive('computing', 'Simulating and estimating…');
+    const r = await core.call('liveTrial', { options: read.options });
+    inFlight = false;
+    if (again) { again = false; send(); return; } // the controls moved meanwhile: this answer is stale
+    if (mine !== seq || disposed) return;
+    if (!r.ok) { setLive('error', `Failed: ${r.error.message} [${r.error.code}]`); return; }
+    draw(r.value);
+  }
+  const schedule = () => { showOutputs(); clearTimeout(timer); timer = setTimeout(send, DEBOUNCE_MS); };
+  $('teach-controls').addEventListener('input', schedule);
+  $('teach-controls').addEventListener('change', schedule);
+  $('teach-controls').addEventListener('submit', (e) => e.preventDefault());
+  $('teach-reseed').addEventListener('click', () => { $('teach-seed').value = String(Number($('teach-seed').value || 0) + 1); schedule(); });
+  $('teach-animate').addEventListener('change', (e) => view.setAnimate(e.target.checked));
+  $('teach-exaggerate').addEventListener('change', (e) => {
+    view.setExaggeration(Number(e.target.value));
+    if (live.dataset.state === 'ready' && lastLive) draw(lastLive);
+  });
+  $('teach-reset-view').addEventListener('click', () => view.resetCamera());
+  root.querySelectorAll('[data-preset]').forEach((b) => b.addEventListener('click', () => {
+    const p = PRESETS[Number(b.dataset.preset)];
+    root.querySelector(`#teach-scenario-${p.set.scenario}`).checked = true;
+    $('teach-noise').value = p.set.noise;
+    $('teach-rom').value = String(p.set.romDeg);
+    $('teach-sd').value = String(p.set.noiseSdMm);
+    schedule();
+  }));
+  showOutputs();
+  send();
+
+  // ---- 2. the experiment ---------------------------------------------------------------------
+  const legend = $('teach-legend');
+  for (const m of METHODS) {
+    const box = el('input', { type: 'checkbox', checked: true, 'data-method': m.id });
+    box.addEventListener('change', () => plots.setVisible(m.id, box.checked));
+    const line = el('span', { class: `teach-line ${m.group}${m.id === 'att' ? ' att' : ''}` });
+    line.style.setProperty('--c', m.colour);
+    legend.append(el('label', { class: 'teach-legend-item', title: m.name }, box, line, ` ${m.short}`));
+  }
+  const plots = new GridPlots($('teach-figs'));
+  const headline = $('teach-headline');
+  const gridStatus = $('teach-grid-status'), progress = $('teach-progress');
+  const csvBox = $('teach-csv');
+  let runner = null, csv = '', csvName = '';
+  const setGrid = (state, text) => { grid.dataset.state = state; gridStatus.textContent = text; gridStatus.classList.toggle('error', state === 'error'); };
+  const updateHeadline = (ix) => {
+    const c = HEADLINE.check(ix);
+    const [verdict, measured] = [headline.querySelector('.teach-verdict'), headline.querySelector('.teach-measured')];
+    verdict.className = `teach-verdict ${c.state}`;
+    verdict.textContent = STATE_WORDS[c.state];
+    measured.textContent = c.state === 'waiting' ? c.text : `jointfit: ${c.text}`;
+  };
+
+  $('teach-run').addEventListener('click', async () => {
+    const trials = Number($('teach-trials').value), seed = Number($('teach-grid-seed').value);
+    if (!Number.isInteger(trials) || trials < 1 || trials > 5000) { setGrid('error', 'Trials per cell must be a whole number from 1 to 5000.'); return; }
+    if (!Number.isInteger(seed) || seed < 0) { setGrid('error', 'The seed must be a whole number ≥ 0.'); return; }
+    runner = runner ?? new GridRunner();
+    plots.reset();
+    csv = ''; csvBox.value = '';
+    $('teach-export').disabled = true;
+    $('teach-run').disabled = true;
+    $('teach-cancel').disabled = false;
+    delete grid.dataset.elapsedMs;
+    const all = [];
+    const t0 = performance.now();
+    progress.value = 0;
+    setGrid('running', `Starting ${runner.size} workers…`);
+    const r = await runner.run({ trials, seed }, {
+      onCell: (c, cellRows) => {
+        all.push(...cellRows);
+        plots.addCell(cellRows);
+        const ix = indexRows(all);
+        plots.updateNotes(ix);
+        updateHeadline(ix);
+      },
+      onProgress: (done, total, cells) => {
+        progress.value = done / total;
+        const s = (performance.now() - t0) / 1000;
+        const left = done > 0 ? (s * (total - done)) / done : NaN;
+        setGrid('running', `${cells} of 36 cells, ${done.toLocaleString('en')} of ${total.toLocaleString('en')} trials, ${formatS(s)}${done < total && Number.isFinite(left) ? `, about ${formatS(left)} left` : ''} on ${runner.size} workers`);
+      },
+    });
+    const elapsed = performance.now() - t0;
+    $('teach-run').disabled = false;
+    $('teach-cancel').disabled = true;
+    if (disposed) return;
+    if (r.ok) {
+      csv = reproductionCsv(r.value);
+      csvName = `reproduction-n${trials}-seed${seed}.csv`;
+      csvBox.value = csv;
+      $('teach-export').disabled = false;
+      progress.value = 1;
+      grid.dataset.elapsedMs = String(Math.round(elapsed));
+      grid.dataset.trials = String(trials);
+      grid.dataset.seed = String(seed);
+      setGrid('done', `Done: 36 cells × ${trials.toLocaleString('en')} trials in ${formatS(elapsed / 1000)} on ${runner.size} workers (seed ${seed}).`);
+    } else if (r.error.code === 'cancelled') {
+      setGrid('cancelled', `Cancelled after ${formatS(elapsed / 1000)}; the plots keep the cells that finished. Export needs a complete run.`);
+    } else {
+      setGrid('error', `The experiment stopped: ${r.error.message} [${r.error.code}]`);
+    }
+  });
+  $('teach-cancel').addEventListener('click', () => runner?.cancel());
+  $('teach-export').addEventListener('click', () => {
+    if (!csv) return;
+    const url = URL.createObjectURL(new Blob([csv], { type: 'text/csv' }));
+    const a = el('a', { href: url, download: csvName });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+  });
+
+  const api = {
+    dispose() {
+      disposed = true;
+      clearTimeout(timer);
+      runner?.dispose();
+      if (ownCore) core.dispose();
+      view.dispose();
+      plots.destroy();
+      wrap.remove();
+      delete root.teaching;
+    },
+  };
+  root.teaching = api;
+  return api;
+}
