@@ -14,5 +14,9 @@ lines=$(mktemp)
 [ -x build-native/jointfit_native_bench_readers ] && ./build-native/jointfit_native_bench_readers $quick >> "$lines" || true
 node tests/bench/wasm_bench.mjs $quick >> "$lines"
 [ -f tests/bench/wasm_readers_bench.mjs ] && node tests/bench/wasm_readers_bench.mjs $quick >> "$lines" || true
+# The page in headless Chromium (single file from file://): size, time to ready, the teaching grid.
+bash scripts/build-app.sh >&2
+node tests/bench/browser_app_bench.mjs $quick >> "$lines"
+[ -f tests/bench/browser_grid_bench.mjs ] && node tests/bench/browser_grid_bench.mjs $quick >> "$lines" || true
 if [ "$json" = 1 ]; then cat "$lines"; exit 0; fi
 node scripts/bench-table.mjs "$lines"

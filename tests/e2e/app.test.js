@@ -112,7 +112,7 @@ function suite(name, target) {
       await page.click('#run');
       await waitStatus(/^Done/);
       const all = cliJson('all');
-      expect(await page.$$eval('#results-table tbody tr', (r) => r.map((x) => x.dataset.method))).toEqual(all.map((x) => x.method));
+      expect(await page.$$eval('#results-table tbody tr[data-method]', (r) => r.map((x) => x.dataset.method))).toEqual(all.map((x) => x.method));
       const [download] = await Promise.all([page.waitForEvent('download'), page.click('#export-json')]);
       const exported = JSON.parse(readFileSync(await download.path(), 'utf8'));
       expect(exported.length).toBe(all.length);
@@ -147,7 +147,7 @@ function suite(name, target) {
       await page.waitForFunction(() => document.getElementById('status').classList.contains('error'), null, { timeout: 20000 });
       expect(await page.textContent('#status')).toMatch(/Could not read broken\.c3d: .+\[.+\] — right_knee\.c3d is still loaded/);
       expect(await page.textContent('#summary')).toMatch(/right_knee\.c3d/);
-      expect(await page.$$eval('#results-table tbody tr', (r) => r.length)).toBe(14);
+      expect(await page.$$eval('#results-table tbody tr[data-method]', (r) => r.length)).toBe(14);
       await shot('corrupt');
     });
 

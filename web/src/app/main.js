@@ -250,7 +250,7 @@ function renderResults() {
     const colour = METHOD_COLOURS[x.method];
     const name = `<label class="swatch-cell"><input type="checkbox" data-show="${x.method}" ${ui.hidden.has(x.method) ? '' : 'checked'}>` +
       `<span class="swatch" style="background:${colour}"></span>${esc(METHOD_NAMES[x.method] ?? x.method)}</label>`;
-    if (x.status !== 'ok') return `<tr data-method="${x.method}" class="failed"><td>${name}</td><td colspan="11" class="bad">could not estimate: ${esc(x.message)} <small>[${esc(x.status)}]</small></td></tr>`;
+    if (x.status !== 'ok') return `<tr data-method="${x.method}" class="failed"><td>${name}</td><td colspan="10" class="bad">could not estimate: ${esc(x.message)} <small>[${esc(x.status)}]</small></td></tr>`;
     const lab = labAt(x, a, i);
     const labCells = !lab ? '<td colspan="2" class="muted">no pose of both segments in this frame</td>'
       : x.axis ? `<td class="lab-point" data-value="${esc(JSON.stringify(lab.point))}">${v3(lab.point)}</td><td class="lab-direction" data-value="${esc(JSON.stringify(lab.direction))}">${v3(lab.direction, 4)}</td>`
@@ -267,8 +267,9 @@ function renderResults() {
     } else if (baseline === x) vs = '<td class="muted">baseline</td>';
     const sv = x.singularValues?.length === 6 ? `<td title="${esc(hingeReading(x.singularValues))}">${fx(x.singularValues[5] / x.singularValues[4], 3)}</td>` : '<td class="muted">–</td>';
     const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : '<td class="muted">–</td>';
-    return `<tr data-method="${x.method}" class="${x.method === ui.highlight ? 'highlight' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
-      `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}<td class="warn">${x.warnings.map(esc).join('<br>')}</td></tr>`;
+    const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="10">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
+    return `<tr data-method="${x.method}" class="${x.method === ui.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
+      `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}</tr>${warnings}`;
   });
   const saraLike = a.results.find((x) => x.status === 'ok' && x.singularValues?.length === 6);
   const motionNote = a.motion.romDeg < 20 ? `<p class="warn-box">The joint rotated only ${fx(a.motion.romDeg, 0)}° between the segments. The paper (Ehrig et al. 2007) shows errors of several centimetres for most methods below about 20°; SARA and ATT are the most robust, but check the bootstrap cone.</p>` : '';
@@ -276,7 +277,7 @@ function renderResults() {
     <div class="table-wrap"><table id="results-table">
     <thead><tr><th rowspan="2">method</th><th colspan="2">lab, at frame <span id="results-frame">${fileFrame}</span> (mm)</th><th rowspan="2">in the reference segment</th><th rowspan="2">in the moving segment</th>
       <th rowspan="2">vs ${baseline ? esc(METHOD_NAMES[baseline.method] ?? baseline.method) : '–'}</th><th rowspan="2">RoM</th><th rowspan="2">frames</th><th rowspan="2">residual (mm)</th>
-      <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2">95% bootstrap</th><th rowspan="2">warnings</th></tr>
+      <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2">95% bootstrap</th></tr>
       <tr><th>point near the joint</th><th>direction</th></tr></thead>
     <tbody>${rows.join('')}</tbody></table></div>
     ${saraLike ? `<p class="reading"><b>Hinge or ball?</b> ${esc(hingeReading(saraLike.singularValues))}</p>` : ''}

@@ -292,7 +292,7 @@ export class Viewer {
     this.preset = preset;
     const worldBox = (this.focus ?? this.box).clone().applyMatrix4(this.data.matrixWorld);
     const centre = worldBox.getCenter(new THREE.Vector3());
-    const radius = Math.max(150, worldBox.getSize(new THREE.Vector3()).length() / 2 * 0.9);
+    const radius = Math.max(150, worldBox.getSize(new THREE.Vector3()).length() * 0.6);
     const dist = radius / Math.sin((this.camera.fov * Math.PI) / 360);
     const dirs = { front: [0, 0.05, 1], side: [1, 0.05, 0], top: [0, 1, 0.001], iso: [0.8, 0.55, 1] };
     const d = new THREE.Vector3(...(dirs[preset] ?? dirs.iso)).normalize();
