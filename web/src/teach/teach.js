@@ -313,6 +313,8 @@ export function mountTeaching(root, { core } = {}) {
     const t0 = performance.now();
     progress.value = 0;
     setGrid('running', `Starting ${runner.size} workers…`);
+    // The 3D sweep pauses meanwhile, so every core goes to the experiment.
+    view.setAnimate(false);
     const r = await runner.run({ trials, seed }, {
       onCell: (c, cellRows) => {
         all.push(...cellRows);
@@ -329,6 +331,7 @@ export function mountTeaching(root, { core } = {}) {
       },
     });
     const elapsed = performance.now() - t0;
+    view.setAnimate($('teach-animate').checked);
     $('teach-run').disabled = false;
     $('teach-cancel').disabled = true;
     if (disposed) return;
