@@ -3,15 +3,17 @@
 // last cell, as the page measures it (data-elapsed-ms), for 100 and 1000 trials per cell
 // (--quick: 100 only). One JSON object per line, like the other benches:
 //   {"bench":"browser grid","impl":"chromium","trials":100,"workers":2,"seconds":13.2}
-// The HTML is $JOINTFIT_HTML or dist/jointfit.html.
+// The HTML is $JOINTFIT_HTML or dist/jointfit.html. --csv-dir DIR also writes each run's exported
+// table to DIR/browser-nN-seed1.csv (to compare with `jointfit reproduce`).
 import { chromium } from 'playwright-core';
-import { existsSync, mkdtempSync } from 'node:fs';
+import { existsSync, mkdtempSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 
 const HTML = resolve(process.env.JOINTFIT_HTML ?? 'dist/jointfit.html');
 const quick = process.argv.includes('--quick');
 const counts = quick ? [100] : [100, 1000];
+const csvDir = process.argv.includes('--csv-dir') ? process.argv[process.argv.indexOf('--csv-dir') + 1] : null;
 if (!existsSync(HTML)) {
   process.stderr.write(`browser_grid_bench: no ${HTML}; build it first (SINGLE=1 npx vite build)\n`);
   process.exit(1);
@@ -42,6 +44,7 @@ try {
     const state = await page.getAttribute('#teach-grid', 'data-state');
     if (state !== 'done') throw new Error(`the grid ended "${state}": ${await page.textContent('#teach-grid-status')} ${errors.join('; ')}`);
     const seconds = Number(await page.getAttribute('#teach-grid', 'data-elapsed-ms')) / 1000;
+    if (csvDir) writeFileSync(join(csvDir, `browser-n${trials}-seed1.csv`), await page.inputValue('#teach-csv'));
     process.stdout.write(JSON.stringify({ bench: 'browser grid', impl: 'chromium', trials, workers, seconds, wall_s: Number(wall.toFixed(3)) }) + '\n');
   }
 } finally {

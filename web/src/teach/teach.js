@@ -250,6 +250,8 @@ export function mountTeaching(root, { core } = {}) {
     inFlight = false;
     if (again) { again = false; send(); return; } // the controls moved meanwhile: this answer is stale
     if (mine !== seq || disposed) return;
+    // The worker is shared with the analysis tab; if it was stopped there, simply ask again.
+    if (!r.ok && r.error.code === 'cancelled') { schedule(); return; }
     if (!r.ok) { setLive('error', `Failed: ${r.error.message} [${r.error.code}]`); return; }
     draw(r.value);
   }
