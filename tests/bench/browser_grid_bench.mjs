@@ -45,7 +45,7 @@ try {
     if (state !== 'done') throw new Error(`the grid ended "${state}": ${await page.textContent('#teach-grid-status')} ${errors.join('; ')}`);
     const seconds = Number(await page.getAttribute('#teach-grid', 'data-elapsed-ms')) / 1000;
     if (csvDir) writeFileSync(join(csvDir, `browser-n${trials}-seed1.csv`), await page.inputValue('#teach-csv'));
-    process.stdout.write(JSON.stringify({ bench: 'browser grid', impl: 'chromium', trials, workers, seconds, wall_s: Number(wall.toFixed(3)) }) + '\n');
+    process.stdout.write(JSON.stringify({ bench: 'browser grid', impl: 'chromium', trials, workers, seconds, median_s: seconds, wall_s: Number(wall.toFixed(3)) }) + '\n');
   }
 } finally {
   await ctx.close();

@@ -7,7 +7,7 @@ import { Plots } from './plots.js';
 import { Viewer } from '../viewer/viewer.js';
 import { CoreWorker } from '../worker/client.js';
 import {
-  ALL_METHODS, AXIS_METHODS, METHOD_NAMES, jsonResult, csvRow, CSV_HEADER, textReport, axisAngleDeg, lineDistanceMm,
+  ALL_METHODS, AXIS_METHODS, METHOD_NAMES, METHOD_COLOURS, jsonResult, csvRow, CSV_HEADER, textReport, axisAngleDeg, lineDistanceMm,
   resultDistanceMm, hingeReading, describe,
 } from '../lib/results.js';
 import exampleCsv from '../../../public/examples/virtual-knee.csv?raw';
@@ -17,13 +17,6 @@ const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&l
 const fx = (x, d = 2) => (Number.isFinite(x) ? x.toFixed(d) : '–');
 const v3 = (v, d = 1) => `(${Array.from(v, (x) => fx(x, d)).join(', ')})`;
 const split = (s) => s.split(/[,\s;]+/).map((x) => x.trim()).filter(Boolean);
-
-/** One colour per method, the same in the view, the legend, the table and teaching mode. */
-export const METHOD_COLOURS = {
-  sara: '#d62728', att: '#ff7f0e', mha: '#2ca02c', 'mha-unweighted': '#98df8a', 'schwartz-mean': '#9467bd',
-  'schwartz-median': '#c5b0d5', 'schwartz-mode': '#8c564b', geometric: '#17becf', cylinder: '#e377c2', algebraic: '#7f7f7f',
-  score: '#d62728', 'sphere-algebraic': '#1f77b4', 'sphere-bias-compensated': '#bcbd22', 'sphere-geometric': '#17becf',
-};
 
 const store = new Store();
 const core = new CoreWorker();

@@ -16,6 +16,13 @@ export const METHOD_NAMES = {
   'sphere-geometric': 'sphere fit (geometric)',
 };
 
+/** One colour per method, the same in the 3D views, legends, tables and plots of both modes. */
+export const METHOD_COLOURS = {
+  sara: '#d62728', att: '#ff7f0e', mha: '#2ca02c', 'mha-unweighted': '#98df8a', 'schwartz-mean': '#9467bd',
+  'schwartz-median': '#c5b0d5', 'schwartz-mode': '#8c564b', geometric: '#17becf', cylinder: '#e377c2', algebraic: '#7f7f7f',
+  score: '#393b79', 'sphere-algebraic': '#1f77b4', 'sphere-bias-compensated': '#bcbd22', 'sphere-geometric': '#637939',
+};
+
 const vec = (a) => Array.from(a);
 
 /** One method's result with exactly the fields `jointfit estimate --json` prints (one JSON line). */

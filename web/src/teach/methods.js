@@ -1,14 +1,9 @@
 // How teaching mode draws each axis method — the same colour in the 3D view, the legends and all
-// six plots, and the same colours as the analysis app (METHOD_COLOURS in web/src/app/main.js,
-// which this file cannot import: main.js is the page's entry point).
+// six plots, and the same colours as the analysis app (METHOD_COLOURS in web/src/lib/results.js).
 // The paper's classification (§4): transformation methods use the segments' poses; fitting
 // methods fit circles/cylinders to the individual markers' paths. Fits are dashed in the plots.
-import { AXIS_METHODS, METHOD_NAMES } from '../lib/results.js';
+import { AXIS_METHODS, METHOD_NAMES, METHOD_COLOURS as COLOURS } from '../lib/results.js';
 
-const COLOURS = {
-  sara: '#d62728', att: '#ff7f0e', mha: '#2ca02c', 'mha-unweighted': '#98df8a', 'schwartz-mean': '#9467bd',
-  'schwartz-median': '#c5b0d5', 'schwartz-mode': '#8c564b', geometric: '#17becf', cylinder: '#e377c2', algebraic: '#7f7f7f',
-};
 const FITS = new Set(['geometric', 'cylinder', 'algebraic']);
 const SHORT = {
   sara: 'SARA', att: 'ATT', mha: 'MHA', 'mha-unweighted': 'MHA (unweighted)', 'schwartz-mean': 'Schwartz mean',
