@@ -301,6 +301,19 @@ function indices(labels) {
   return labels.map((l) => all.indexOf(l)).filter((i) => i >= 0);
 }
 
+/** The 3D view, made on first use. */
+function viewer() {
+  if (ui.viewer) return ui.viewer;
+  ui.viewer = new Viewer($('viewer'));
+  ui.viewer.onMarkerClick = (m, e) => toggleMarker(m, e.shiftKey);
+  ui.viewer.onMarkerHover = (m) => {
+    if (m < 0 || !store.recording) { $('viewer').title = ''; return; }
+    const l = store.recording.trial.labels[m];
+    $('viewer').title = `${l} — click to add to / remove from the ${document.querySelector('input[name=assign]:checked').value} segment`;
+  };
+  return ui.viewer;
+}
+
 function drawMethods() {
   const a = store.analysis;
   if (!ui.viewer) return;
@@ -382,7 +395,7 @@ function exportCsv() {
   status('Saved the results as CSV (the columns of `jointfit estimate --csv`).');
 }
 function exportPng() {
-  const url = ui.viewer.toPNG();
+  const url = viewer().toPNG();
   const bin = atob(url.split(',')[1]);
   const bytes = Uint8Array.from(bin, (c) => c.charCodeAt(0));
   download(`${stem()}-view.png`, new Blob([bytes], { type: 'image/png' }));
@@ -405,7 +418,7 @@ store.on('trialLoaded', () => {
   const rec = store.recording;
   togglePlay(false);
   renderSummary();
-  ui.viewer.setTrial(rec.trial, $('up-axis').value, rec.format);
+  viewer().setTrial(rec.trial, $('up-axis').value, rec.format);
   $('up-axis').options[0].text = `auto (${ui.viewer.up.toUpperCase()})`;
   $('frame-slider').max = String(rec.trial.frames - 1);
   $('frames').value = '';
@@ -430,13 +443,13 @@ store.on('resultReady', () => { drawMethods(); renderResults(); showPlots(); });
 store.on('frameChanged', showFrame);
 
 function init() {
-  ui.viewer = new Viewer($('viewer'));
-  ui.viewer.onMarkerClick = (m, e) => toggleMarker(m, e.shiftKey);
-  ui.viewer.onMarkerHover = (m) => {
-    if (m < 0 || !store.recording) { $('viewer').title = ''; return; }
-    const l = store.recording.trial.labels[m];
-    $('viewer').title = `${l} — click to add to / remove from the ${document.querySelector('input[name=assign]:checked').value} segment`;
-  };
+  // The core starts loading in its worker first; the 3D view (WebGL context, three.js scene) is
+  // made after the first paint, or at once if a trial arrives before then.
+  core.call('ping').then((r) => {
+    if (r.ok) status('Ready. Drop a trial on the page, choose a file, or try the example.');
+    else status(`The WebAssembly core failed to load: ${r.error.message} [${r.error.code}]`, 'error');
+  });
+  requestAnimationFrame(() => setTimeout(viewer, 0));
   ui.plots = new Plots($('plot-angle'), $('plot-residual'), {
     onFrame: (f) => store.setFrame(f - store.recording.trial.firstFrame),
     onRange: (r) => { store.setRange(r); status(`Frames ${r[0]}–${r[1]} chosen; press Estimate to use only them.`); },
@@ -493,9 +506,9 @@ function init() {
   });
   $('frame-slider').addEventListener('input', (e) => store.setFrame(Number(e.target.value)));
   $('play').addEventListener('click', () => togglePlay());
-  $('up-axis').addEventListener('change', () => ui.viewer.setUp($('up-axis').value));
-  $('show-labels').addEventListener('change', (e) => ui.viewer.setLabelsVisible(e.target.checked));
-  document.querySelectorAll('#viewer-tools [data-view]').forEach((b) => b.addEventListener('click', () => ui.viewer.view(b.dataset.view)));
+  $('up-axis').addEventListener('change', () => viewer().setUp($('up-axis').value));
+  $('show-labels').addEventListener('change', (e) => viewer().setLabelsVisible(e.target.checked));
+  document.querySelectorAll('#viewer-tools [data-view]').forEach((b) => b.addEventListener('click', () => viewer().view(b.dataset.view)));
   $('export-json').addEventListener('click', exportJson);
   $('export-csv').addEventListener('click', exportCsv);
   $('export-png').addEventListener('click', exportPng);
@@ -530,15 +543,10 @@ function init() {
       teaching = import('../teach/teach.js').then((m) => m.mountTeaching($('teach'), { core }))
         .catch((err) => { teaching = null; status(`Teaching mode failed to start: ${err.message}`, 'error'); });
     }
-    if (!teach) ui.viewer.resize();
+    if (!teach) ui.viewer?.resize();
   }));
-
-  core.call('ping').then((r) => {
-    if (r.ok) status('Ready. Drop a trial on the page, choose a file, or try the example.');
-    else status(`The WebAssembly core failed to load: ${r.error.message} [${r.error.code}]`, 'error');
-  });
 }
 
 init();
 // For the end-to-end tests and the curious: the store and the viewer.
-window.jointfit = { store, get viewer() { return ui.viewer; }, core };
+window.jointfit = { store, get viewer() { return viewer(); }, core };
