@@ -1,4 +1,4 @@
-// The worker's side of the one message protocol: a request { id, type, data } yields progress
+// The worker's side of the one message protocol (types: protocol.d.ts): a request { id, type, data } yields progress
 // messages { id, type: 'progress', done, total, stage } and then exactly one
 // { id, type: 'result', ok, value | error }. Every core call goes through the jointfit library,
 // which never throws for bad input; anything that does throw here is reported, not lost.

@@ -1,0 +1,37 @@
+// The one message protocol between the page and the core worker (handlers.js / client.js).
+//   page -> worker: Request              worker -> page: Progress* then exactly one Reply
+// Buffers are transferred where the sender gives them up (readTrial's bytes, every reply's typed
+// arrays). A reply with `fatal` means the core trapped: the page replaces the worker.
+import type {
+  AnalysisData, CellRow, GridCell, JointfitError, RecordingData, ReproductionOptions, SegmentSuggestionData,
+  SimulationData, SimulationOptions, TrialData,
+} from '../wasm/jointfit.d.mts';
+
+/** estimate()'s request in web/src/lib/jointfit.js: labels or indices, file frame numbers. */
+export interface EstimateRequest {
+  reference: (string | number)[]; moving: (string | number)[];
+  method: string | string[];            // a method, 'all' | 'axes' | 'centres', or a list
+  frames?: string | [number, number];   // 'FIRST-LAST' in the file's frame numbers
+  atFrame?: number; bootstrap?: number; perFrame?: boolean; options?: Record<string, number | boolean>;
+}
+
+export type Requests = {
+  ping: { data: undefined; value: 'ready' };
+  readTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[] } };
+  detectSegments: { data: { trial: TrialData }; value: SegmentSuggestionData & { referenceLabels: string[]; movingLabels: string[] } };
+  /** one method per step, progress { done, total, stage: method } */
+  estimate: { data: { trial: TrialData; request: EstimateRequest }; value: AnalysisData };
+  simulate: { data: { options: SimulationOptions }; value: SimulationData };
+  reproductionGrid: { data: undefined; value: { cells: GridCell[]; methods: string[] } };
+  reproduceCell: { data: { options: ReproductionOptions; cell: number; begin: number; end: number }; value: Float64Array };
+  summariseCell: { data: { cell: number; distances: Float64Array; trials: number }; value: CellRow[] };
+  convert: { data: { trial: TrialData; format: 'csv' | 'trc' }; value: string };
+  /** teaching mode: web/src/teach/live-trial.js */
+  liveTrial: { data: { options: SimulationOptions }; value: unknown };
+};
+
+export type Request<T extends keyof Requests = keyof Requests> = { id: number; type: T; data: Requests[T]['data'] };
+export interface Progress { id: number; type: 'progress'; done: number; total: number; stage?: string }
+export type Reply<T extends keyof Requests = keyof Requests> =
+  | { id: number; type: 'result'; ok: true; value: Requests[T]['value'] }
+  | { id: number; type: 'result'; ok: false; error: JointfitError; fatal?: true };
