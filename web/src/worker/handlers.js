@@ -9,6 +9,7 @@ import { liveTrial } from '../teach/live-trial.js';
 // Estimating one method at a time lets the page show progress over "all methods"; the results
 // are the same as one call with every method (each method sees the same poses).
 async function* estimate({ trial, request }) {
+  if (!trial || !request) return { ok: false, error: { code: 'invalid-input', message: 'estimate needs { trial, request }' } };
   const methods = request.method === 'all' ? jf.ALL_METHODS : request.method === 'axes' ? jf.AXIS_METHODS
     : request.method === 'centres' ? jf.CENTRE_METHODS : Array.isArray(request.method) ? request.method : [request.method ?? 'sara'];
   let first = null;
@@ -24,7 +25,8 @@ async function* estimate({ trial, request }) {
 
 const simple = {
   readTrial: ({ bytes, fileName }) => jf.readTrial(new Uint8Array(bytes), fileName),
-  detectSegments: ({ trial }) => jf.detectSegments(trial),
+  detectSegments: ({ trial }) => (trial?.xyz instanceof Float64Array ? jf.detectSegments(trial)
+    : { ok: false, error: { code: 'invalid-input', message: 'detectSegments needs a trial with Float64Array xyz' } }),
   simulate: ({ options }) => jf.simulate(options),
   reproductionGrid: () => jf.reproductionGrid(),
   reproduceCell: ({ options, cell, begin, end }) => jf.reproduceCell(options, cell, begin, end),
