@@ -52,10 +52,21 @@ struct HelicalAxis {
   Eigen::Vector3d n, s;  ///< direction, and the axis point nearest the origin (reference frame)
   double sinHalf2;       ///< sin^2(theta / 2)
 };
+/// Sums over the pairs' axes for one weighting w (sin^2(theta/2), or 1): what the mean helical
+/// axis needs, accumulated as the pairs are formed (in pair order) so that no method has to pass
+/// over the pairs again for them.
+struct HelicalSums {
+  Eigen::Matrix3d nn = Eigen::Matrix3d::Zero();  ///< sum w n n^T (its principal eigenvector is the direction)
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();   ///< sum w (I - n n^T)
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();   ///< sum w (I - n n^T) s
+  double s2 = 0;                                 ///< sum w |s|^2
+  double w = 0;                                  ///< sum w
+};
 struct HelicalPairs {
   std::vector<HelicalAxis> axes;  ///< pairs at or above the minimum angle
   long long considered = 0;       ///< pairs formed (all, or the seeded sample)
   double minPairAngleDeg = 0;
+  HelicalSums weighted, unweighted;  ///< w = sin^2(theta/2), w = 1
 };
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted);

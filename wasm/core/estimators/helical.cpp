@@ -19,11 +19,17 @@
 // Schwartz & Rozumalski (2005, J Biomech 38:107): average the pairs' directions (sign-aligned)
 // and their points nearest the origin, component-wise, by mean, median or mode; normalise the
 // direction and remove the point's component along it.
+//
+// Cost: with ~20 000 pairs per 200-frame trial these averages dominate the reproduction grid, so
+// the sums the mean helical axis needs are gathered once when the pairs are formed, and each
+// Schwartz component is summarised in three passes (range and sum; coarse histogram; median
+// candidates with the mode's histogram), plus one for the mode's refinement.
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "estimators/estimators.h"
@@ -36,9 +42,24 @@ namespace {
 // Pairs rotating less than this (rad) are always skipped: their axis is undefined.
 constexpr double kMinDefinedAngle = 1e-9;
 
+// Adds one pair's axis with weight w = sin^2(theta / 2) (kWeighted) or 1 to the sums the mean
+// helical axis needs. (One instantiation per weighting, each called once: both are inlined, so
+// the sums stay in registers and the products the two share are computed once.)
+template <bool kWeighted>
+void accumulate(HelicalSums& sums, const HelicalAxis& h) {
+  const double w = kWeighted ? h.sinHalf2 : 1.0;
+  sums.nn.noalias() += w * h.n * h.n.transpose();
+  sums.P.noalias() -= (w * h.n) * h.n.transpose();
+  sums.P.diagonal().array() += w;
+  sums.v.noalias() += w * (h.s - h.n * h.n.dot(h.s));
+  sums.s2 += w * h.s.squaredNorm();
+  sums.w += w;
+}
+
+}  // namespace
+
 // Finite helical axes of the selected frame pairs: all pairs, or a seeded sample of
 // options.maxPairs pairs when there are more.
-}  // namespace
 
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
   HelicalPairs out;
@@ -83,16 +104,22 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
     }
     *pairsConsidered = o.maxPairs;
   }
+  // Both weightings' sums in one pass (in pair order), in locals the compiler keeps in registers.
+  HelicalSums weighted, unweighted;
+  for (const HelicalAxis& h : axes) {
+    accumulate<true>(weighted, h);
+    accumulate<false>(unweighted, h);
+  }
+  out.weighted = weighted;
+  out.unweighted = unweighted;
   return out;
 }
 
 namespace {
 
 // Principal direction of sum w n n^T.
-Eigen::Vector3d principalDirection(const std::vector<HelicalAxis>& axes, bool weighted) {
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  for (const auto& h : axes) M.noalias() += (weighted ? h.sinHalf2 : 1.0) * h.n * h.n.transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
+Eigen::Vector3d principalDirection(const HelicalSums& sums) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(sums.nn);
   return es.eigenvectors().col(2);
 }
 
@@ -118,95 +145,108 @@ Result finishAxis(Method m, const JointData& data, const std::vector<int>& sel, 
   return r;
 }
 
-// The k-th smallest value (0-based) of v, in O(n): bucket the values into a histogram over
-// [min, max], then select exactly within the one bucket that holds rank k. v is not reordered.
-double selectRank(const std::vector<double>& v, std::size_t k, std::vector<double>& scratch) {
-  constexpr int kBuckets = 1024;
-  double lo = v[0], hi = v[0];
-  for (double x : v) { lo = std::min(lo, x); hi = std::max(hi, x); }
-  if (!(hi > lo)) return lo;
-  const double scale = kBuckets / (hi - lo);
-  auto bucket = [&](double x) { return std::min(kBuckets - 1, static_cast<int>((x - lo) * scale)); };
+// A 1024-bucket histogram of one component's sample over [lo, hi] (its minimum and maximum),
+// shared by the median (it locates the wanted ranks) and the mode (its quartiles).
+struct CoarseHistogram {
+  static constexpr int kBuckets = 1024;
+  double lo, hi, scale;
   std::size_t count[kBuckets] = {};
-  for (double x : v) ++count[bucket(x)];
-  std::size_t below = 0;
-  int b = 0;
-  while (below + count[b] <= k) below += count[b++];
-  scratch.clear();
-  for (double x : v)
-    if (bucket(x) == b) scratch.push_back(x);
-  std::nth_element(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(k - below), scratch.end());
-  return scratch[k - below];
-}
-
-double medianOf(const std::vector<double>& v, std::vector<double>& scratch) {
-  const std::size_t n = v.size();
-  const double upper = selectRank(v, n / 2, scratch);
-  if (n % 2 == 1) return upper;
-  // The lower middle value is the largest value below `upper`, or `upper` again if it repeats.
-  double lower = -std::numeric_limits<double>::infinity();
-  std::size_t atOrBelow = 0;
-  for (double x : v) {
-    if (x < upper) { lower = std::max(lower, x); ++atOrBelow; }
-  }
-  return 0.5 * ((atOrBelow == n / 2 ? lower : upper) + upper);
-}
-
-// Mode of a sample: the peak of a Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR]
-// (peak bin counted twice plus its neighbours once), refined as the mean of the samples within
-// one bin width of the peak bin's centre. O(n).
-double modeOf(const std::vector<double>& v, std::vector<double>& scratch) {
-  const std::size_t n = v.size();
-  if (n < 8) return medianOf(v, scratch);
-  // Quartiles to within 1/1024 of the range, from one histogram (they only set the bin width).
-  constexpr int kBuckets = 1024;
-  double vmin = v[0], vmax = v[0];
-  for (double x : v) { vmin = std::min(vmin, x); vmax = std::max(vmax, x); }
-  if (!(vmax > vmin)) return vmin;
-  const double scale = kBuckets / (vmax - vmin);
-  std::size_t hist[kBuckets] = {};
-  for (double x : v) ++hist[std::min(kBuckets - 1, static_cast<int>((x - vmin) * scale))];
-  auto quantile = [&](std::size_t k) {
-    std::size_t below = 0;
+  CoarseHistogram(double vmin, double vmax) : lo(vmin), hi(vmax), scale(kBuckets / (vmax - vmin)) {}
+  /// False when all values are equal (hi == lo): there are no buckets, and every average is lo.
+  bool spread() const { return hi > lo; }
+  int bucket(double x) const { return std::min(kBuckets - 1, static_cast<int>((x - lo) * scale)); }
+  void add(double x) { ++count[bucket(x)]; }
+  /// The bucket holding rank k (0-based, ascending); `below` = the number of values in lower buckets.
+  int find(std::size_t k, std::size_t& below) const {
+    below = 0;
     int b = 0;
-    while (below + hist[b] <= k) below += hist[b++];
-    return vmin + (b + (static_cast<double>(k - below) + 0.5) / static_cast<double>(hist[b])) / scale;
-  };
-  const double med = quantile(n / 2), q1 = quantile(n / 4), q3 = quantile((3 * n) / 4);
-  const double iqr = q3 - q1;
-  if (!(iqr > 0)) return med;
-  const double h = 2.0 * iqr / std::cbrt(static_cast<double>(n));
-  const double lo = q1 - 3.0 * iqr, hi = q3 + 3.0 * iqr;
-  const int bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((hi - lo) / h))));
-  std::vector<int> count(static_cast<std::size_t>(bins), 0);
-  for (double x : v)
-    if (x >= lo && x < hi) ++count[std::min(bins - 1, static_cast<int>((x - lo) / h))];
+    while (below + count[b] <= k) below += count[b++];
+    return b;
+  }
+  /// Rank k located to within 1/1024 of the range: linear within its bucket.
+  double quantile(std::size_t k) const {
+    std::size_t below;
+    const int b = find(k, below);
+    return lo + (b + (static_cast<double>(k - below) + 0.5) / static_cast<double>(count[b])) / scale;
+  }
+};
+
+struct AveragingScratch {
+  std::vector<double> candidates;      // the median's candidates
+  std::vector<int> fdCount;            // the mode's Freedman-Diaconis histogram
+  std::vector<std::uint32_t> picked;   // the samples near the mode's peak
+};
+
+// The median and the mode of a sample v[0..n) with histogram `hist` (spread), in O(n); v is not
+// reordered. Two passes over v: the median's candidates with the mode's histogram, then the
+// samples near the mode's peak.
+//
+// Median: with s the sorted sample, s[n/2] for odd n, (s[n/2 - 1] + s[n/2]) / 2 for even n. Both
+// ranks are selected exactly among the values of the (one, or two adjacent non-empty) coarse
+// buckets that hold them.
+//
+// Mode: the peak of a Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR] (peak bin
+// counted twice plus its neighbours once), refined as the mean of the samples within one bin
+// width of the peak bin's centre. The quartiles only set the bin width, so they are read off
+// the coarse histogram. Below 8 samples the mode is the median.
+void medianAndMode(const double* v, std::size_t n, const CoarseHistogram& hist, bool wantMode,
+                   AveragingScratch& ws, double& median, double& mode) {
+  const std::size_t upperRank = n / 2, lowerRank = n % 2 == 1 ? upperRank : upperRank - 1;
+  std::size_t below, belowUpper;
+  const int bLower = hist.find(lowerRank, below), bUpper = hist.find(upperRank, belowUpper);
+  // The mode's bins, from the coarse quartiles.
+  bool fd = wantMode && n >= 8;
+  double lo = 0, hi = 0, h = 0;
+  int bins = 1;
+  if (fd) {
+    const double med = hist.quantile(n / 2), q1 = hist.quantile(n / 4), q3 = hist.quantile((3 * n) / 4);
+    const double iqr = q3 - q1;
+    if (!(iqr > 0)) {
+      fd = false;
+      mode = med;
+    } else {
+      h = 2.0 * iqr / std::cbrt(static_cast<double>(n));
+      lo = q1 - 3.0 * iqr;
+      hi = q3 + 3.0 * iqr;
+      bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((hi - lo) / h))));
+      ws.fdCount.assign(static_cast<std::size_t>(bins), 0);
+    }
+  }
+  ws.candidates.clear();
+  const unsigned span = static_cast<unsigned>(bUpper - bLower);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double x = v[k];
+    // One unsigned compare: rarely true, so well predicted.
+    if (static_cast<unsigned>(hist.bucket(x) - bLower) <= span) ws.candidates.push_back(x);
+    if (fd && x >= lo && x < hi) ++ws.fdCount[std::min(bins - 1, static_cast<int>((x - lo) / h))];
+  }
+  // The candidates hold ranks below .. below + size - 1; the two wanted ones are adjacent.
+  std::vector<double>& c = ws.candidates;
+  const auto upper = c.begin() + static_cast<std::ptrdiff_t>(upperRank - below);
+  std::nth_element(c.begin(), upper, c.end());
+  median = lowerRank == upperRank ? *upper : 0.5 * (*std::max_element(c.begin(), upper) + *upper);
+  if (!wantMode) return;
+  if (n < 8) mode = median;
+  if (!fd) return;
+  const std::vector<int>& count = ws.fdCount;
   int best = 0, bestCount = -1;
   for (int b = 0; b < bins; ++b) {
-    const int c = count[b] * 2 + (b > 0 ? count[b - 1] : 0) + (b + 1 < bins ? count[b + 1] : 0);
-    if (c > bestCount) { bestCount = c; best = b; }
+    const int cnt = count[b] * 2 + (b > 0 ? count[b - 1] : 0) + (b + 1 < bins ? count[b + 1] : 0);
+    if (cnt > bestCount) { bestCount = cnt; best = b; }
   }
   const double centre = lo + (best + 0.5) * h;
-  double sum = 0.0;
-  int m = 0;
-  for (double x : v)
-    if (std::abs(x - centre) <= h) { sum += x; ++m; }
-  return m > 0 ? sum / m : centre;
-}
-
-double averageOf(const std::vector<double>& v, Averaging how, std::vector<double>& scratch) {
-  switch (how) {
-    case Averaging::Mean: {
-      double s = 0.0;
-      for (double x : v) s += x;
-      return s / static_cast<double>(v.size());
-    }
-    case Averaging::Median: return medianOf(v, scratch);
-    case Averaging::Mode: return modeOf(v, scratch);
+  // The samples within h of the centre, summed in sample order. Which ones they are is a coin
+  // toss to the branch predictor, so their indices are gathered without branches first.
+  ws.picked.resize(n);
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    ws.picked[m] = static_cast<std::uint32_t>(k);
+    m += std::abs(v[k] - centre) <= h;
   }
-  return 0.0;
+  double sum = 0.0;
+  for (std::size_t j = 0; j < m; ++j) sum += v[ws.picked[j]];
+  mode = m > 0 ? sum / static_cast<int>(m) : centre;
 }
-
 }  // namespace
 
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, bool weighted, const EstimateOptions& o) {
@@ -217,23 +257,16 @@ Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const
   const Method m = weighted ? Method::Mha : Method::MhaUnweighted;
   const std::vector<HelicalAxis>& axes = pairs.axes;
   if (axes.empty()) return pairFailure(m, pairs);
-  const Eigen::Vector3d a = principalDirection(axes, weighted);
+  const HelicalSums& sums = weighted ? pairs.weighted : pairs.unweighted;
+  const Eigen::Vector3d a = principalDirection(sums);
   // Point nearest all axes, p = jointRef + B x with B spanning the plane normal to a.
   Eigen::Matrix<double, 3, 2> B;
   B.col(0) = a.unitOrthogonal();
   B.col(1) = a.cross(B.col(0));
   // Sums of w (I - n n^T), w (I - n n^T) s and w |s|^2 (s is normal to n by construction).
-  Eigen::Matrix3d Psum = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d vsum = Eigen::Vector3d::Zero();
-  double wsum = 0.0, s2sum = 0.0;
-  for (const auto& h : axes) {
-    const double w = weighted ? h.sinHalf2 : 1.0;
-    Psum.noalias() -= (w * h.n) * h.n.transpose();
-    Psum.diagonal().array() += w;
-    vsum.noalias() += w * (h.s - h.n * h.n.dot(h.s));
-    s2sum += w * h.s.squaredNorm();
-    wsum += w;
-  }
+  const Eigen::Matrix3d& Psum = sums.P;
+  const Eigen::Vector3d& vsum = sums.v;
+  const double wsum = sums.w, s2sum = sums.s2;
   const Eigen::Matrix2d M = B.transpose() * Psum * B;
   const Eigen::Vector2d rhs = B.transpose() * (vsum - Psum * data.jointRef);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(M);
@@ -268,33 +301,70 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     return;
   }
   // Sign-align the directions to their principal direction before averaging.
-  const Eigen::Vector3d ref = principalDirection(axes, false);
-  std::vector<double> comp(axes.size()), scratch;
-  scratch.reserve(axes.size());
+  const Eigen::Vector3d ref = principalDirection(pairs.unweighted);
+  // The six components (direction, then point) of the pairs: their sums (for the mean) and
+  // ranges (for the histograms) in one pass; each component's array is filled in turn below.
+  const std::size_t n = axes.size();
+  auto component = [&](const HelicalAxis& h, bool flip, int c) { return c < 3 ? (flip ? -h.n[c] : h.n[c]) : h.s[c - 3]; };
+  std::vector<std::uint8_t> flip(n);
+  double sum[6], vmin[6], vmax[6];
+  flip[0] = axes[0].n.dot(ref) < 0;
+  for (int c = 0; c < 6; ++c) sum[c] = 0.0, vmin[c] = vmax[c] = component(axes[0], flip[0], c);
+  for (std::size_t k = 0; k < n; ++k) {
+    const HelicalAxis& h = axes[k];
+    flip[k] = h.n.dot(ref) < 0;
+    for (int c = 0; c < 6; ++c) {
+      const double x = component(h, flip[k], c);
+      sum[c] += x;
+      vmin[c] = std::min(vmin[c], x);
+      vmax[c] = std::max(vmax[c], x);
+    }
+  }
+  bool wantMedian = false, wantMode = false;
+  for (int w = 0; w < count; ++w) {
+    wantMedian |= which[w] != Averaging::Mean;
+    wantMode |= which[w] == Averaging::Mode;
+  }
+  std::vector<double> comp(wantMedian ? n : 0);
+  AveragingScratch scratch;
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
-    for (std::size_t k = 0; k < axes.size(); ++k) {
-      const HelicalAxis& h = axes[k];
-      comp[k] = c < 3 ? (h.n.dot(ref) < 0 ? -h.n[c] : h.n[c]) : h.s[c - 3];
+    double median = vmin[c], mode = vmin[c];  // if all values are equal
+    CoarseHistogram hist(vmin[c], vmax[c]);
+    if (wantMedian && hist.spread()) {
+      for (std::size_t k = 0; k < n; ++k) {
+        comp[k] = component(axes[k], flip[k], c);
+        hist.add(comp[k]);
+      }
+      medianAndMode(comp.data(), n, hist, wantMode, scratch, median, mode);
     }
-    for (int w = 0; w < count; ++w) (c < 3 ? dir[w][c] : point[w][c - 3]) = averageOf(comp, which[w], scratch);
+    for (int w = 0; w < count; ++w) {
+      const double a = which[w] == Averaging::Mean ? sum[c] / static_cast<double>(n)
+                       : which[w] == Averaging::Median ? median : mode;
+      (c < 3 ? dir[w][c] : point[w][c - 3]) = a;
+    }
   }
+  bool ok[3] = {false, false, false};
   for (int w = 0; w < count; ++w) {
     const Method m = schwartzMethod(which[w]);
     if (!(dir[w].norm() > 1e-12)) { out[w] = failed(m, Status::IllConditioned, "the averaged direction vanishes"); continue; }
     Line axis;
     axis.direction = dir[w].normalized();
     axis.point = point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point
-    out[w] = finishAxis(m, data, sel, axis, static_cast<int>(axes.size()));
-    if (out[w].ok()) {
-      double ss = 0.0;  // sum of squared distances of the point to the pair axes: |v|^2 - (n.v)^2
-      for (const auto& h : axes) {
-        const Eigen::Vector3d v = out[w].axisRef.point - h.s;
-        ss += v.squaredNorm() - std::pow(h.n.dot(v), 2);
-      }
-      out[w].residualRmsMm = std::sqrt(std::max(0.0, ss) / static_cast<double>(axes.size()));
+    out[w] = finishAxis(m, data, sel, axis, static_cast<int>(n));
+    ok[w] = out[w].ok();
+  }
+  // Sums of squared distances of each point to the pair axes, |v|^2 - (n.v)^2: one pass for all.
+  double ss[3] = {0.0, 0.0, 0.0};
+  for (const auto& h : axes) {
+    for (int w = 0; w < count; ++w) {
+      if (!ok[w]) continue;
+      const Eigen::Vector3d v = out[w].axisRef.point - h.s;
+      ss[w] += v.squaredNorm() - std::pow(h.n.dot(v), 2);
     }
   }
+  for (int w = 0; w < count; ++w)
+    if (ok[w]) out[w].residualRmsMm = std::sqrt(std::max(0.0, ss[w]) / static_cast<double>(n));
 }
 
 }  // namespace
