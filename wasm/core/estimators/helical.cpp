@@ -171,6 +171,17 @@ struct CoarseHistogram {
   }
 };
 
+// static_cast<int>(d / h) for a bin index 0 <= d / h < 2^31, with the division done as a
+// multiplication by r = 1/h. The two quotients differ by at most ~3.3e-16 (d / h + 1), so they
+// truncate to the same integer unless an integer lies between them: within 1e-9 (t + 1) of one,
+// the exact quotient decides. (A division costs as much as the rest of a histogram pass.)
+inline int binIndex(double d, double h, double r) {
+  const double t = d * r;
+  const int k = static_cast<int>(t);
+  const double margin = 1e-9 * (t + 1.0);
+  return t - k > margin && (k + 1) - t > margin ? k : static_cast<int>(d / h);
+}
+
 struct AveragingScratch {
   std::vector<double> candidates;      // the median's candidates
   std::vector<int> fdCount;            // the mode's Freedman-Diaconis histogram
@@ -196,7 +207,7 @@ void medianAndMode(const double* v, std::size_t n, const CoarseHistogram& hist, 
   const int bLower = hist.find(lowerRank, below), bUpper = hist.find(upperRank, belowUpper);
   // The mode's bins, from the coarse quartiles.
   bool fd = wantMode && n >= 8;
-  double lo = 0, hi = 0, h = 0;
+  double lo = 0, hi = 0, h = 0, hInv = 0;
   int bins = 1;
   if (fd) {
     const double med = hist.quantile(n / 2), q1 = hist.quantile(n / 4), q3 = hist.quantile((3 * n) / 4);
@@ -206,6 +217,7 @@ void medianAndMode(const double* v, std::size_t n, const CoarseHistogram& hist, 
       mode = med;
     } else {
       h = 2.0 * iqr / std::cbrt(static_cast<double>(n));
+      hInv = 1.0 / h;
       lo = q1 - 3.0 * iqr;
       hi = q3 + 3.0 * iqr;
       bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((hi - lo) / h))));
@@ -218,7 +230,7 @@ void medianAndMode(const double* v, std::size_t n, const CoarseHistogram& hist, 
     const double x = v[k];
     // One unsigned compare: rarely true, so well predicted.
     if (static_cast<unsigned>(hist.bucket(x) - bLower) <= span) ws.candidates.push_back(x);
-    if (fd && x >= lo && x < hi) ++ws.fdCount[std::min(bins - 1, static_cast<int>((x - lo) / h))];
+    if (fd && x >= lo && x < hi) ++ws.fdCount[std::min(bins - 1, binIndex(x - lo, h, hInv))];
   }
   // The candidates hold ranks below .. below + size - 1; the two wanted ones are adjacent.
   std::vector<double>& c = ws.candidates;
@@ -305,16 +317,18 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   // The six components (direction, then point) of the pairs: their sums (for the mean) and
   // ranges (for the histograms) in one pass; each component's array is filled in turn below.
   const std::size_t n = axes.size();
-  auto component = [&](const HelicalAxis& h, bool flip, int c) { return c < 3 ? (flip ? -h.n[c] : h.n[c]) : h.s[c - 3]; };
-  std::vector<std::uint8_t> flip(n);
+  // sign[k] = -1 flips pair k's direction (an exact negation; a multiplication, because the
+  // flips are as random as the order of the two frames' angles, i.e. unpredictable branches).
+  auto component = [&](const HelicalAxis& h, double sign, int c) { return c < 3 ? sign * h.n[c] : h.s[c - 3]; };
+  std::vector<double> sign(n);
   double sum[6], vmin[6], vmax[6];
-  flip[0] = axes[0].n.dot(ref) < 0;
-  for (int c = 0; c < 6; ++c) sum[c] = 0.0, vmin[c] = vmax[c] = component(axes[0], flip[0], c);
+  sign[0] = axes[0].n.dot(ref) < 0 ? -1.0 : 1.0;
+  for (int c = 0; c < 6; ++c) sum[c] = 0.0, vmin[c] = vmax[c] = component(axes[0], sign[0], c);
   for (std::size_t k = 0; k < n; ++k) {
     const HelicalAxis& h = axes[k];
-    flip[k] = h.n.dot(ref) < 0;
+    sign[k] = h.n.dot(ref) < 0 ? -1.0 : 1.0;
     for (int c = 0; c < 6; ++c) {
-      const double x = component(h, flip[k], c);
+      const double x = component(h, sign[k], c);
       sum[c] += x;
       vmin[c] = std::min(vmin[c], x);
       vmax[c] = std::max(vmax[c], x);
@@ -333,7 +347,7 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     CoarseHistogram hist(vmin[c], vmax[c]);
     if (wantMedian && hist.spread()) {
       for (std::size_t k = 0; k < n; ++k) {
-        comp[k] = component(axes[k], flip[k], c);
+        comp[k] = component(axes[k], sign[k], c);
         hist.add(comp[k]);
       }
       medianAndMode(comp.data(), n, hist, wantMode, scratch, median, mode);
