@@ -20,6 +20,14 @@ if(EMSCRIPTEN)
   # function with cleanups through JavaScript invoke_* trampolines, which made the core ~5x slower.)
   add_compile_options(-fwasm-exceptions)
   add_link_options(-fwasm-exceptions)
+  # Post-MVP features every current browser and Node >= 16 run: saturating float-to-int
+  # conversions (without them each (int)x is a range check and a branch: the histograms of the
+  # Schwartz averages are full of them), 128-bit SIMD (auto-vectorised loops; no reassociation,
+  # so results are unchanged). (-mbulk-memory fails to link in Emscripten 3.1.6: wasm-ld asks
+  # for atomics once thread-local storage is present.)
+  # Together about 30% faster on the reproduction grid, with bit-identical results.
+  add_compile_options(-mnontrapping-fptoint -msimd128)
+  add_link_options(-mnontrapping-fptoint -msimd128)
 else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
