@@ -7,16 +7,16 @@ namespace {
 
 // Maps a line by each frame's transform and averages the images: directions sign-aligned to
 // the first and averaged, points taken nearest to `target` and averaged, then the averaged
-// point moved onto the averaged line nearest `target`.
-template <typename MapPoint, typename MapDir>
-Line averageMappedLine(const std::vector<int>& sel, const Line& in, const Eigen::Vector3d& target,
-                       MapPoint mapPoint, MapDir mapDir) {
+// point moved onto the averaged line nearest `target`. mapLine(i, line, p, a) maps the point
+// and the direction of `line` by frame i's transform (one relative pose per frame for both).
+template <typename MapLine>
+Line averageMappedLine(const std::vector<int>& sel, const Line& in, const Eigen::Vector3d& target, MapLine mapLine) {
   Eigen::Vector3d dirSum = Eigen::Vector3d::Zero(), pointSum = Eigen::Vector3d::Zero();
   Eigen::Vector3d first = Eigen::Vector3d::Zero();
   bool haveFirst = false;
   for (int i : sel) {
-    Eigen::Vector3d a = mapDir(i, in.direction);
-    const Eigen::Vector3d p = mapPoint(i, in.point);
+    Eigen::Vector3d a, p;
+    mapLine(i, in, p, a);
     if (!haveFirst) { first = a; haveFirst = true; }
     if (a.dot(first) < 0) a = -a;
     dirSum += a;
@@ -33,17 +33,21 @@ Line averageMappedLine(const std::vector<int>& sel, const Line& in, const Eigen:
 }  // namespace
 
 Line axisInMoving(const JointData& data, const std::vector<int>& sel, const Line& axisRef) {
-  return averageMappedLine(
-      sel, axisRef, data.jointMov,
-      [&](int i, const Eigen::Vector3d& c) { return Eigen::Vector3d(data.Q(i).transpose() * (c - data.q(i))); },
-      [&](int i, const Eigen::Vector3d& a) { return Eigen::Vector3d(data.Q(i).transpose() * a); });
+  return averageMappedLine(sel, axisRef, data.jointMov,
+                           [&](int i, const Line& l, Eigen::Vector3d& p, Eigen::Vector3d& a) {
+                             const Eigen::Matrix3d Q = data.Q(i);
+                             p = Q.transpose() * (l.point - data.q(i));
+                             a = Q.transpose() * l.direction;
+                           });
 }
 
 Line axisInReference(const JointData& data, const std::vector<int>& sel, const Line& axisMov) {
-  return averageMappedLine(
-      sel, axisMov, data.jointRef,
-      [&](int i, const Eigen::Vector3d& c) { return Eigen::Vector3d(data.Q(i) * c + data.q(i)); },
-      [&](int i, const Eigen::Vector3d& a) { return Eigen::Vector3d(data.Q(i) * a); });
+  return averageMappedLine(sel, axisMov, data.jointRef,
+                           [&](int i, const Line& l, Eigen::Vector3d& p, Eigen::Vector3d& a) {
+                             const Eigen::Matrix3d Q = data.Q(i);
+                             p = Q * l.point + data.q(i);
+                             a = Q * l.direction;
+                           });
 }
 
 Eigen::Vector3d pointInMoving(const JointData& data, const std::vector<int>& sel, const Eigen::Vector3d& cRef) {

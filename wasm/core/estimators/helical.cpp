@@ -155,7 +155,11 @@ struct CoarseHistogram {
   /// False when all values are equal (hi == lo): there are no buckets, and every average is lo.
   bool spread() const { return hi > lo; }
   int bucket(double x) const { return std::min(kBuckets - 1, static_cast<int>((x - lo) * scale)); }
-  void add(double x) { ++count[bucket(x)]; }
+  int add(double x) {
+    const int b = bucket(x);
+    ++count[b];
+    return b;
+  }
   /// The bucket holding rank k (0-based, ascending); `below` = the number of values in lower buckets.
   int find(std::size_t k, std::size_t& below) const {
     below = 0;
@@ -188,9 +192,9 @@ struct AveragingScratch {
   std::vector<std::uint32_t> picked;   // the samples near the mode's peak
 };
 
-// The median and the mode of a sample v[0..n) with histogram `hist` (spread), in O(n); v is not
-// reordered. Two passes over v: the median's candidates with the mode's histogram, then the
-// samples near the mode's peak.
+// The median and the mode of a sample v[0..n) with histogram `hist` (spread; bucketOf[k] is
+// v[k]'s bucket), in O(n); v is not reordered. Two passes over v: the median's candidates with
+// the mode's histogram, then the samples near the mode's peak.
 //
 // Median: with s the sorted sample, s[n/2] for odd n, (s[n/2 - 1] + s[n/2]) / 2 for even n. Both
 // ranks are selected exactly among the values of the (one, or two adjacent non-empty) coarse
@@ -200,8 +204,8 @@ struct AveragingScratch {
 // counted twice plus its neighbours once), refined as the mean of the samples within one bin
 // width of the peak bin's centre. The quartiles only set the bin width, so they are read off
 // the coarse histogram. Below 8 samples the mode is the median.
-void medianAndMode(const double* v, std::size_t n, const CoarseHistogram& hist, bool wantMode,
-                   AveragingScratch& ws, double& median, double& mode) {
+void medianAndMode(const double* v, const std::uint16_t* bucketOf, std::size_t n, const CoarseHistogram& hist,
+                   bool wantMode, AveragingScratch& ws, double& median, double& mode) {
   const std::size_t upperRank = n / 2, lowerRank = n % 2 == 1 ? upperRank : upperRank - 1;
   std::size_t below, belowUpper;
   const int bLower = hist.find(lowerRank, below), bUpper = hist.find(upperRank, belowUpper);
@@ -229,7 +233,7 @@ void medianAndMode(const double* v, std::size_t n, const CoarseHistogram& hist, 
   for (std::size_t k = 0; k < n; ++k) {
     const double x = v[k];
     // One unsigned compare: rarely true, so well predicted.
-    if (static_cast<unsigned>(hist.bucket(x) - bLower) <= span) ws.candidates.push_back(x);
+    if (static_cast<unsigned>(bucketOf[k] - bLower) <= span) ws.candidates.push_back(x);
     if (fd && x >= lo && x < hi) ++ws.fdCount[std::min(bins - 1, binIndex(x - lo, h, hInv))];
   }
   // The candidates hold ranks below .. below + size - 1; the two wanted ones are adjacent.
@@ -340,6 +344,7 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     wantMode |= which[w] == Averaging::Mode;
   }
   std::vector<double> comp(wantMedian ? n : 0);
+  std::vector<std::uint16_t> bucketOf(comp.size());
   AveragingScratch scratch;
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
@@ -348,9 +353,9 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     if (wantMedian && hist.spread()) {
       for (std::size_t k = 0; k < n; ++k) {
         comp[k] = component(axes[k], sign[k], c);
-        hist.add(comp[k]);
+        bucketOf[k] = static_cast<std::uint16_t>(hist.add(comp[k]));
       }
-      medianAndMode(comp.data(), n, hist, wantMode, scratch, median, mode);
+      medianAndMode(comp.data(), bucketOf.data(), n, hist, wantMode, scratch, median, mode);
     }
     for (int w = 0; w < count; ++w) {
       const double a = which[w] == Averaging::Mean ? sum[c] / static_cast<double>(n)
