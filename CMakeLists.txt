@@ -28,6 +28,10 @@ if(EMSCRIPTEN)
   # Together about 30% faster on the reproduction grid, with bit-identical results.
   add_compile_options(-mnontrapping-fptoint -msimd128)
   add_link_options(-mnontrapping-fptoint -msimd128)
+  # Link-time optimisation: inlines across the core's files (the QCP fit into the pose loop, the
+  # random number generator into the simulation); ~4% on the grid, results unchanged.
+  add_compile_options(-flto)
+  add_link_options(-flto)
 else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
