@@ -71,8 +71,10 @@ struct HelicalPairs {
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted);
 Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging);
-/// Mean, median and mode at once (shared sign alignment and component arrays).
-std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs);
+/// Mean, median and mode at once (shared sign alignment and component arrays). residuals = false
+/// skips residualRmsMm (left 0; a pass over all pairs per average), which no other field depends on.
+std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
+                                  bool residuals = true);
 
 // Fitting techniques (METHODS §3).
 Result algebraicAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});

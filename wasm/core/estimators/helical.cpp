@@ -310,7 +310,7 @@ Method schwartzMethod(Averaging a) {
 // The Schwartz averages `which[0..count)` from one pass over the pairs: the sign alignment and
 // the component arrays are shared by all of them.
 void schwartzAverages(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
-                      const Averaging* which, int count, Result* out) {
+                      const Averaging* which, int count, Result* out, bool residuals) {
   const std::vector<HelicalAxis>& axes = pairs.axes;
   if (axes.empty()) {
     for (int w = 0; w < count; ++w) out[w] = pairFailure(schwartzMethod(which[w]), pairs);
@@ -371,7 +371,7 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     axis.direction = dir[w].normalized();
     axis.point = point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point
     out[w] = finishAxis(m, data, sel, axis, static_cast<int>(n));
-    ok[w] = out[w].ok();
+    ok[w] = out[w].ok() && residuals;
   }
   // Sums of squared distances of each point to the pair axes, |v|^2 - (n.v)^2: one pass for all.
   double ss[3] = {0.0, 0.0, 0.0};
@@ -390,14 +390,15 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
 
 Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging) {
   Result r;
-  schwartzAverages(data, sel, pairs, &averaging, 1, &r);
+  schwartzAverages(data, sel, pairs, &averaging, 1, &r, true);
   return r;
 }
 
-std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs) {
+std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
+                                  bool residuals) {
   const Averaging which[3] = {Averaging::Mean, Averaging::Median, Averaging::Mode};
   std::array<Result, 3> out;
-  schwartzAverages(data, sel, pairs, which, 3, out.data());
+  schwartzAverages(data, sel, pairs, which, 3, out.data(), residuals);
   return out;
 }
 

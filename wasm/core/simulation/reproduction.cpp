@@ -61,7 +61,8 @@ std::vector<double> cellDistances(const ReproductionOptions& o, int cell, int be
     umeyamaRotation(ref.shapeLocal, sim.referenceDesign, R, t);
     const std::vector<int> sel = allFrames(data);
     const HelicalPairs pairs = helicalPairs(data, sel, o.estimate);  // shared by five methods
-    const std::array<Result, 3> sz = schwartzAll(data, sel, pairs);
+    // The grid scores the axes only: the Schwartz residuals (a pass over the pairs each) are skipped.
+    const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, /*residuals=*/false);
     for (Method m : methods) {
       Result r;
       switch (m) {
