@@ -164,13 +164,14 @@ struct AxisModel {
 /// are linear in the projected r_k, h_k, so the projected Jacobian is J - (per-marker mean of J),
 /// and the Hessian of the projected cost / 2 is exactly J^T J + sum_i e_i Hess(f_i)       (F13)
 /// (the mean of Hess f drops out because sum_i e_i = 0 per marker). Two passes per marker: the
-/// first for the means, the second with exact centred residuals. Scalar accumulators: this is
-/// the hot loop of the reproduction program.
+/// first for the means, the second with exact centred residuals (the first pass keeps each
+/// sample's coordinates a, x1, x2 and rho for the second). Scalar accumulators: this is the hot
+/// loop of the reproduction program.
 template <bool kPlaneTerm>
 void evaluateAxis(const MarkerSamples& s, const Axis& axis, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2,
-                  AxisModel& model, std::vector<double>& rhoScratch) {
-  rhoScratch.resize(s.p.size());  // allocates on the first call only
-  double* rhoOf = rhoScratch.data();
+                  AxisModel& model, std::vector<double>& scratch) {
+  scratch.resize(4 * s.p.size());  // allocates on the first call only
+  double* coords = scratch.data();  // per sample: a, x1, x2, rho
   model = AxisModel();
   Eigen::Matrix4d& H = model.gaussNewton;
   Eigen::Matrix4d& N = model.newton;  // holds the second-order part until the end
@@ -182,10 +183,13 @@ void evaluateAxis(const MarkerSamples& s, const Axis& axis, const Eigen::Vector3
     double sumRho = 0, sumA = 0;
     for (int i = b0; i < b1; ++i) {
       const Eigen::Vector3d v = s.p[i] - axis.p0;
-      const double x1 = u1.dot(v), x2 = u2.dot(v);
-      rhoOf[i] = std::sqrt(x1 * x1 + x2 * x2);  // Eq. (F7)
-      sumRho += rhoOf[i];
-      sumA += n.dot(v);
+      double* c = coords + 4 * i;
+      c[0] = n.dot(v);  // Eq. (F7)
+      c[1] = u1.dot(v);
+      c[2] = u2.dot(v);
+      c[3] = std::sqrt(c[1] * c[1] + c[2] * c[2]);
+      sumRho += c[3];
+      sumA += c[0];
     }
     const double r = sumRho / nk, h = sumA / nk;  // Eq. (F9)
     // Radial residual: jr = (a q1, a q2, q1, q2) with q = -xi.
@@ -198,9 +202,8 @@ void evaluateAxis(const MarkerSamples& s, const Axis& axis, const Eigen::Vector3
     double sx1 = 0, sx2 = 0, sxx11 = 0, sxx12 = 0, sxx22 = 0, sea2 = 0;
     double cost = 0, g0 = 0, g1 = 0, g2 = 0, g3 = 0;  // locals: the compiler keeps them in registers
     for (int i = b0; i < b1; ++i) {
-      const Eigen::Vector3d v = s.p[i] - axis.p0;
-      const double a = n.dot(v), x1 = u1.dot(v), x2 = u2.dot(v);
-      const double rho = rhoOf[i];
+      const double* c = coords + 4 * i;
+      const double a = c[0], x1 = c[1], x2 = c[2], rho = c[3];
       const double e = rho - r;  // Eq. (F8)/(F10): radial residual
       cost += e * e;
       if (rho > kTinyRadiusMm) {
@@ -331,8 +334,8 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
   Eigen::Vector3d u1, u2;
   tangentBasis(axis.n, u1, u2);
   AxisModel model, trialModel, extraModel;
-  std::vector<double> rhoScratch;
-  evaluateAxis<kPlaneTerm>(s, axis, u1, u2, model, rhoScratch);
+  std::vector<double> scratch;
+  evaluateAxis<kPlaneTerm>(s, axis, u1, u2, model, scratch);
   double lambda = kInitialDamping, lastDecrease = std::numeric_limits<double>::infinity();
   bool converged = !(model.cost > 0);  // an exact fit (or a non-finite cost, caught below)
   int it = 0;
@@ -361,7 +364,7 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
     Axis trial = stepAxis(axis, u1, u2, dx);
     Eigen::Vector3d t1, t2;
     tangentBasis(trial.n, t1, t2);
-    evaluateAxis<kPlaneTerm>(s, trial, t1, t2, trialModel, rhoScratch);
+    evaluateAxis<kPlaneTerm>(s, trial, t1, t2, trialModel, scratch);
     if (trialModel.cost < model.cost) {
       const double before = model.cost;
       // An undamped Gauss-Newton step (indefinite exact Hessian) gained much more than its model
@@ -374,7 +377,7 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
           const Axis further = stepAxis(axis, u1, u2, f * dx);
           Eigen::Vector3d f1, f2;
           tangentBasis(further.n, f1, f2);
-          evaluateAxis<kPlaneTerm>(s, further, f1, f2, extraModel, rhoScratch);
+          evaluateAxis<kPlaneTerm>(s, further, f1, f2, extraModel, scratch);
           if (!(extraModel.cost < trialModel.cost)) break;
           trial = further;
           t1 = f1;
