@@ -100,6 +100,9 @@ function suite(name, target) {
         expect(point[k]).toBeCloseTo(sara.axis.lab.point[k], 6);
         expect(dir[k]).toBeCloseTo(sara.axis.lab.direction[k], 9);
       }
+      // The rod in the view is centred on that point.
+      const drawn = await page.evaluate(() => window.jointfit.viewer.drawnPoint('sara'));
+      for (let k = 0; k < 3; k++) expect(drawn[k]).toBeCloseTo(sara.axis.lab.point[k], 3);
       // The text the user reads is the same number, rounded.
       expect(await page.textContent(`${row} .lab-direction`)).toBe(`(${sara.axis.lab.direction.map((x) => x.toFixed(4)).join(', ')})`);
       await page.waitForTimeout(300);
@@ -170,6 +173,11 @@ function suite(name, target) {
       expect(under).toBe('CANVAS');
       await page.mouse.click(box.x + x, box.y + y);
       expect((await page.inputValue('#moving')).split(',')).not.toContain('RLEG3');
+      // Hiding the other markers leaves only the two segments' markers drawn.
+      await page.uncheck('#show-others');
+      const visible = await page.evaluate(() => Array.from(window.jointfit.viewer.visible).reduce((a, b) => a + b, 0));
+      expect(visible).toBe(SUGGESTED.reference.split(',').length + SUGGESTED.moving.split(',').length);
+      await page.check('#show-others');
       await page.click('#swap');
       expect(await page.inputValue('#reference')).toBe(SUGGESTED.moving);
       await page.click('#swap');

@@ -322,7 +322,7 @@ function drawMethods() {
   const shown = a.results.filter((x) => x.status === 'ok' && !ui.hidden.has(x.method));
   ui.viewer.setMethods(shown.map((x) => ({
     method: x.method, colour: METHOD_COLOURS[x.method],
-    axis: x.axis ? { point: nearest(x.axis.reference, a.jointReference), direction: Array.from(x.axis.reference.direction) } : null,
+    axis: x.axis ? { point: Array.from(x.axis.reference.point), direction: Array.from(x.axis.reference.direction) } : null,
     centre: x.centre ? Array.from(x.centre.reference) : null,
     cone: x.bootstrap?.coneHalfAngleDeg, spreadMm: x.bootstrap?.pointSpreadMm,
   })), ui.highlight);
@@ -508,6 +508,7 @@ function init() {
   $('play').addEventListener('click', () => togglePlay());
   $('up-axis').addEventListener('change', () => viewer().setUp($('up-axis').value));
   $('show-labels').addEventListener('change', (e) => viewer().setLabelsVisible(e.target.checked));
+  $('show-others').addEventListener('change', (e) => viewer().setOthersVisible(e.target.checked));
   document.querySelectorAll('#viewer-tools [data-view]').forEach((b) => b.addEventListener('click', () => viewer().view(b.dataset.view)));
   $('export-json').addEventListener('click', exportJson);
   $('export-csv').addEventListener('click', exportCsv);

@@ -65,6 +65,7 @@ export class Viewer {
     this.poses = null;
     this.methods = [];
     this.labelsVisible = false;
+    this.othersVisible = true;
     this.labelLayer = document.createElement('div');
     this.labelLayer.className = 'marker-labels';
     container.appendChild(this.labelLayer);
@@ -184,7 +185,11 @@ export class Viewer {
    */
   setMethods(methods, highlight = null) {
     for (const m of this.methods) { this.data.remove(m.group); m.group.traverse((o) => { o.geometry?.dispose(); o.material?.dispose(); }); }
-    this.methods = methods.map((m) => ({ ...m, group: this.methodGroup(m, m.method === highlight) }));
+    this.methods = methods.map((m) => {
+      const o = { ...m };
+      o.group = this.methodGroup(o, m.method === highlight);
+      return o;
+    });
     for (const m of this.methods) this.data.add(m.group);
     this.updateFrame();
   }
@@ -194,13 +199,19 @@ export class Viewer {
     group.matrixAutoUpdate = false;
     const material = new THREE.MeshStandardMaterial({ color: m.colour, roughness: 0.4 });
     if (m.axis) {
-      // A rod along the axis, centred on the point nearest the joint, in the reference frame.
+      // A rod along the axis in the reference frame. `slide` moves it along the axis each frame
+      // so that it is centred where the results table puts the lab point: the axis point
+      // nearest the midpoint of the two segments' origins (estimators/estimate.cpp labAxisAt).
       const d = new THREE.Vector3(...m.axis.direction).normalize();
       const c = new THREE.Vector3(...m.axis.point);
+      const slide = new THREE.Group();
+      slide.name = 'slide';
+      group.add(slide);
+      m.slide = { group: slide, point: c.clone(), direction: d.clone() };
       const rod = new THREE.Mesh(new THREE.CylinderGeometry(1.6, 1.6, 2 * AXIS_HALF_LENGTH_MM, 12), material);
       rod.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), d);
       rod.position.copy(c);
-      group.add(rod);
+      slide.add(rod);
       if (highlighted && Number.isFinite(m.cone) && m.cone > 0) {
         // The 95% bootstrap cone of directions: two cones meeting at the joint point.
         const r = AXIS_HALF_LENGTH_MM * Math.tan((Math.min(m.cone, 60) * Math.PI) / 180);
@@ -209,7 +220,7 @@ export class Viewer {
           const cone = new THREE.Mesh(new THREE.ConeGeometry(r, AXIS_HALF_LENGTH_MM, 32, 1, true), coneMat);
           cone.quaternion.setFromUnitVectors(new THREE.Vector3(0, -s, 0), d);
           cone.position.copy(c).addScaledVector(d, (s * AXIS_HALF_LENGTH_MM) / 2);
-          group.add(cone);
+          slide.add(cone);
         }
       }
     } else if (m.centre) {
@@ -242,7 +253,8 @@ export class Viewer {
     this.visible = new Uint8Array(markers);
     for (let m = 0; m < markers; m++) {
       const i = (f * markers + m) * 3;
-      const ok = Number.isFinite(xyz[i]) && Number.isFinite(xyz[i + 1]) && Number.isFinite(xyz[i + 2]);
+      const shown = this.othersVisible || this.roles.reference.includes(m) || this.roles.moving.includes(m);
+      const ok = shown && Number.isFinite(xyz[i]) && Number.isFinite(xyz[i + 1]) && Number.isFinite(xyz[i + 2]);
       this.visible[m] = ok ? 1 : 0;
       p.set(ok ? xyz[i] : 0, ok ? xyz[i + 1] : 0, ok ? xyz[i + 2] : 0);
       s.setScalar(ok ? this.markerRadius : 0);
@@ -265,7 +277,19 @@ export class Viewer {
       const axes = this.frameAxes[role];
       axes.visible = Boolean(this.poses) && setPose(axes.matrix, this.poses[role], f);
     }
-    for (const m of this.methods) m.group.visible = Boolean(this.poses) && setPose(m.group.matrix, this.poses.reference, f);
+    const mid = new THREE.Vector3();
+    const Rt = new THREE.Matrix3();
+    for (const m of this.methods) {
+      m.group.visible = Boolean(this.poses) && setPose(m.group.matrix, this.poses.reference, f);
+      if (!m.group.visible || !m.slide) continue;
+      // Midpoint of the two origins in the reference frame: R^T (t_moving - t_reference) / 2.
+      const T = this.poses.reference, Q = this.poses.moving, o = 12 * f;
+      if (!Number.isFinite(Q[o])) { m.group.visible = false; continue; }
+      mid.set((Q[o + 9] - T[o + 9]) / 2, (Q[o + 10] - T[o + 10]) / 2, (Q[o + 11] - T[o + 11]) / 2);
+      Rt.set(T[o], T[o + 3], T[o + 6], T[o + 1], T[o + 4], T[o + 7], T[o + 2], T[o + 5], T[o + 8]);
+      mid.applyMatrix3(Rt).sub(m.slide.point);
+      m.slide.group.position.copy(m.slide.direction).multiplyScalar(mid.dot(m.slide.direction));
+    }
     this.requestRender();
   }
 
@@ -303,6 +327,12 @@ export class Viewer {
     this.controls.target.copy(centre);
     this.controls.update();
     this.requestRender();
+  }
+
+  /** Show or hide the markers that belong to neither segment. */
+  setOthersVisible(v) {
+    this.othersVisible = v;
+    this.updateFrame();
   }
 
   setLabelsVisible(v) {
@@ -375,6 +405,16 @@ export class Viewer {
         this.requestRender();
       }
     });
+  }
+
+  /** Where a method's rod (its centre) or centre sphere is drawn, in the file's lab frame (mm). */
+  drawnPoint(method) {
+    const m = this.methods.find((x) => x.method === method);
+    if (!m || !m.group.visible) return null;
+    const mesh = (m.slide?.group ?? m.group).children[0];
+    this.scene.updateMatrixWorld(true);
+    const p = mesh.getWorldPosition(new THREE.Vector3()).applyMatrix4(this.data.matrixWorld.clone().invert());
+    return [p.x, p.y, p.z];
   }
 
   /** The current view as a PNG data URL. */
