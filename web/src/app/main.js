@@ -439,7 +439,7 @@ store.on('rangeChanged', () => {
   $('frames').value = store.range ? `${store.range[0]}-${store.range[1]}` : '';
   ui.plots.setRange(store.range);
 });
-store.on('resultReady', () => { drawMethods(); renderResults(); showPlots(); });
+store.on('resultReady', () => { $('report').hidden = true; drawMethods(); renderResults(); showPlots(); });
 store.on('frameChanged', showFrame);
 
 function init() {
