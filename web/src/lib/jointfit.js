@@ -65,20 +65,6 @@ export async function readTrial(bytes, fileName = '') {
   return r;
 }
 
-/** Number of missing samples per marker. */
-export function gapsPerMarker(trial) {
-  const gaps = new Array(trial.markers).fill(0);
-  const { xyz, markers, frames } = trial;
-  for (let f = 0; f < frames; f++) {
-    const base = f * markers * 3;
-    for (let m = 0; m < markers; m++) {
-      const i = base + m * 3;
-      if (!(Number.isFinite(xyz[i]) && Number.isFinite(xyz[i + 1]) && Number.isFinite(xyz[i + 2]))) gaps[m]++;
-    }
-  }
-  return gaps;
-}
-
 // ---- estimation ---------------------------------------------------------------------------
 
 function resolveMarkers(trial, list, role) {
