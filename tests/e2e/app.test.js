@@ -212,6 +212,15 @@ function suite(name, target) {
       await shot('brushed');
     });
 
+    it('shows a -Z-up C3D upright (Test_func_rknee.c3d: the head has the most negative Z)', async () => {
+      await page.setInputFiles('#file', resolve('../shared/data/c3d/Test_func_rknee.c3d'));
+      await waitStatus(/^Done/);
+      expect(await page.evaluate(() => window.jointfit.viewer.up)).toBe('-z');
+      expect(await page.$eval('#up-axis', (s) => s.options[0].text)).toBe('auto (−Z)');
+      await page.waitForTimeout(300);
+      await shot('minus-z');
+    });
+
     it('made no network request beyond the page itself and logged no error', () => {
       const foreign = requests.filter((u) => !u.startsWith('data:') && !u.startsWith('blob:') && !(target.serve ? u.startsWith(origin) : u.startsWith('file:')));
       expect(foreign).toEqual([]);

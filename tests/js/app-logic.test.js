@@ -2,7 +2,7 @@
 // axis of a file, and the store's events.
 import { describe, it, expect } from 'vitest';
 import { axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading, textReport, csvRow, CSV_HEADER, jsonResult } from '../../web/src/lib/results.js';
-import { guessUpAxis } from '../../web/src/viewer/viewer.js';
+import { guessUpAxis, upSign } from '../../web/src/viewer/viewer.js';
 import { Store } from '../../web/src/app/store.js';
 
 describe('geometry between methods', () => {
@@ -68,6 +68,25 @@ describe('the up axis of a file', () => {
   it('takes the longer of Y and Z for a bare CSV', () => {
     expect(guessUpAxis(trial([900, 10]), 'csv')).toBe('y');
     expect(guessUpAxis(trial([10, 900]), 'csv')).toBe('z');
+  });
+});
+
+describe('the sign of up', () => {
+  // Two markers per segment, one frame: reference at height h, moving at 0 (along Y or Z).
+  const trial = (axis, h) => {
+    const k = axis === 'y' ? 1 : 2;
+    const xyz = new Float64Array(4 * 3);
+    for (const m of [0, 1]) xyz[m * 3 + k] = h;
+    return { xyz, frames: 1, markers: 4 };
+  };
+  it('puts the reference (proximal) segment above the moving one, for +Z, -Z (as in some C3D files), +Y and -Y', () => {
+    expect(upSign(trial('z', 400), 'z', [0, 1], [2, 3])).toBe(1);
+    expect(upSign(trial('z', -400), 'z', [0, 1], [2, 3])).toBe(-1);
+    expect(upSign(trial('y', 400), 'y', [0, 1], [2, 3])).toBe(1);
+    expect(upSign(trial('y', -400), 'y', [0, 1], [2, 3])).toBe(-1);
+  });
+  it('keeps +1 until both segments are chosen', () => {
+    expect(upSign(trial('z', -400), 'z', [], [2, 3])).toBe(1);
   });
 });
 

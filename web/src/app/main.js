@@ -419,7 +419,7 @@ store.on('trialLoaded', () => {
   togglePlay(false);
   renderSummary();
   viewer().setTrial(rec.trial, $('up-axis').value, rec.format);
-  $('up-axis').options[0].text = `auto (${ui.viewer.up.toUpperCase()})`;
+  showUp();
   $('frame-slider').max = String(rec.trial.frames - 1);
   $('frames').value = '';
   $('report').hidden = true;
@@ -428,11 +428,15 @@ store.on('trialLoaded', () => {
   renderResults();
   showFrame();
 });
+function showUp() {
+  if (ui.viewer?.up) $('up-axis').options[0].text = `auto (${ui.viewer.up.replace('-', '−').toUpperCase()})`;
+}
+
 store.on('segmentsChanged', () => {
   $('reference').value = store.segments.reference.join(',');
   $('moving').value = store.segments.moving.join(',');
   renderMarkerList();
-  if (store.recording) ui.viewer.setRoles(indices(store.segments.reference), indices(store.segments.moving));
+  if (store.recording) { ui.viewer.setRoles(indices(store.segments.reference), indices(store.segments.moving)); showUp(); }
   if (store.analysis) renderResults();
 });
 store.on('rangeChanged', () => {

@@ -31,6 +31,28 @@ export function guessUpAxis(trial, format = '') {
   return hi[1] - lo[1] > hi[2] - lo[2] ? 'y' : 'z';
 }
 
+/**
+ * Which way along the up axis (1 = Y, 2 = Z) is up: +1, or -1 when the reference (proximal)
+ * segment's markers are on average below the moving (distal) segment's — a thigh is above its
+ * shank, a pelvis above its thigh, whatever sign the lab's vertical axis has (some C3D files
+ * have -Z up). +1 when the segments are not chosen.
+ */
+export function upSign(trial, axis, reference, moving) {
+  const k = axis === 'y' ? 1 : 2;
+  const mean = (list) => {
+    let s = 0, n = 0;
+    const step = Math.max(1, Math.floor(trial.frames / 200));
+    for (let f = 0; f < trial.frames; f += step)
+      for (const m of list) {
+        const v = trial.xyz[(f * trial.markers + m) * 3 + k];
+        if (Number.isFinite(v)) { s += v; n++; }
+      }
+    return n ? s / n : NaN;
+  };
+  if (!reference.length || !moving.length) return 1;
+  return mean(reference) < mean(moving) ? -1 : 1;
+}
+
 // A 4x4 from the core's 12 numbers (R row-major, then t): p_lab = R p_local + t.
 function setPose(matrix, T, i) {
   const o = 12 * i;
@@ -161,7 +183,9 @@ export class Viewer {
     const hadFocus = Boolean(this.focus);
     this.focus = chosen.length >= 2 ? this.boundingBox(chosen) : null;
     if (this.focus?.isEmpty()) this.focus = null;
-    if (this.focus && !hadFocus) this.view(this.preset ?? 'iso');
+    const upBefore = this.up;
+    if (this.upChoice === 'auto') this.orient('auto');
+    if ((this.focus && !hadFocus) || this.up !== upBefore) this.view(this.preset ?? 'iso');
     const g = new THREE.BufferGeometry();
     g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(pairs.length * 6), 3));
     const colours = new Float32Array(pairs.length * 6);
@@ -296,10 +320,21 @@ export class Viewer {
   // ---- view --------------------------------------------------------------------------------
 
   /** 'z' or 'y' (or 'auto': guessed from the data) shown upright. */
+  /** 'z', '-z', 'y', '-y' (or 'auto': axis from the format, sign from the segments) shown upright. */
   setUp(up) {
     if (!this.trial) return;
-    this.up = up === 'auto' ? guessUpAxis(this.trial, this.format) : up;
-    this.data.rotation.set(this.up === 'z' ? -Math.PI / 2 : 0, 0, 0);
+    this.orient(up);
+    this.view(this.preset ?? 'iso');
+  }
+
+  orient(up) {
+    this.upChoice = up;
+    const axis = up === 'auto' ? guessUpAxis(this.trial, this.format) : up.replace('-', '');
+    const sign = up === 'auto' ? upSign(this.trial, axis, this.roles?.reference ?? [], this.roles?.moving ?? []) : up.startsWith('-') ? -1 : 1;
+    this.up = (sign < 0 ? '-' : '') + axis;
+    // Rotate the data so that its up direction is the screen's +Y.
+    if (axis === 'z') this.data.rotation.set(sign > 0 ? -Math.PI / 2 : Math.PI / 2, 0, 0);
+    else this.data.rotation.set(sign > 0 ? 0 : Math.PI, 0, 0);
     this.data.updateMatrixWorld(true);
     const size = this.box.getSize(new THREE.Vector3()).length();
     if (this.grid) { this.scene.remove(this.grid); this.grid.geometry.dispose(); }
@@ -307,7 +342,6 @@ export class Viewer {
     this.grid = new THREE.GridHelper(Math.ceil(size / 100) * 200, Math.ceil(size / 100) * 2, 0xc7ccd4, 0xe1e4e9);
     this.grid.position.set(worldBox.getCenter(new THREE.Vector3()).x, worldBox.min.y, worldBox.getCenter(new THREE.Vector3()).z);
     this.scene.add(this.grid);
-    this.view('iso');
   }
 
   /** Camera presets around the data's bounding box: front, side, top, iso. */
