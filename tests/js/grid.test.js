@@ -9,9 +9,14 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { CoreWorker } from '../../web/src/worker/client.js';
 import { GridRunner, planChunks, defaultChunk } from '../../web/src/teach/grid-runner.js';
-import { eq3DistanceMm, rigidFit, applyRigid } from '../../web/src/teach/geometry.js';
+import { applyRigid } from '../../web/src/teach/geometry.js';
 import { reproductionCsv, AXIS_METHODS } from '../../web/src/lib/results.js';
 import { spawnNodeCoreWorker } from './support/spawn-node-worker.mjs';
+import * as jf from '../../web/src/lib/jointfit.js';
+
+// Eq. 3 distances (mm) of lines already in the design frame: the identity local -> design map.
+const IDENTITY = Float64Array.from([30, 105, 25, -25, 95, 30, 5, 120, -30, -5, 80, -25]);
+const eq3 = async (lines) => Array.from((await jf.scoreInDesign(IDENTITY, IDENTITY, lines)).value.distances);
 
 const TRIALS = 4, SEED = 7;
 const cliCsv = (() => {
@@ -105,7 +110,9 @@ describe('the liveTrial request', () => {
     expect(byName.sara.eq3Mm).toBeLessThan(5);
     expect(byName.algebraic.eq3Mm).toBeGreaterThan(5 * byName.sara.eq3Mm);
     expect(byName.cylinder.eq3Mm).toBeGreaterThan(5 * byName.sara.eq3Mm);
-    for (const m of v.methods) if (m.status === 'ok') expect(eq3DistanceMm(m.axis)).toBe(m.eq3Mm);
+    const ok = v.methods.filter((m) => m.status === 'ok');
+    const again = await eq3(ok.map((m) => m.axis));
+    ok.forEach((m, i) => expect(again[i]).toBeCloseTo(m.eq3Mm, 9)); // identity fit: equal to round-off
   });
 
   it('finds the exact axis in every method without noise, with the joint moving in space (scenario B)', async () => {
@@ -124,21 +131,23 @@ describe('the liveTrial request', () => {
   });
 });
 
-describe('Eq. 3 and the rigid map', () => {
-  it('scores a parallel axis 3 mm off as 3 mm, a tilted one by its plane crossings, a perpendicular one as a failure', () => {
-    expect(eq3DistanceMm({ point: [3, 0, 50], direction: [0, 0, -2] })).toBeCloseTo(3, 12);
+describe('Eq. 3 and the rigid map (scoreInDesign, the grid\'s own scoring)', () => {
+  it('scores a parallel axis 3 mm off as 3 mm, a tilted one by its plane crossings, a perpendicular one as a failure', async () => {
+    const [a, b, c] = await eq3([{ point: [3, 0, 50], direction: [0, 0, -2] }, { point: [0, 0, 0], direction: [0.1, 0, 1] },
+      { point: [0, 0, 0], direction: [1, 0, 0] }]);
+    expect(a).toBeCloseTo(3, 12);
     // Through the origin, tilted by atan(0.1): crossings 1 mm from the axis at z = ±10.
-    expect(eq3DistanceMm({ point: [0, 0, 0], direction: [0.1, 0, 1] })).toBeCloseTo(1, 12);
-    expect(eq3DistanceMm({ point: [0, 0, 0], direction: [1, 0, 0] })).toBe(Infinity);
+    expect(b).toBeCloseTo(1, 12);
+    expect(c).toBe(Infinity);
   });
 
-  it('recovers a known rotation and translation', () => {
+  it('recovers a known rotation and translation', async () => {
     const c = Math.cos(0.7), s = Math.sin(0.7);
     const T = { R: [c, -s, 0, s, c, 0, 0, 0, 1], t: [10, -4, 3] };
     const from = [30, 105, 25, -25, 95, 30, 5, 120, -30, -5, 80, -25];
     const to = [];
     for (let i = 0; i < 4; i++) to.push(...applyRigid(T, from.slice(3 * i, 3 * i + 3)));
-    const fit = rigidFit(from, to);
+    const fit = (await jf.scoreInDesign(Float64Array.from(from), Float64Array.from(to), [])).value;
     fit.R.forEach((x, i) => expect(x).toBeCloseTo(T.R[i], 10));
     fit.t.forEach((x, i) => expect(x).toBeCloseTo(T.t[i], 8));
   });

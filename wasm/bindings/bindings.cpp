@@ -10,10 +10,12 @@
 #include <malloc.h>
 
 #include <exception>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "analysis/analysis.h"
+#include "pose/rigid_fit.h"
 #include "pose/segments.h"
 #include "readers/recording.h"
 #include "simulation/reproduction.h"
@@ -356,6 +358,49 @@ ReproductionOptions reproductionOptions(const val& o) {
   return r;
 }
 
+// One virtual-joint trial scored as the grid scores it (simulation/reproduction.cpp): the
+// reference segment's local frame mapped onto the design frame by the least-squares fit of its
+// shape onto the design markers, then each axis (given in that local frame) scored by Eq. 3
+// against the exact axis (design z through the origin). Teaching mode's live trial uses it.
+val scoreInDesign(val shapeLocal, val referenceDesign, val axes) {
+  return guarded([&] {
+    const std::vector<double> a = emscripten::convertJSArrayToNumberVector<double>(shapeLocal);
+    const std::vector<double> b = emscripten::convertJSArrayToNumberVector<double>(referenceDesign);
+    if (a.size() != b.size() || a.size() < 9 || a.size() % 3 != 0)
+      return error("invalid-input", "the shape and the design markers need the same number (>= 3) of points");
+    const Eigen::Map<const Eigen::Matrix3Xd> local(a.data(), 3, static_cast<Eigen::Index>(a.size() / 3));
+    const Eigen::Map<const Eigen::Matrix3Xd> design(b.data(), 3, static_cast<Eigen::Index>(b.size() / 3));
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    umeyamaRotation(local, design, R, t);
+    Line exact;
+    exact.point = Eigen::Vector3d::Zero();
+    exact.direction = Eigen::Vector3d::UnitZ();
+    const int n = axes["length"].as<int>();
+    val mapped = val::array();
+    std::vector<double> distances;
+    for (int i = 0; i < n; i++) {
+      const std::vector<double> p = emscripten::convertJSArrayToNumberVector<double>(axes[i]["point"]);
+      const std::vector<double> d = emscripten::convertJSArrayToNumberVector<double>(axes[i]["direction"]);
+      if (p.size() != 3 || d.size() != 3) return error("invalid-input", "an axis needs a 3-vector point and direction");
+      Line l;
+      l.point = R * Eigen::Vector3d(p[0], p[1], p[2]) + t;
+      l.direction = R * Eigen::Vector3d(d[0], d[1], d[2]);
+      double dist = std::numeric_limits<double>::infinity();
+      if (!axisDistanceEq3(l, exact, Eigen::Vector3d::Zero(), dist)) dist = std::numeric_limits<double>::infinity();
+      distances.push_back(dist);
+      mapped.call<void>("push", line(l));
+    }
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rr = R;
+    val o = val::object();
+    o.set("R", f64(Rr.data(), 9));
+    o.set("t", vec3(t));
+    o.set("axes", mapped);
+    o.set("distances", f64(distances.data(), distances.size()));
+    return okValue(o);
+  });
+}
+
 val reproductionGridCells() {
   val a = val::array();
   for (const auto& c : reproductionGrid()) {
@@ -455,6 +500,7 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("readFile", &readFile);
   emscripten::function("analyse", &analyseTrial);
   emscripten::function("simulate", &simulate);
+  emscripten::function("scoreInDesign", &scoreInDesign);
   emscripten::function("reproductionGrid", &reproductionGridCells);
   emscripten::function("reproduceCell", &reproduceCell);
   emscripten::function("summariseCell", &summarise);

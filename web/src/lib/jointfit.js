@@ -170,6 +170,17 @@ export function simulate(options = {}) {
   return call((M) => M.simulate(options));
 }
 
+/**
+ * Scores axes found on a simulated trial as the reproduction grid does: the reference segment's
+ * shape (local frame, from estimate()'s poses) is fitted onto the design markers, each axis
+ * ({point, direction} in the local frame) is mapped into the design frame and scored by Eq. 3
+ * against the exact axis. Returns { R (row-major), t, axes (design frame), distances (mm;
+ * Infinity = perpendicular, a failure) }.
+ */
+export function scoreInDesign(shapeLocal, referenceDesign, axes) {
+  return call((M) => M.scoreInDesign(shapeLocal, referenceDesign, axes));
+}
+
 /** The reproduction grid: 36 cells and the ten axis methods. */
 export function reproductionGrid() {
   return call((M) => M.reproductionGrid());

@@ -6,7 +6,7 @@
 // The library (jointfit.js, which holds the WebAssembly module) is passed in, so this file never
 // pulls the module into the page bundle.
 import { AXIS_METHODS } from '../lib/results.js';
-import { rigidFit, applyRigid, rotate, eq3DistanceMm, angleToExactDeg } from './geometry.js';
+import { applyRigid, angleToExactDeg } from './geometry.js';
 
 export const LIVE_LIMITS = { romDeg: [0.5, 180], frames: [10, 20000], noiseSdMm: [0, 20] };
 
@@ -44,8 +44,12 @@ export async function liveTrial(jf, options) {
   if (!est.ok) return est;
   const a = est.value;
   const refPoses = a.poses.reference;
-  // Reference local frame -> design frame, as reproduction.cpp does it.
-  const T_design_local = rigidFit(refPoses.shape, referenceDesign);
+  // Reference local frame -> design frame and Eq. 3, by the core, exactly as the grid scores.
+  const ok = a.results.filter((r) => r.status === 'ok' && r.axis);
+  const score = await jf.scoreInDesign(refPoses.shape, referenceDesign, ok.map((r) => r.axis.reference));
+  if (!score.ok) return score;
+  const T_design_local = { R: score.value.R, t: score.value.t };
+  const scored = new Map(ok.map((r, i) => [r.method, { axis: score.value.axes[i], eq3Mm: score.value.distances[i] }]));
 
   // Every marker in the design frame: design <- local <- lab via the reference pose of the frame.
   const F = trial.frames, M = trial.markers;
@@ -67,10 +71,10 @@ export async function liveTrial(jf, options) {
   const methods = a.results.map((r) => {
     const o = { method: r.method, status: r.status, message: r.message, warnings: Array.from(r.warnings ?? []), eq3Mm: Infinity, angleErrorDeg: NaN, axis: null };
     if (r.status !== 'ok' || !r.axis) return o;
-    const axis = { point: applyRigid(T_design_local, r.axis.reference.point), direction: rotate(T_design_local, r.axis.reference.direction) };
-    o.axis = axis;
-    o.eq3Mm = eq3DistanceMm(axis);
-    o.angleErrorDeg = angleToExactDeg(axis.direction);
+    const { axis, eq3Mm } = scored.get(r.method);
+    o.axis = { point: Array.from(axis.point), direction: Array.from(axis.direction) };
+    o.eq3Mm = eq3Mm;
+    o.angleErrorDeg = angleToExactDeg(o.axis.direction);
     if (!Number.isFinite(o.eq3Mm)) {
       o.status = 'perpendicular';
       o.message = 'the estimate is perpendicular to the true axis, so it misses the Eq. 3 planes (a failure in the paper\'s count)';

@@ -82,6 +82,9 @@ export interface JointfitModule {
   readFile(bytes: Uint8Array, fileName: string): Outcome<RecordingData>;
   analyse(xyz: Float64Array, frames: number, markers: number, labels: string[], request: AnalyseRequest): Outcome<AnalysisData>;
   simulate(options: SimulationOptions): Outcome<SimulationData>;
+  /** local -> design fit of the reference shape, axes mapped into the design frame, Eq. 3 (mm; Infinity = failure) */
+  scoreInDesign(shapeLocal: Float64Array, referenceDesign: Float64Array, axes: { point: ArrayLike<number>; direction: ArrayLike<number> }[]):
+    Outcome<{ R: Float64Array; t: Float64Array; axes: Line[]; distances: Float64Array }>;
   reproductionGrid(): Outcome<{ cells: GridCell[]; methods: string[] }>;
   /** Eq. 3 distances (mm), [trial][method]; Infinity = failure */
   reproduceCell(options: ReproductionOptions, cell: number, begin: number, end: number): Outcome<Float64Array>;
