@@ -2,7 +2,7 @@
 // One JSON object per line: {"bench":"sara","impl":"wasm","frames":N,"median_s":t}, ...
 import { performance } from 'node:perf_hooks';
 import * as jf from '../../web/src/lib/jointfit.js';
-import { reproduceParallel } from '../../web/cli/reproduce-pool.mjs';
+import { reproduceOnThreads } from '../../web/cli/node-worker.mjs';
 
 const quick = process.argv.includes('--quick');
 const out = (o) => process.stdout.write(JSON.stringify({ impl: 'wasm', ...o }) + '\n');
@@ -39,6 +39,6 @@ for (const frames of quick ? [1000, 10000, 100000] : [1000, 10000, 100000, 10000
 {
   const trials = quick ? 10 : 100;
   const t0 = performance.now();
-  await reproduceParallel({ trials, seed: 1 });
+  await reproduceOnThreads({ trials, seed: 1 });
   out({ bench: 'reproduce', trials, threads: (await import('node:os')).cpus().length, median_s: (performance.now() - t0) / 1000 });
 }

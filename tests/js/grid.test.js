@@ -8,10 +8,10 @@ import { mkdtempSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { CoreWorker } from '../../web/src/worker/client.js';
-import { GridRunner, planChunks, defaultChunk } from '../../web/src/teach/grid-runner.js';
+import { GridRunner, planChunks, defaultChunk } from '../../web/src/worker/grid-runner.js';
 import { applyRigid } from '../../web/src/teach/geometry.js';
 import { reproductionCsv, AXIS_METHODS } from '../../web/src/lib/results.js';
-import { spawnNodeCoreWorker } from './support/spawn-node-worker.mjs';
+import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
 import * as jf from '../../web/src/lib/jointfit.js';
 
 // Eq. 3 distances (mm) of lines already in the design frame: the identity local -> design map.

@@ -3,7 +3,7 @@
 import { describe, it, expect, afterAll } from 'vitest';
 import { readFileSync } from 'node:fs';
 import { CoreWorker } from '../../web/src/worker/client.js';
-import { spawnNodeCoreWorker } from './support/spawn-node-worker.mjs';
+import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
 import * as jf from '../../web/src/lib/jointfit.js';
 
 const KNEE = '../shared/data/c3d/right_knee.c3d';

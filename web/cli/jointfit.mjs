@@ -206,9 +206,9 @@ async function main(argv) {
     case 'reproduce': {
       const trials = intOpt(opts, 'trials') ?? 1000, seed = intOpt(opts, 'seed') ?? 1;
       if (trials < 1) throw new Error('--trials must be at least 1');
-      const { reproduceParallel } = await import('./reproduce-pool.mjs');
+      const { reproduceOnThreads } = await import('./node-worker.mjs');
       const t0 = performance.now();
-      const rows = await reproduceParallel({ trials, seed }, (done, total) => {
+      const rows = await reproduceOnThreads({ trials, seed }, (done, total) => {
         const w = 30, k = Math.round((w * done) / total);
         process.stderr.write(`\r[${'#'.repeat(k)}${'.'.repeat(w - k)}] ${done}/${total} cells`);
       });

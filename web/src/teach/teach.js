@@ -10,10 +10,10 @@
 // run; the CSV text is the value of <textarea id="teach-csv">.
 //
 // No WebAssembly on this side (the page bundle stays small): the workers hold the module.
-import { CoreWorker } from '../worker/client.js';
+import { CoreWorker, spawnCoreWorker } from '../worker/client.js';
 import { reproductionCsv } from '../lib/results.js';
 import { METHODS } from './methods.js';
-import { GridRunner } from './grid-runner.js';
+import { GridRunner } from '../worker/grid-runner.js';
 import { GridPlots } from './plots.js';
 import { LiveView } from './live-view.js';
 import { indexRows, HEADLINE, STATE_WORDS } from './annotations.js';
@@ -304,7 +304,7 @@ export function mountTeaching(root, { core } = {}) {
     const trials = Number($('teach-trials').value), seed = Number($('teach-grid-seed').value);
     if (!Number.isInteger(trials) || trials < 1 || trials > 5000) { setGrid('error', 'Trials per cell must be a whole number from 1 to 5000.'); return; }
     if (!Number.isInteger(seed) || seed < 0) { setGrid('error', 'The seed must be a whole number ≥ 0.'); return; }
-    runner = runner ?? new GridRunner();
+    runner = runner ?? new GridRunner({ spawn: spawnCoreWorker });
     plots.reset();
     csv = ''; csvBox.value = '';
     $('teach-export').disabled = true;

@@ -1,10 +1,9 @@
-// The page's side of the worker protocol (see handlers.js). One CoreWorker owns one worker;
-// call() returns a promise of { ok, value | error } and never rejects. A worker that dies (a trap
-// in the core, or cancel()) is replaced on the next call; its pending calls resolve with an error.
-import { buffersOf } from './transfer.js';
+// The page's core worker: CoreWorker (core-worker.js) over a Web Worker started from the inlined
+// worker bundle, which works from file:// and from a server alike.
+import { CoreWorker as Base } from './core-worker.js';
 import workerSource from 'virtual:jointfit-core-worker';
 
-/** A new core worker from the inlined worker bundle (works from file:// and from a server). */
+/** A new core worker from the inlined worker bundle. */
 export function spawnCoreWorker() {
   const url = URL.createObjectURL(new Blob([workerSource], { type: 'text/javascript' }));
   const w = new Worker(url, { name: 'jointfit-core' });
@@ -12,67 +11,7 @@ export function spawnCoreWorker() {
   return w;
 }
 
-export class CoreWorker {
-  /** @param spawn () => a Worker-like object (postMessage, terminate, onmessage, onerror) */
-  constructor(spawn = spawnCoreWorker) {
-    this.spawn = spawn;
-    this.worker = null;
-    this.pending = new Map();
-    this.nextId = 1;
-  }
-
-  ensure() {
-    if (this.worker) return this.worker;
-    const w = this.spawn();
-    w.onmessage = (e) => this.receive(e.data);
-    w.onerror = (e) => {
-      e?.preventDefault?.();
-      this.fail('worker-crashed', `the computation worker stopped: ${e?.message ?? 'unknown error'}`);
-    };
-    this.worker = w;
-    return w;
-  }
-
-  receive(msg) {
-    const p = this.pending.get(msg.id);
-    if (!p) return;
-    if (msg.type === 'progress') { p.onProgress?.(msg.done, msg.total, msg.stage); return; }
-    this.pending.delete(msg.id);
-    p.resolve(msg.ok ? { ok: true, value: msg.value } : { ok: false, error: msg.error });
-    if (msg.fatal) this.restart();
-  }
-
-  fail(code, message) {
-    const pending = [...this.pending.values()];
-    this.pending.clear();
-    this.restart();
-    for (const p of pending) p.resolve({ ok: false, error: { code, message } });
-  }
-
-  restart() {
-    this.worker?.terminate();
-    this.worker = null;
-  }
-
-  /**
-   * Sends { id, type, data }. options.transfer: true to transfer the buffers under data (the
-   * caller gives them up); onProgress(done, total, stage).
-   */
-  call(type, data = {}, { onProgress, transfer = false } = {}) {
-    const id = this.nextId++;
-    return new Promise((resolve) => {
-      this.pending.set(id, { resolve, onProgress });
-      try {
-        this.ensure().postMessage({ id, type, data }, transfer ? [...buffersOf(data)] : []);
-      } catch (e) {
-        this.pending.delete(id);
-        resolve({ ok: false, error: { code: 'invalid-input', message: `could not send to the worker: ${e.message}` } });
-      }
-    });
-  }
-
-  /** Stops whatever is running; pending calls resolve with code 'cancelled'. */
-  cancel() { this.fail('cancelled', 'cancelled'); }
-
-  dispose() { this.cancel(); }
+/** A CoreWorker on the page's own worker unless told otherwise. */
+export class CoreWorker extends Base {
+  constructor(spawn = spawnCoreWorker) { super(spawn); }
 }

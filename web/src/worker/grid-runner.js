@@ -1,4 +1,5 @@
-// The paper's experiment (§2.3) on a pool of core workers, for teaching mode.
+// The paper's experiment (§2.3) on a pool of core workers: teaching mode's grid (Web Workers) and
+// `jointfit reproduce` (Node worker threads, web/cli/node-worker.mjs).
 //
 // Each of the 36 cells' trials is cut into chunks that the workers pull from one queue in cell
 // order, so both cores stay busy and the cells complete one after another (the plots fill in as
@@ -7,7 +8,7 @@
 // `jointfit reproduce` does, and the rows give the same CSV byte for byte.
 //
 // No WebAssembly on this side: the workers hold the module.
-import { CoreWorker } from '../worker/client.js';
+import { CoreWorker } from './core-worker.js';
 
 const CANCELLED = { ok: false, error: { code: 'cancelled', message: 'cancelled' } };
 
@@ -27,7 +28,7 @@ export function planChunks(cells, trials, chunk) {
 export class GridRunner {
   /**
    * @param workers  how many core workers (default navigator.hardwareConcurrency, at least 1)
-   * @param spawn    Worker factory for CoreWorker (default: the page's inlined core worker)
+   * @param spawn    Worker factory for CoreWorker (the page's spawnCoreWorker, or the CLI's)
    */
   constructor({ workers, spawn } = {}) {
     const n = workers ?? (globalThis.navigator?.hardwareConcurrency || 2);
@@ -40,7 +41,7 @@ export class GridRunner {
   }
 
   workersReady() {
-    while (this.pool.length < this.size) this.pool.push(this.spawn ? new CoreWorker(this.spawn) : new CoreWorker());
+    while (this.pool.length < this.size) this.pool.push(new CoreWorker(this.spawn));
     return this.pool;
   }
 
