@@ -1,6 +1,7 @@
 // suggestSegments: rigid clusters and the suggested reference/moving pair, on synthetic trials
-// with a known answer, on degenerate input, and on the real functional trials of shared/data
-// (the labels asserted below were checked by hand against the marker sets of those files).
+// with a known answer, on degenerate input, and on the real functional trials (tests/data; the
+// extended corpus for right_hip). The labels asserted below were checked by hand against the
+// marker sets of those files.
 #include "pose/segments.h"
 
 #include <gtest/gtest.h>
@@ -23,6 +24,7 @@
 #include "pose/pose.h"
 #include "readers/recording.h"
 #include "synthetic.h"
+#include "test_data.h"
 #include "util/rng.h"
 
 using namespace jointfit;
@@ -118,11 +120,20 @@ std::vector<std::uint8_t> load(const std::string& path) {
   return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+/// Reads a real file (bundled, or the extended corpus's: tests/native/test_data.h). On failure
+/// an empty trial and a test failure; callers ASSERT on the trial's shape before using it.
 Trial readShared(const std::string& relative) {
-  const auto bytes = load(std::string(JOINTFIT_SHARED_DATA) + "/" + relative);
-  EXPECT_FALSE(bytes.empty()) << relative;
+  const std::string path = jointfit_test::dataPath(relative);
+  const auto bytes = path.empty() ? std::vector<std::uint8_t>() : load(path);
+  if (bytes.empty()) {
+    ADD_FAILURE() << "cannot read " << relative;
+    return Trial();
+  }
   const ReadOutcome r = readAny(bytes.data(), bytes.size(), relative);
-  EXPECT_TRUE(r.ok) << relative << ": " << r.error.message;
+  if (!r.ok) {
+    ADD_FAILURE() << relative << ": " << r.error.message;
+    return Trial();
+  }
   return r.recording.trial;
 }
 
@@ -528,6 +539,7 @@ TEST(Segments, RightKneeTrialGivesRightThighAndShank) {
 // QTM hip functional trial: the pelvis (ASIS/PSIS) and the right thigh. RLFE and RMFE swap
 // labels at file frame 750, so neither may be in any cluster with other thigh markers.
 TEST(Segments, RightHipTrialGivesPelvisAndRightThigh) {
+  JOINTFIT_REQUIRE_DATA(path, "c3d/right_hip.c3d");
   const Trial t = readShared("c3d/right_hip.c3d");
   ASSERT_EQ(t.markers, 73);
   double ms = 0;
@@ -554,6 +566,7 @@ TEST(Segments, RightHipTrialGivesPelvisAndRightThigh) {
 // shank.
 TEST(Segments, TestFuncRkneeGivesRightThighAndShank) {
   const Trial t = readShared("c3d/Test_func_rknee.c3d");
+  ASSERT_EQ(t.markers, 60);
   const SegmentSuggestion s = timedSuggest("Test_func_rknee.c3d", t);
   ASSERT_TRUE(s.ok) << s.message;
   const auto ref = labelsOf(t, s.clusters[s.reference]);
@@ -570,6 +583,8 @@ TEST(Segments, TestFuncRkneeGivesRightThighAndShank) {
 TEST(Segments, MarkersCsvAndC3dGiveTheSameClusters) {
   const Trial c3d = readShared("c3d/markers_analogs.c3d");
   const Trial csv = readShared("text/markers.csv");
+  ASSERT_EQ(c3d.markers, 51);
+  ASSERT_EQ(csv.markers, 51);
   ASSERT_EQ(c3d.labels, csv.labels);
   const SegmentSuggestion a = timedSuggest("markers_analogs.c3d", c3d);
   const SegmentSuggestion b = timedSuggest("markers.csv", csv);

@@ -7,7 +7,7 @@
 //    names the file), and scripts/test.sh counts and names the skipped tests.
 //
 // Use JOINTFIT_REQUIRE_DATA(path, "c3d/right_hip.c3d") at the top of a test body: it declares
-// `path` and skips the test when the file is absent. Never use a read result after a
+// `path` and skips the test when the file is absent (in neither corpus). Never use a read result after a
 // non-fatal check: ASSERT_* before use.
 #pragma once
 #include <gtest/gtest.h>
@@ -16,7 +16,11 @@
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <dirent.h>
+
+#include <algorithm>
 #include <iterator>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -56,12 +60,72 @@ inline std::vector<std::uint8_t> loadBytes(const std::string& path) {
   return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+/// Reads a whole file; a fatal failure when it is missing or empty. Use it as
+/// ASSERT_NO_FATAL_FAILURE(loadBytesOrFail(path, &bytes)).
+inline void loadBytesOrFail(const std::string& path, std::vector<std::uint8_t>* out) {
+  ASSERT_FALSE(path.empty()) << "no path (a file in neither corpus)";
+  *out = loadBytes(path);
+  ASSERT_FALSE(out->empty()) << "cannot read " << path << " (missing or empty)";
+}
+
+/// Names of the regular files in `subdir` ("c3d") of the bundled corpus and, when present, of
+/// the extended corpus (the union, sorted). For "every file in the folder" loops.
+inline std::vector<std::string> listData(const std::string& subdir) {
+  std::set<std::string> names;
+  for (const std::string& root : {bundledDir(), extendedDir()}) {
+    if (root.empty()) continue;
+    const std::string dir = root + "/" + subdir;
+    if (DIR* d = opendir(dir.c_str())) {
+      while (dirent* e = readdir(d))
+        if (e->d_name[0] != '.' && isFile(dir + "/" + e->d_name)) names.insert(e->d_name);
+      closedir(d);
+    }
+  }
+  return std::vector<std::string>(names.begin(), names.end());
+}
+
+/// Splits `relatives` into the files found (relative name, path) and those in neither corpus.
+/// A loop over a list runs on the found ones and then JOINTFIT_SKIP_IF_MISSING(missing).
+struct DataFiles {
+  std::vector<std::pair<std::string, std::string>> found;
+  std::vector<std::string> missing;
+};
+inline DataFiles findData(const std::vector<std::string>& relatives) {
+  DataFiles out;
+  for (const auto& r : relatives) {
+    const std::string p = dataPath(r);
+    if (p.empty()) out.missing.push_back(r);
+    else out.found.emplace_back(r, p);
+  }
+  return out;
+}
+inline std::string joinNames(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+}  // namespace jointfit_test
+
+namespace jointfit_test {
+/// Records why a test skips as its "skip_reason" property (GoogleTest 1.12's JSON report has no
+/// skip messages; scripts/test.sh prints this property). Returns true, for use in a condition.
+inline bool recordSkip(const std::string& reason) {
+  ::testing::Test::RecordProperty("skip_reason", reason);
+  return true;
+}
 }  // namespace jointfit_test
 
 /// Declares `var` = the path of `relative`, or skips the current test when the file is in
 /// neither corpus.
 #define JOINTFIT_REQUIRE_DATA(var, relative)                                                    \
   const std::string var = ::jointfit_test::dataPath(relative);                                 \
-  if (var.empty())                                                                             \
-  GTEST_SKIP() << "needs the extended corpus: " << (relative)                                  \
-               << " is not in tests/data and no JOINTFIT_DATA or ../shared/data holds it"
+  if (var.empty() && ::jointfit_test::recordSkip(std::string("needs the extended corpus: ") + (relative))) \
+  GTEST_SKIP() << "needs the extended corpus: " << (relative)
+
+/// After a loop over the files found by findData: skips (visibly, naming them) when some were in
+/// neither corpus, so a partly checked list is reported as skipped, not as passed.
+#define JOINTFIT_SKIP_IF_MISSING(missing)                                                       \
+  if (!(missing).empty() &&                                                                    \
+      ::jointfit_test::recordSkip("needs the extended corpus: " + ::jointfit_test::joinNames(missing))) \
+  GTEST_SKIP() << "needs the extended corpus: " << ::jointfit_test::joinNames(missing)

@@ -1,5 +1,6 @@
-// Text readers against the 13 real files of shared/data/text (SOURCES.md: frames, markers,
-// rates, units, gaps checked there with a small csv/tab reader) and synthetic fixtures for the
+// Text readers against the real text files: the 4 of the bundled corpus tests/data/text and
+// the 9 more of the extended corpus when present (SOURCES.md: frames, markers, rates, units,
+// gaps checked there with a small csv/tab reader; tests/native/test_data.h) and synthetic fixtures for the
 // variants no real file covers (OptiTrack Motive CSV, NAME_X columns, quirks).
 #include <gtest/gtest.h>
 
@@ -15,12 +16,14 @@
 #include <vector>
 
 #include "readers/recording.h"
+#include "test_data.h"
 
 using namespace jointfit;
 
 namespace {
 
-std::string dataPath(const std::string& rel) { return std::string(JOINTFIT_SHARED_DATA) + "/" + rel; }
+/// The file's path in the bundled or the extended corpus, "" when in neither.
+using jointfit_test::dataPath;
 
 std::string loadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -31,9 +34,12 @@ ReadOutcome readString(const std::string& s, const std::string& name = "test.csv
   return readText(s.data(), s.size(), name);
 }
 
+/// Reads text/NAME. A file in neither corpus (or empty) is a test failure and gives a failed
+/// outcome ("empty"), never a crash: callers ASSERT_TRUE(r.ok) before using the recording.
 ReadOutcome readTextFile(const std::string& name) {
-  std::string s = loadText(dataPath("text/" + name));
-  EXPECT_FALSE(s.empty()) << name;
+  const std::string path = dataPath("text/" + name);
+  std::string s = path.empty() ? std::string() : loadText(path);
+  if (s.empty()) ADD_FAILURE() << "cannot read text/" << name;
   return readText(s.data(), s.size(), name);
 }
 
@@ -80,48 +86,71 @@ const Expected kFiles[] = {
 
 }  // namespace
 
-TEST(TextReaders, EveryRealFileMatchesSourcesTable) {
-  std::set<std::string> tabled;
-  for (const auto& e : kFiles) {
-    SCOPED_TRACE(e.file);
-    tabled.insert(e.file);
-    ReadOutcome r = readTextFile(e.file);
-    ASSERT_TRUE(r.ok) << r.error.code << ": " << r.error.message;
-    const Trial& t = r.recording.trial;
-    EXPECT_EQ(r.recording.format, e.format);
-    EXPECT_EQ(t.frames, e.frames);
-    EXPECT_EQ(t.firstFrame, e.firstFrame);
-    EXPECT_NEAR(t.rateHz, e.rate, 1e-9);
-    EXPECT_EQ(t.markers, e.markers);
-    EXPECT_EQ(countMissing(t), e.missing);
-    EXPECT_EQ(r.recording.sourceUnits, e.units);
-    ASSERT_FALSE(t.labels.empty());
-    EXPECT_EQ(t.labels[0], e.firstLabel);
-    if (!std::isnan(e.firstX)) {
-      EXPECT_NEAR(t.at(0, 0).x(), e.firstX, 1e-9);
-    }
-    std::set<std::string> unique(t.labels.begin(), t.labels.end());
-    EXPECT_EQ(unique.size(), t.labels.size());
-    ASSERT_EQ(t.xyz.size(), static_cast<std::size_t>(t.frames) * t.markers * 3);
-    if (std::string(e.units).empty()) {
-      EXPECT_TRUE(hasNote(r.recording, "no length unit; assumed millimetres"));
-    }
-    // readAny routes text to the same reader
-    std::string s = loadText(dataPath(std::string("text/") + e.file));
-    ReadOutcome a = readAny(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), e.file);
-    ASSERT_TRUE(a.ok);
-    EXPECT_EQ(a.recording.format, e.format);
+namespace {
+
+/// One file against its row of kFiles.
+void checkAgainstTable(const Expected& e) {
+  ReadOutcome r = readTextFile(e.file);
+  ASSERT_TRUE(r.ok) << r.error.code << ": " << r.error.message;
+  const Trial& t = r.recording.trial;
+  EXPECT_EQ(r.recording.format, e.format);
+  EXPECT_EQ(t.frames, e.frames);
+  EXPECT_EQ(t.firstFrame, e.firstFrame);
+  EXPECT_NEAR(t.rateHz, e.rate, 1e-9);
+  EXPECT_EQ(t.markers, e.markers);
+  EXPECT_EQ(countMissing(t), e.missing);
+  EXPECT_EQ(r.recording.sourceUnits, e.units);
+  ASSERT_FALSE(t.labels.empty());
+  EXPECT_EQ(t.labels[0], e.firstLabel);
+  if (!std::isnan(e.firstX)) {
+    EXPECT_NEAR(t.at(0, 0).x(), e.firstX, 1e-9);
   }
-  DIR* d = opendir(dataPath("text").c_str());
-  ASSERT_NE(d, nullptr);
-  std::size_t files = 0;
-  while (dirent* de = readdir(d))
-    if (de->d_name[0] != '.') {
-      ++files;
-      EXPECT_TRUE(tabled.count(de->d_name)) << de->d_name << " is not in the table";
-    }
-  closedir(d);
-  EXPECT_EQ(files, 13u);
+  std::set<std::string> unique(t.labels.begin(), t.labels.end());
+  EXPECT_EQ(unique.size(), t.labels.size());
+  ASSERT_EQ(t.xyz.size(), static_cast<std::size_t>(t.frames) * t.markers * 3);
+  if (std::string(e.units).empty()) {
+    EXPECT_TRUE(hasNote(r.recording, "no length unit; assumed millimetres"));
+  }
+  // readAny routes text to the same reader
+  std::string s = loadText(dataPath(std::string("text/") + e.file));
+  ReadOutcome a = readAny(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), e.file);
+  ASSERT_TRUE(a.ok);
+  EXPECT_EQ(a.recording.format, e.format);
+}
+
+bool isBundled(const std::string& name) { return jointfit_test::isFile(jointfit_test::bundledDir() + "/text/" + name); }
+
+}  // namespace
+
+TEST(TextReaders, EveryBundledFileMatchesSourcesTable) {
+  std::set<std::string> tabled;
+  int bundled = 0;
+  for (const auto& e : kFiles) {
+    tabled.insert(e.file);
+    if (!isBundled(e.file)) continue;
+    SCOPED_TRACE(e.file);
+    ++bundled;
+    checkAgainstTable(e);
+  }
+  EXPECT_EQ(bundled, 4);
+  EXPECT_EQ(tabled.size(), 13u);
+  // every file in the folders (tests/data/text, and the extended corpus's when present) is tabled
+  for (const auto& f : jointfit_test::listData("text")) EXPECT_TRUE(tabled.count(f)) << f << " is not in the table";
+}
+
+TEST(TextReaders, EveryExtendedFileMatchesSourcesTable) {
+  std::vector<std::string> extended;
+  for (const auto& e : kFiles)
+    if (!isBundled(e.file)) extended.push_back(std::string("text/") + e.file);
+  EXPECT_EQ(extended.size(), 9u);
+  const auto files = jointfit_test::findData(extended);
+  for (const auto& e : kFiles)
+    for (const auto& found : files.found)
+      if (found.first == std::string("text/") + e.file) {
+        SCOPED_TRACE(e.file);
+        checkAgainstTable(e);
+      }
+  JOINTFIT_SKIP_IF_MISSING(files.missing);
 }
 
 TEST(TextReaders, ViconCsvEqualsTheC3dOfTheSameCapture) {
@@ -131,6 +160,7 @@ TEST(TextReaders, ViconCsvEqualsTheC3dOfTheSameCapture) {
   // of a unit. So: equal to one unit of the 6th significant digit.
   ReadOutcome csv = readTextFile("markers.csv");
   std::string c3dBytes = loadText(dataPath("c3d/markers_analogs.c3d"));
+  ASSERT_FALSE(c3dBytes.empty());
   ReadOutcome c3d = readC3d(reinterpret_cast<const std::uint8_t*>(c3dBytes.data()), c3dBytes.size());
   ASSERT_TRUE(csv.ok);
   ASSERT_TRUE(c3d.ok);
@@ -167,11 +197,16 @@ TEST(TextReaders, TrcQuirksAreNoted) {
   EXPECT_NEAR(s.recording.trial.at(0, 0).z(), 1724.25, 1e-9);
   EXPECT_EQ(s.recording.trial.labels[48], "RATT");
   EXPECT_TRUE(hasNote(s.recording, "NumFrames says 1300 but the file holds 138 frames"));
+}
+
+TEST(TextReaders, TrcWithInconsistentRatesUsesTheTimeColumn) {
+  JOINTFIT_REQUIRE_DATA(path, "text/TPoseCross_New.trc");
   // TPoseCross_New.trc: DataRate 1000 but CameraRate 200 and time step 0.005 s
   ReadOutcome t = readTextFile("TPoseCross_New.trc");
   ASSERT_TRUE(t.ok);
   EXPECT_EQ(t.recording.trial.rateHz, 200);
   EXPECT_TRUE(hasNote(t.recording, "DataRate 1000 Hz disagrees with the Time column"));
+  ASSERT_EQ(t.recording.trial.labels.size(), 22u);
   EXPECT_EQ(t.recording.trial.labels[21], "LKJC");
 }
 
@@ -187,12 +222,17 @@ TEST(TextReaders, BareCsvTrimsNamesAndNotesMissingRateAndUnits) {
 }
 
 TEST(TextReaders, MotionAnalysisAndQualisysHeadersAreUsed) {
+  JOINTFIT_REQUIRE_DATA(mac3d, "text/RightCross1.csv");
+  JOINTFIT_REQUIRE_DATA(qtm, "text/Measurement2.tsv");
   ReadOutcome mac = readTextFile("RightCross1.csv");
   ASSERT_TRUE(mac.ok);
+  ASSERT_EQ(mac.recording.trial.labels.size(), 14u);
   EXPECT_EQ(mac.recording.trial.labels[13], "LKneeIn");
   EXPECT_TRUE(mac.recording.notes.empty()) << mac.recording.notes[0];
   ReadOutcome q = readTextFile("Measurement2.tsv");
   ASSERT_TRUE(q.ok);
+  ASSERT_EQ(q.recording.trial.labels.size(), 16u);
+  ASSERT_EQ(q.recording.trial.frames, 2000);
   EXPECT_EQ(q.recording.trial.labels[15], "New 0015");
   EXPECT_NEAR(q.recording.trial.at(1999, 0).z(), 1081.034, 1e-9);  // last row of the file
 }
@@ -324,11 +364,23 @@ TEST(TextReaders, HostileTextGivesSpecificErrors) {
   EXPECT_EQ(big.error.code, "too-large");
 }
 
-TEST(TextReaders, TruncatedAndRandomTextNeverCrashes) {
-  const std::set<std::string> codes = {"empty", "truncated", "bad-header", "too-large", "no-markers",
-                                       "unknown-format", "bad-number"};
-  for (const char* name : {"markers.csv", "static.trc", "Measurement1.tsv", "RightCross1.csv"}) {
-    std::string s = loadText(dataPath(std::string("text/") + name));
+namespace {
+
+const std::set<std::string> kTextCodes = {"empty", "truncated", "bad-header", "too-large", "no-markers", "unknown-format", "bad-number"};
+
+void loadTextOrFail(const std::string& name, std::string* out) {
+  const std::string path = dataPath("text/" + name);
+  ASSERT_FALSE(path.empty()) << "text/" << name << " is in neither corpus";
+  *out = loadText(path);
+  ASSERT_FALSE(out->empty()) << path;
+}
+
+/// Every 97th prefix (up to 20000 bytes) of each file reads or fails with a known code.
+void checkPrefixes(const std::vector<std::string>& names) {
+  const auto& codes = kTextCodes;
+  for (const std::string& name : names) {
+    std::string s;
+    ASSERT_NO_FATAL_FAILURE(loadTextOrFail(name, &s));
     for (std::size_t len = 0; len < 20000 && len < s.size(); len += 97) {
       ReadOutcome r = readText(s.data(), len, name);
       if (!r.ok) {
@@ -338,6 +390,13 @@ TEST(TextReaders, TruncatedAndRandomTextNeverCrashes) {
       }
     }
   }
+}
+
+}  // namespace
+
+TEST(TextReaders, TruncatedAndRandomTextNeverCrashes) {
+  checkPrefixes({"markers.csv", "static.trc"});
+  const auto& codes = kTextCodes;
   std::mt19937 rng(7);
   const char alphabet[] = "0123456789.,-eE\t\r\n XYZ_abc\"";
   for (int i = 0; i < 300; ++i) {
@@ -353,11 +412,18 @@ TEST(TextReaders, TruncatedAndRandomTextNeverCrashes) {
   }
 }
 
+TEST(TextReaders, TruncatedQualisysAndMotionAnalysisTextNeverCrashes) {
+  JOINTFIT_REQUIRE_DATA(qtm, "text/Measurement1.tsv");
+  JOINTFIT_REQUIRE_DATA(mac3d, "text/RightCross1.csv");
+  checkPrefixes({"Measurement1.tsv", "RightCross1.csv"});
+}
+
 TEST(TextReaders, ProgressIsReportedAtMostAbout100Times) {
-  std::string s = loadText(dataPath("text/RightCross1.csv"));
+  std::string s;  // markers.csv: 580 frames, 703 kB
+  ASSERT_NO_FATAL_FAILURE(loadTextOrFail("markers.csv", &s));
   int calls = 0;
   double last = -1;
-  ReadOutcome r = readText(s.data(), s.size(), "RightCross1.csv", [&](double f) {
+  ReadOutcome r = readText(s.data(), s.size(), "markers.csv", [&](double f) {
     ++calls;
     last = f;
   });
@@ -499,4 +565,38 @@ TEST(TextReaders, CommittedFuzzCorpusKeepsTheFuzzProperties) {
   }
   closedir(d);
   EXPECT_GE(n, 15);
+}
+
+TEST(TextReaders, SyntheticFuzzSeedsCarryTheQuirksTheyStandFor) {
+  // scripts/make-fuzz-seeds.mjs writes these in place of excerpts of files with no stated licence
+  const std::string dir = std::string(JOINTFIT_SOURCE_DIR) + "/tests/fuzz/corpus/text/";
+  const auto read = [&](const std::string& name) {
+    const std::string s = loadText(dir + name);
+    EXPECT_FALSE(s.empty()) << name;
+    return readText(s.data(), s.size(), name);
+  };
+  ReadOutcome trc = read("synth_trc_rates.trc");
+  ASSERT_TRUE(trc.ok) << trc.error.message;
+  EXPECT_EQ(trc.recording.format, "trc");
+  EXPECT_EQ(trc.recording.trial.rateHz, 200);
+  EXPECT_TRUE(hasNote(trc.recording, "DataRate 1000 Hz disagrees with the Time column"));
+  ASSERT_EQ(trc.recording.trial.labels.size(), 4u);
+  EXPECT_EQ(trc.recording.trial.labels[3], "MidHJC");
+  ReadOutcome mac = read("synth_mac3d.csv");
+  ASSERT_TRUE(mac.ok) << mac.error.message;
+  EXPECT_EQ(mac.recording.format, "motion-analysis-csv");
+  EXPECT_EQ(mac.recording.trial.frames, 10);
+  EXPECT_EQ(mac.recording.trial.rateHz, 200);
+  EXPECT_EQ(mac.recording.sourceUnits, "mm");
+  EXPECT_TRUE(mac.recording.notes.empty()) << mac.recording.notes[0];
+  for (const char* name : {"synth_qtm.tsv", "synth_qtm_unlabeled.tsv"}) {
+    SCOPED_TRACE(name);
+    ReadOutcome q = read(name);
+    ASSERT_TRUE(q.ok) << q.error.message;
+    EXPECT_EQ(q.recording.format, "qualisys-tsv");
+    EXPECT_EQ(q.recording.trial.frames, 8);
+    EXPECT_EQ(q.recording.trial.rateHz, 100);
+    ASSERT_GE(q.recording.trial.markers, 3);
+    EXPECT_NEAR(q.recording.trial.at(7, 1).y(), -40 + 3 + 0.5 * 7, 1e-9);
+  }
 }

@@ -9,21 +9,19 @@
 #include <vector>
 
 #include "readers/recording.h"
+#include "test_data.h"
 
 using namespace jointfit;
 
 namespace {
 
-std::vector<std::uint8_t> loadC3d(const std::string& name) {
-  std::ifstream in(std::string(JOINTFIT_SHARED_DATA) + "/c3d/" + name, std::ios::binary);
-  return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-Trial readC3dTrial(const std::string& name) {
-  auto b = loadC3d(name);
+/// Reads c3d/NAME from the bundled or the extended corpus; fatal when absent or unreadable.
+void readC3dTrial(const std::string& name, Trial* out) {
+  std::vector<std::uint8_t> b;
+  ASSERT_NO_FATAL_FAILURE(jointfit_test::loadBytesOrFail(jointfit_test::dataPath("c3d/" + name), &b));
   ReadOutcome r = readC3d(b.data(), b.size());
-  EXPECT_TRUE(r.ok) << name << ": " << r.error.message;
-  return r.recording.trial;
+  ASSERT_TRUE(r.ok) << name << ": " << r.error.message;
+  *out = r.recording.trial;
 }
 
 void expectSameTrial(const Trial& a, const Trial& b, double tol) {
@@ -44,36 +42,67 @@ void expectSameTrial(const Trial& a, const Trial& b, double tol) {
 // %.4f rounds to 0.5e-4 mm; the brief's 1e-4 mm bound leaves room for the binary representation
 const double kPrinted = 1e-4;
 
-const char* const kRoundTripFiles[] = {"Eb015pi.c3d", "markers_analogs.c3d", "kinematics_basket_sprint.c3d", "Dance.c3d",
-                                       "pyCGM2 lower limb CGM24 Walking01.c3d", "MACsample.c3d", "phasespace_sample.c3d"};
+// Bundled files (tests/data/c3d), and files of the extended corpus, checked when present.
+const char* const kRoundTripFiles[] = {"Eb015pi.c3d", "markers_analogs.c3d", "Dance.c3d", "MACsample.c3d"};
+const std::vector<std::string> kExtendedRoundTripFiles = {"c3d/kinematics_basket_sprint.c3d",
+                                                          "c3d/pyCGM2 lower limb CGM24 Walking01.c3d",
+                                                          "c3d/phasespace_sample.c3d"};
+
+void csvRoundTrip(const std::string& name) {
+  Trial t;
+  ASSERT_NO_FATAL_FAILURE(readC3dTrial(name, &t));
+  std::string csv = writeCsv(t);
+  ReadOutcome r = readText(csv.data(), csv.size(), "out.csv");
+  ASSERT_TRUE(r.ok) << r.error.message;
+  EXPECT_EQ(r.recording.format, "vicon-csv");
+  EXPECT_EQ(r.recording.sourceUnits, "mm");
+  expectSameTrial(t, r.recording.trial, kPrinted);
+  EXPECT_TRUE(r.recording.notes.empty()) << r.recording.notes[0];
+}
+
+void trcRoundTrip(const std::string& name) {
+  Trial t;
+  ASSERT_NO_FATAL_FAILURE(readC3dTrial(name, &t));
+  std::string trc = writeTrc(t);
+  ReadOutcome r = readText(trc.data(), trc.size(), "out.trc");
+  ASSERT_TRUE(r.ok) << r.error.message;
+  EXPECT_EQ(r.recording.format, "trc");
+  expectSameTrial(t, r.recording.trial, kPrinted);
+  EXPECT_TRUE(r.recording.notes.empty()) << r.recording.notes[0];
+}
 
 }  // namespace
 
 TEST(Writers, C3dToCsvToTrialRoundTrip) {
   for (const char* name : kRoundTripFiles) {
     SCOPED_TRACE(name);
-    Trial t = readC3dTrial(name);
-    std::string csv = writeCsv(t);
-    ReadOutcome r = readText(csv.data(), csv.size(), "out.csv");
-    ASSERT_TRUE(r.ok) << r.error.message;
-    EXPECT_EQ(r.recording.format, "vicon-csv");
-    EXPECT_EQ(r.recording.sourceUnits, "mm");
-    expectSameTrial(t, r.recording.trial, kPrinted);
-    EXPECT_TRUE(r.recording.notes.empty()) << r.recording.notes[0];
+    csvRoundTrip(name);
   }
+}
+
+TEST(Writers, C3dToCsvToTrialRoundTripOnTheExtendedCorpus) {
+  const auto files = jointfit_test::findData(kExtendedRoundTripFiles);
+  for (const auto& f : files.found) {
+    SCOPED_TRACE(f.first);
+    csvRoundTrip(f.first.substr(4));
+  }
+  JOINTFIT_SKIP_IF_MISSING(files.missing);
 }
 
 TEST(Writers, C3dToTrcToTrialRoundTrip) {
   for (const char* name : kRoundTripFiles) {
     SCOPED_TRACE(name);
-    Trial t = readC3dTrial(name);
-    std::string trc = writeTrc(t);
-    ReadOutcome r = readText(trc.data(), trc.size(), "out.trc");
-    ASSERT_TRUE(r.ok) << r.error.message;
-    EXPECT_EQ(r.recording.format, "trc");
-    expectSameTrial(t, r.recording.trial, kPrinted);
-    EXPECT_TRUE(r.recording.notes.empty()) << r.recording.notes[0];
+    trcRoundTrip(name);
   }
+}
+
+TEST(Writers, C3dToTrcToTrialRoundTripOnTheExtendedCorpus) {
+  const auto files = jointfit_test::findData(kExtendedRoundTripFiles);
+  for (const auto& f : files.found) {
+    SCOPED_TRACE(f.first);
+    trcRoundTrip(f.first.substr(4));
+  }
+  JOINTFIT_SKIP_IF_MISSING(files.missing);
 }
 
 TEST(Writers, TrcHeaderFollowsOpenSim) {
@@ -122,7 +151,8 @@ TEST(Writers, CsvQuotesLabelsThatNeedIt) {
 }
 
 TEST(Writers, C3dWriterRoundTripsThroughTheReader) {
-  Trial t = readC3dTrial("markers_analogs.c3d");
+  Trial t;
+  ASSERT_NO_FATAL_FAILURE(readC3dTrial("markers_analogs.c3d", &t));
   for (int proc : {84, 85, 86}) {
     SCOPED_TRACE(proc);
     C3dWriteOptions o;
