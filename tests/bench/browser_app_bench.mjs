@@ -8,7 +8,7 @@ import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 
 const HTML = resolve('dist/jointfit.html');
-const KNEE = resolve('../shared/data/c3d/right_knee.c3d');
+const KNEE = resolve('tests/data/c3d/right_knee.c3d');
 const quick = process.argv.includes('--quick');
 const out = (o) => process.stdout.write(JSON.stringify({ impl: 'chromium', ...o }) + '\n');
 out({ bench: 'app-file-size', median_s: 0, bytes: statSync(HTML).size, status: `${(statSync(HTML).size / 1048576).toFixed(2)} MiB` });

@@ -11,10 +11,11 @@ import { existsSync, mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { spawn, spawnSync } from 'node:child_process';
+import { bundledFile } from '../js/support/data.js';
 
 const HTML = resolve('dist/jointfit.html');
 const APP = resolve('dist/app/index.html');
-const KNEE = resolve('../shared/data/c3d/right_knee.c3d');
+const KNEE = bundledFile('c3d/right_knee.c3d');
 const REPORTS = resolve('build-native/reports');
 mkdirSync(REPORTS, { recursive: true });
 
@@ -213,7 +214,7 @@ function suite(name, target) {
     });
 
     it('shows a -Z-up C3D upright (Test_func_rknee.c3d: the head has the most negative Z)', async () => {
-      await page.setInputFiles('#file', resolve('../shared/data/c3d/Test_func_rknee.c3d'));
+      await page.setInputFiles('#file', bundledFile('c3d/Test_func_rknee.c3d'));
       await waitStatus(/^Done/);
       expect(await page.evaluate(() => window.jointfit.viewer.up)).toBe('-z');
       expect(await page.$eval('#up-axis', (s) => s.options[0].text)).toBe('auto (−Z)');

@@ -1,10 +1,25 @@
-// The readers through the wasm module: every format the page accepts, read from ../shared/data.
+// The readers through the wasm module: every format the page accepts, read from the bundled
+// corpus tests/data (and the extended corpus when present: tests/js/support/data.js).
 import { describe, it, expect } from 'vitest';
-import { readFileSync, readdirSync } from 'node:fs';
+import { readFileSync } from 'node:fs';
 import * as jf from '../../web/src/lib/jointfit.js';
 
-const DATA = '../shared/data';
-const read = (rel) => jf.readTrial(new Uint8Array(readFileSync(`${DATA}/${rel}`)), rel.split('/').pop());
+import { bundledFile, dataFile, itWithData, listData } from './support/data.js';
+
+const readPath = (path) => jf.readTrial(new Uint8Array(readFileSync(path)), path.split('/').pop());
+const read = (rel) => readPath(bundledFile(rel));
+
+async function expectShape(path, format, markers, frames, firstFrame, rate) {
+  const r = await readPath(path);
+  expect(r.ok, JSON.stringify(r.error)).toBe(true);
+  const t = r.value.trial;
+  expect(r.value.format).toBe(format);
+  expect(t.markers).toBe(markers);
+  expect(t.frames).toBe(frames);
+  if (format === 'c3d') expect(t.firstFrame).toBe(firstFrame);
+  if (rate) expect(t.rateHz).toBeCloseTo(rate, 6);
+  expect(t.xyz.length).toBe(markers * frames * 3);
+}
 
 describe('readTrial in wasm', () => {
   it.each([
@@ -12,20 +27,15 @@ describe('readTrial in wasm', () => {
     ['c3d/Eb015vr.c3d', 'c3d', 26, 450, 1, 50],
     ['c3d/sgi_int.c3d', 'c3d', 36, 89, 1, 50],
     ['text/markers.csv', 'vicon-csv', 51, 580, 1, 100],
+    ['text/markers.trc', 'trc', 51, 93, 1, 100],
+    ['text/static.csv', 'csv', 21, 28, 1, 0],
+  ])('%s', (file, ...shape) => expectShape(bundledFile(file), ...shape));
+
+  // formats only the extended corpus has (QTM TSV, Motion Analysis CSV)
+  for (const [file, ...shape] of [
     ['text/Measurement1.tsv', 'qualisys-tsv', 15, 2000, 1, 100],
     ['text/RightCross1.csv', 'motion-analysis-csv', 14, 3812, 1, 200],
-    ['text/static.csv', 'csv', 21, 28, 1, 0],
-  ])('%s', async (file, format, markers, frames, firstFrame, rate) => {
-    const r = await read(file);
-    expect(r.ok, JSON.stringify(r.error)).toBe(true);
-    const t = r.value.trial;
-    expect(r.value.format).toBe(format);
-    expect(t.markers).toBe(markers);
-    expect(t.frames).toBe(frames);
-    if (format === 'c3d') expect(t.firstFrame).toBe(firstFrame);
-    if (rate) expect(t.rateHz).toBeCloseTo(rate, 6);
-    expect(t.xyz.length).toBe(markers * frames * 3);
-  });
+  ]) itWithData(file)(file, (path) => expectShape(path, ...shape));
 
   it('reads markers_analogs.c3d and its CSV export as the same trajectories', async () => {
     const a = (await read('c3d/markers_analogs.c3d')).value.trial;
@@ -44,16 +54,18 @@ describe('readTrial in wasm', () => {
   });
 
   it('reads or refuses every real file with a specific message, never throwing', async () => {
-    for (const dir of ['c3d', 'text'])
-      for (const name of readdirSync(`${DATA}/${dir}`)) {
-        const r = await read(`${dir}/${name}`);
-        if (r.ok) expect(r.value.trial.frames, name).toBeGreaterThanOrEqual(0);
-        else expect(r.error.message.length, name).toBeGreaterThan(10);
-      }
+    // the bundled files always, the extended corpus's too when present
+    const files = [...listData('c3d'), ...listData('text')];
+    expect(files.length).toBeGreaterThanOrEqual(38);
+    for (const rel of files) {
+      const r = await readPath(dataFile(rel));
+      if (r.ok) expect(r.value.trial.frames, rel).toBeGreaterThanOrEqual(0);
+      else expect(r.error.message.length, rel).toBeGreaterThan(10);
+    }
   });
 
   it('refuses a truncated C3D with the offset in the message', async () => {
-    const bytes = new Uint8Array(readFileSync(`${DATA}/c3d/right_knee.c3d`)).subarray(0, 3000);
+    const bytes = new Uint8Array(readFileSync(bundledFile('c3d/right_knee.c3d'))).subarray(0, 3000);
     const r = await jf.readTrial(bytes, 'cut.c3d');
     expect(r.ok).toBe(false);
     expect(r.error.code).toBe('truncated');

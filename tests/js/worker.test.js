@@ -5,8 +5,9 @@ import { readFileSync } from 'node:fs';
 import { CoreWorker } from '../../web/src/worker/client.js';
 import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
 import * as jf from '../../web/src/lib/jointfit.js';
+import { bundledFile } from './support/data.js';
 
-const KNEE = '../shared/data/c3d/right_knee.c3d';
+const KNEE = bundledFile('c3d/right_knee.c3d');
 const core = new CoreWorker(spawnNodeCoreWorker);
 afterAll(() => core.dispose());
 

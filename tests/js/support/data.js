@@ -4,7 +4,7 @@
 // A test that needs a file in neither is skipped, visibly: use
 //   itWithData('c3d/right_hip.c3d')('reads it', (path) => { ... })
 // or dataFile(rel) (a path, or null) with it.skipIf. scripts/test.sh names the skipped tests.
-import { existsSync, statSync } from 'node:fs';
+import { existsSync, readdirSync, statSync } from 'node:fs';
 import { resolve } from 'node:path';
 import { it } from 'vitest';
 
@@ -31,12 +31,22 @@ export function bundledFile(rel) {
   return b;
 }
 
-/** it(...) that runs with the files' paths as arguments, or is skipped (named "[needs …]") when one is absent. */
+/** it(...) that runs with the files' paths as arguments, or is skipped (titled "… (needs the extended corpus: …)") when one is absent. */
 export function itWithData(...rels) {
   const paths = rels.map(dataFile);
   const missing = rels.filter((_, i) => !paths[i]);
   return (name, fn, timeout) =>
     missing.length
-      ? it.skip(`${name} [needs the extended corpus: ${missing.join(', ')}]`, () => {})
+      ? it.skip(`${name} (needs the extended corpus: ${missing.join(', ')})`, () => {})
       : it(name, () => fn(...paths), timeout);
+}
+
+/** Relative paths ("c3d/Eb015pi.c3d") of the files in `subdir` of the bundled corpus and, when present, the extended one (union, sorted). */
+export function listData(subdir) {
+  const names = new Set();
+  for (const root of [BUNDLED_DIR, EXTENDED_DIR]) {
+    if (!root || !existsSync(resolve(root, subdir))) continue;
+    for (const n of readdirSync(resolve(root, subdir))) if (!n.startsWith('.') && isFile(resolve(root, subdir, n))) names.add(`${subdir}/${n}`);
+  }
+  return [...names].sort();
 }
