@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang-14, ASan + UBSan) in build-fuzz and runs each one for the
 # given number of seconds on a copy of its committed seed corpus (tests/fuzz/corpus/<target>,
-# copied to tests/fuzz/corpus-work/<target>, git-ignored). Exits non-zero on any crash.
+# copied to tests/fuzz/corpus-work/<target>, git-ignored; plus excerpts of the extended corpus when
+# present). Exits non-zero on any crash.
 #   scripts/fuzz.sh [seconds-per-target] [target...]     (default 10 s, targets c3d text)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,6 +21,14 @@ for t in "${targets[@]}"; do
   rm -rf "tests/fuzz/corpus-work/artifacts-$t"
   mkdir -p "$work" "tests/fuzz/corpus-work/artifacts-$t"
   cp -f tests/fuzz/corpus/"$t"/* "$work"/ 2>/dev/null || true
+  # the extended corpus, when present ($JOINTFIT_DATA, else ../shared/data): a 20 kB excerpt of
+  # each of its files joins the working copy only (its licences do not all allow committing them)
+  ext="${JOINTFIT_DATA:-../shared/data}"
+  if [ -d "$ext/$t" ]; then
+    for f in "$ext/$t"/*; do
+      [ -f "$f" ] && head -c 20480 "$f" > "$work/extended_$(basename "$f" | tr ' ' '_')"
+    done
+  fi
   log="tests/fuzz/corpus-work/$t.log"
   set +e
   # a smaller ASan quarantine keeps freed pages in reuse and short allocation stacks are cheaper
