@@ -1,12 +1,13 @@
-// The jointfit command line on real files from ../shared/data.
+// The jointfit command line on real files of the bundled corpus (tests/data), and its strict
+// option parsing.
 import { describe, it, expect } from 'vitest';
 import { spawnSync } from 'node:child_process';
-import { mkdtempSync, writeFileSync, readFileSync } from 'node:fs';
+import { cpSync, mkdtempSync, mkdirSync, readdirSync, writeFileSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
+import { bundledFile } from './support/data.js';
 
-const DATA = '../shared/data';
-const KNEE = `${DATA}/c3d/right_knee.c3d`;
+const KNEE = bundledFile('c3d/right_knee.c3d');
 const run = (...args) => spawnSync('node', ['web/cli/jointfit.mjs', ...args], { encoding: 'utf8', maxBuffer: 1 << 28 });
 const SEG = ['--reference', 'RTHI1,RTHI2,RTHI3', '--moving', 'RLEG1,RLEG2,RLEG3'];
 
@@ -110,5 +111,109 @@ describe('jointfit CLI', () => {
       expect(w[6]).toEqual(v[6]);
       expect(Math.abs(Number(w[4]) - Number(v[4]))).toBeLessThanOrEqual(1e-5 * Math.abs(Number(v[4])));
     }
+  });
+});
+
+// Strict options (web/cli/options.mjs): whatever a command does not understand is refused with
+// one line that names it, and exit code 2, before any file is read.
+describe('jointfit CLI option checking', () => {
+  const refused = (r, pattern) => {
+    expect(r.status, r.stdout + r.stderr).toBe(2);
+    const lines = r.stderr.trim().split('\n');
+    expect(lines, r.stderr).toHaveLength(1);
+    expect(lines[0]).toMatch(pattern);
+    expect(r.stdout).toBe('');
+  };
+
+  it.each([
+    ['info', [KNEE, '--jsn'], /unknown option --jsn for info; did you mean --json\?/],
+    ['estimate', [KNEE, ...SEG, '--bootstrp', '200'], /unknown option --bootstrp for estimate; did you mean --bootstrap\?/],
+    ['estimate', [KNEE, ...SEG, '--bogus', '3'], /unknown option --bogus for estimate; options of estimate: --reference --moving --method .*--bootstrap/],
+    ['estimate', [KNEE, ...SEG, '--refrence', 'A,B,C'], /unknown option --refrence for estimate; did you mean --reference\?/],
+    ['segments', [KNEE, '--jason'], /unknown option --jason for segments; did you mean --json\?/],
+    ['convert', [KNEE, '--too', 'csv'], /unknown option --too for convert; did you mean --to\?/],
+    ['reproduce', ['--trails', '3'], /unknown option --trails for reproduce; did you mean --trials\?/],
+    ['reproduce', ['--seed', '4', '--json'], /unknown option --json for reproduce; options of reproduce: --trials --seed --out --help/],
+    ['estimate', [KNEE, ...SEG, '-x'], /unknown option -x for estimate; options of estimate: /],
+    ['estimate', [KNEE, ...SEG, '--at-fame', '600'], /unknown option --at-fame for estimate; did you mean --at-frame\?/],
+  ])('%s refuses an unknown or misspelt option: %j', (cmd, args, pattern) => refused(run(cmd, ...args), pattern));
+
+  it.each([
+    ['estimate', [KNEE, '--moving', 'RLEG1,RLEG2,RLEG3', '--reference'], /estimate --reference needs a value/],
+    ['estimate', [KNEE, ...SEG, '--bootstrap', '--json'], /estimate --bootstrap needs an integer/],
+    ['estimate', [KNEE, ...SEG, '--method'], /estimate --method needs a value \(sara\|.*\|all\|axes\|centres\)/],
+    ['convert', [KNEE, '--to'], /convert --to needs a value \(csv\|trc\)/],
+    ['convert', [KNEE, '--to', 'csv', '--out'], /convert --out needs a value/],
+    ['reproduce', ['--trials'], /reproduce --trials needs an integer/],
+  ])('%s refuses a missing value: %j', (cmd, args, pattern) => refused(run(cmd, ...args), pattern));
+
+  it.each([
+    ['estimate', [KNEE, ...SEG, '--bootstrap', '2OO'], /estimate --bootstrap needs an integer, got "2OO"/],
+    ['estimate', [KNEE, ...SEG, '--at-frame', '600.5'], /estimate --at-frame needs an integer, got "600.5"/],
+    ['estimate', [KNEE, ...SEG, '--bootstrap=-3'], /estimate --bootstrap must be at least 0, got -3/],
+    ['reproduce', ['--trials', '1e3'], /reproduce --trials needs an integer, got "1e3"/],
+    ['reproduce', ['--trials', '0'], /reproduce --trials must be at least 1, got 0/],
+    ['reproduce', ['--seed', 'x'], /reproduce --seed needs an integer, got "x"/],
+  ])('%s refuses a malformed number: %j', (cmd, args, pattern) => refused(run(cmd, ...args), pattern));
+
+  it.each([
+    ['estimate', [KNEE, ...SEG, '--method', 'saraa'], /estimate --method must be one of sara\|.*, got "saraa"/],
+    ['convert', [KNEE, '--to', 'c3d'], /convert --to must be one of csv\|trc, got "c3d"/],
+    ['info', [KNEE, '--json=yes'], /info --json takes no value, got "yes"/],
+    ['segments', [KNEE, KNEE], /segments takes 1 FILE, got 2/],
+    ['reproduce', ['--trials', '3', 'extra.csv'], /reproduce takes no FILE, got "extra.csv"/],
+    ['info', ['--json'], /info needs at least one FILE/],
+  ])('%s refuses a bad value or argument count: %j', (cmd, args, pattern) => refused(run(cmd, ...args), pattern));
+
+  it('accepts every valid option, in both spellings, and negative numbers as values', () => {
+    const a = run('estimate', KNEE, ...SEG, '--method=sara', '--frames', '200-700', '--at-frame=600', '--bootstrap', '0', '--json');
+    expect(a.status, a.stderr).toBe(0);
+    const o = JSON.parse(a.stdout);
+    expect(o.axis.lab.frame).toBe(600);
+    expect(o.framesUsed).toBe(501);
+    // a negative frame is a value (not an option) and then the library's range message, exit 1
+    const b = run('estimate', KNEE, ...SEG, '--at-frame', '-5', '--json');
+    expect(b.status).toBe(1);
+    expect(b.stderr).toMatch(/frame/);
+    expect(run('info', KNEE, '--json').status).toBe(0);
+    expect(run('segments', KNEE, '--json').status).toBe(0);
+    const h = run('estimate', '--help');
+    expect(h.status).toBe(0);
+    expect(h.stdout).toMatch(/^usage:/);
+  });
+
+  it('the option tables are what the parser uses: one line adds an option', async () => {
+    const { OPTIONS, parseOptions, nearestOption, UsageError } = await import('../../web/cli/options.mjs');
+    const saved = OPTIONS.estimate.slice();
+    try {
+      OPTIONS.estimate.push({ name: 'drop-non-rigid', kind: 'flag' }, { name: 'accuracy', kind: 'int', min: 1 },
+        { name: 'fit-start', kind: 'enum', values: ['algebraic', 'sara', 'best'] }, { name: 'tolerance', kind: 'number' });
+      const p = parseOptions('estimate', ['f.c3d', '--drop-non-rigid', '--accuracy', '20', '--fit-start=best', '--tolerance', '-1.5e-3']);
+      expect(p).toEqual({ files: ['f.c3d'], opts: { 'drop-non-rigid': true, accuracy: 20, 'fit-start': 'best', tolerance: -0.0015 } });
+      expect(() => parseOptions('estimate', ['f.c3d', '--tolerance', '1.2.3'])).toThrow(/--tolerance needs a number, got "1.2.3"/);
+      expect(() => parseOptions('estimate', ['f.c3d', '--fit-start', 'worst'])).toThrow(UsageError);
+      expect(nearestOption('estimate', 'acuracy')).toEqual({ option: '--accuracy', distance: 1 });
+    } finally {
+      OPTIONS.estimate.splice(0, OPTIONS.estimate.length, ...saved);
+    }
+  });
+});
+
+describe('jointfit CLI without a built module', () => {
+  it('says to run npm run build, builds and installs nothing, and exits 2', () => {
+    // a copy of the CLI next to an empty src/wasm: the module is missing
+    const dir = mkdtempSync(join(tmpdir(), 'jf-nowasm-'));
+    mkdirSync(join(dir, 'web/src/wasm'), { recursive: true });
+    cpSync('web/cli', join(dir, 'web/cli'), { recursive: true });
+    cpSync('web/src/lib', join(dir, 'web/src/lib'), { recursive: true });
+    writeFileSync(join(dir, 'package.json'), '{"type":"module"}');
+    const r = spawnSync('node', [join(dir, 'web/cli/jointfit.mjs'), 'info', KNEE], { encoding: 'utf8', cwd: dir, timeout: 20000 });
+    expect(r.status).toBe(2);
+    const lines = r.stderr.trim().split('\n');
+    expect(lines).toHaveLength(1);
+    expect(lines[0]).toMatch(/not built; run `npm run build`/);
+    expect(r.stdout).toBe('');
+    expect(readdirSync(join(dir, 'web/src/wasm'))).toEqual([]);
+    expect(readdirSync(dir).sort()).toEqual(['package.json', 'web']);
   });
 });

@@ -12,17 +12,12 @@ import { cpus } from 'node:os';
 import { Worker, isMainThread, parentPort, workerData } from 'node:worker_threads';
 import { fileURLToPath } from 'node:url';
 import { existsSync } from 'node:fs';
-import { spawnSync } from 'node:child_process';
+import { OPTIONS, UsageError, parseOptions } from './options.mjs';
 
-// The WebAssembly module is a build product: on the first run after `npm ci` build it.
-const root = fileURLToPath(new URL('../..', import.meta.url));
+// The WebAssembly module is a build product (`npm run build`); nothing is built or installed here.
 if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
-  if (isMainThread) process.stderr.write('jointfit: building the WebAssembly module (first run; a few minutes)...\n');
-  const b = spawnSync('bash', ['-c', 'bash scripts/setup.sh && bash scripts/build.sh'], { cwd: root, stdio: ['ignore', 'ignore', 'inherit'] });
-  if (b.status !== 0) {
-    process.stderr.write('jointfit: the build failed; run `npm run build` to see why\n');
-    process.exit(2);
-  }
+  process.stderr.write('jointfit: the WebAssembly module web/src/wasm/jointfit.mjs is not built; run `npm run build` in the jointfit folder\n');
+  process.exit(2);
 }
 const jf = await import('../src/lib/jointfit.js');
 const { jsonResult, csvRow, CSV_HEADER } = await import('../src/lib/results.js');
@@ -35,28 +30,6 @@ const USAGE = `usage:
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv
 methods: ${jf.ALL_METHODS.join(', ')}`;
-
-// ---- argument parsing -----------------------------------------------------------------------
-const FLAGS = new Set(['--json', '--csv', '--help', '-h']);
-function parseArgs(argv) {
-  const files = [], opts = {};
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    if (FLAGS.has(a)) opts[a.replace(/^-+/, '')] = true;
-    else if (a.startsWith('--')) {
-      const eq = a.indexOf('=');
-      if (eq > 0) opts[a.slice(2, eq)] = a.slice(eq + 1);
-      else if (i + 1 < argv.length) opts[a.slice(2)] = argv[++i];
-      else throw new Error(`option ${a} needs a value`);
-    } else files.push(a);
-  }
-  return { files, opts };
-}
-const intOpt = (opts, k) => {
-  if (opts[k] == null) return undefined;
-  if (!/^-?\d+$/.test(opts[k])) throw new Error(`--${k} must be an integer, got "${opts[k]}"`);
-  return Number(opts[k]);
-};
 
 async function load(path) {
   let bytes;
@@ -125,10 +98,11 @@ const fmtVec = (v, d = 2) => `[${Array.from(v, (x) => fmt(x, d)).join(', ')}]`;
 async function main(argv) {
   const [command, ...rest] = argv;
   if (!command || command === '--help' || command === '-h' || command === 'help') { process.stdout.write(USAGE + '\n'); return command ? 0 : 2; }
-  const { files, opts } = parseArgs(rest);
+  if (!OPTIONS[command]) throw new UsageError(`unknown command "${command}"\n${USAGE}`);
+  const { files, opts } = parseOptions(command, rest);
+  if (opts.help) { process.stdout.write(USAGE + '\n'); return 0; }
   switch (command) {
     case 'info': {
-      if (!files.length) throw new Error('info needs at least one FILE');
       let code = 0;
       for (const f of files) {
         const r = await load(f);
@@ -149,10 +123,7 @@ async function main(argv) {
       return code;
     }
     case 'estimate': {
-      if (!files.length) throw new Error('estimate needs at least one FILE');
-      if (!opts.reference || !opts.moving) throw new Error('estimate needs --reference and --moving marker lists');
-      if (opts.bootstrap != null) intOpt(opts, 'bootstrap');
-      if (opts['at-frame'] != null) intOpt(opts, 'at-frame');
+      if (!opts.reference || !opts.moving) throw new UsageError('estimate needs --reference and --moving marker lists');
       const all = await runFiles(files, opts);
       let code = 0;
       if (opts.csv) process.stdout.write(CSV_HEADER + '\n');
@@ -177,7 +148,6 @@ async function main(argv) {
       return code;
     }
     case 'segments': {
-      if (files.length !== 1) throw new Error('segments needs one FILE');
       const r = await load(files[0]);
       if (!r.ok) { process.stderr.write(`${files[0]}: ${r.error.message} [${r.error.code}]\n`); return 1; }
       const s = await jf.detectSegments(r.value.trial);
@@ -194,8 +164,7 @@ async function main(argv) {
       return v.ok ? 0 : 1;
     }
     case 'convert': {
-      if (files.length !== 1) throw new Error('convert needs one FILE');
-      if (opts.to !== 'csv' && opts.to !== 'trc') throw new Error('convert needs --to csv or --to trc');
+      if (!opts.to) throw new UsageError('convert needs --to csv or --to trc');
       const r = await load(files[0]);
       if (!r.ok) { process.stderr.write(`${files[0]}: ${r.error.message} [${r.error.code}]\n`); return 1; }
       const c = await jf.convert(r.value.trial, opts.to);
@@ -204,8 +173,7 @@ async function main(argv) {
       return 0;
     }
     case 'reproduce': {
-      const trials = intOpt(opts, 'trials') ?? 1000, seed = intOpt(opts, 'seed') ?? 1;
-      if (trials < 1) throw new Error('--trials must be at least 1');
+      const trials = opts.trials ?? 1000, seed = opts.seed ?? 1;
       const { reproduceOnThreads } = await import('./node-worker.mjs');
       const t0 = performance.now();
       const rows = await reproduceOnThreads({ trials, seed }, (done, total) => {

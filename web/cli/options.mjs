@@ -1,0 +1,143 @@
+// The command line's options: one table per command, and one strict parser for all of them.
+//
+// To add an option, add one line to its command's table:
+//   { name: 'drop-non-rigid', kind: 'flag' }
+//   { name: 'accuracy', kind: 'int', min: 1 }
+//   { name: 'fit-start', kind: 'enum', values: ['algebraic', 'sara', 'best'] }
+// Kinds: flag (no value), int, number (finite decimal), string, enum (one of `values`).
+// `--name value` and `--name=value` are both accepted. Anything the table does not list, a
+// missing value, a malformed number or a value outside an enum is a UsageError: one line that
+// names the option (with the nearest valid option for a misspelt name, else the command's
+// options); the CLI exits 2.
+import { ALL_METHODS } from '../src/lib/results.js';
+
+const COMMON = [{ name: 'help', kind: 'flag' }];
+
+export const OPTIONS = {
+  info: [
+    { name: 'json', kind: 'flag' },
+  ],
+  estimate: [
+    { name: 'reference', kind: 'string' },
+    { name: 'moving', kind: 'string' },
+    { name: 'method', kind: 'enum', values: [...ALL_METHODS, 'all', 'axes', 'centres'] },
+    { name: 'frames', kind: 'string' },
+    { name: 'at-frame', kind: 'int' },
+    { name: 'bootstrap', kind: 'int', min: 0 },
+    { name: 'json', kind: 'flag' },
+    { name: 'csv', kind: 'flag' },
+  ],
+  segments: [
+    { name: 'json', kind: 'flag' },
+  ],
+  convert: [
+    { name: 'to', kind: 'enum', values: ['csv', 'trc'] },
+    { name: 'out', kind: 'string' },
+  ],
+  reproduce: [
+    { name: 'trials', kind: 'int', min: 1 },
+    { name: 'seed', kind: 'int' },
+    { name: 'out', kind: 'string' },
+  ],
+};
+
+/** Positional arguments (FILEs) each command takes: [min, max]. */
+export const POSITIONAL = { info: [1, Infinity], estimate: [1, Infinity], segments: [1, 1], convert: [1, 1], reproduce: [0, 0] };
+
+export class UsageError extends Error {}
+
+const KIND_TEXT = { int: 'an integer', number: 'a number', string: 'a value', enum: 'a value' };
+
+/** Levenshtein distance, for "did you mean". */
+function distance(a, b) {
+  let prev = Array.from({ length: b.length + 1 }, (_, j) => j);
+  for (let i = 1; i <= a.length; i++) {
+    const cur = [i];
+    for (let j = 1; j <= b.length; j++)
+      cur[j] = Math.min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] === b[j - 1] ? 0 : 1));
+    prev = cur;
+  }
+  return prev[b.length];
+}
+
+/** The command's option nearest to `name` ("--bootstrap" for "bootstrp"). */
+export function nearestOption(command, name) {
+  let best = null, bestD = Infinity;
+  for (const o of [...OPTIONS[command], ...COMMON]) {
+    const d = distance(name, o.name);
+    if (d < bestD) { best = o.name; bestD = d; }
+  }
+  return { option: `--${best}`, distance: bestD };
+}
+
+/** "did you mean --X?" for a near miss (a typo: at most a third of the letters wrong, or 2),
+ *  else the command's options. */
+function suggestion(command, name) {
+  const { option, distance: d } = nearestOption(command, name);
+  if (d <= Math.max(2, Math.floor(name.length / 3))) return `did you mean ${option}?`;
+  return `options of ${command}: ${[...OPTIONS[command], ...COMMON].map((o) => `--${o.name}`).join(' ')}`;
+}
+
+function checkValue(command, spec, value) {
+  const where = `${command} --${spec.name}`;
+  if (spec.kind === 'int') {
+    if (!/^[+-]?\d+$/.test(value)) throw new UsageError(`${where} needs an integer, got "${value}"`);
+    const n = Number(value);
+    if (spec.min != null && n < spec.min) throw new UsageError(`${where} must be at least ${spec.min}, got ${value}`);
+    return n;
+  }
+  if (spec.kind === 'number') {
+    if (!/^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/.test(value) || !Number.isFinite(Number(value)))
+      throw new UsageError(`${where} needs a number, got "${value}"`);
+    const n = Number(value);
+    if (spec.min != null && n < spec.min) throw new UsageError(`${where} must be at least ${spec.min}, got ${value}`);
+    return n;
+  }
+  if (spec.kind === 'enum') {
+    if (!spec.values.includes(value)) throw new UsageError(`${where} must be one of ${spec.values.join('|')}, got "${value}"`);
+    return value;
+  }
+  if (value === '') throw new UsageError(`${where} needs a value, got ""`);
+  return value;
+}
+
+const looksLikeOption = (a) => /^--?[A-Za-z]/.test(a);
+
+/**
+ * Parses `argv` (the arguments after the command) against the command's table.
+ * Returns { files, opts } with opts keyed by option name (flags true, ints and numbers as
+ * Numbers, the rest as strings). Throws UsageError.
+ */
+export function parseOptions(command, argv) {
+  const table = OPTIONS[command];
+  if (!table) throw new UsageError(`unknown command "${command}" (one of ${Object.keys(OPTIONS).join(', ')})`);
+  const specs = new Map([...table, ...COMMON].map((o) => [o.name, o]));
+  const files = [], opts = {};
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    if (a === '-h') { opts.help = true; continue; }
+    if (!looksLikeOption(a)) { files.push(a); continue; }
+    if (!a.startsWith('--')) throw new UsageError(`unknown option ${a} for ${command}; ${suggestion(command, a.slice(1))}`);
+    const eq = a.indexOf('=');
+    const name = eq > 0 ? a.slice(2, eq) : a.slice(2);
+    const spec = specs.get(name);
+    if (!spec) throw new UsageError(`unknown option --${name} for ${command}; ${suggestion(command, name)}`);
+    if (spec.kind === 'flag') {
+      if (eq > 0) throw new UsageError(`${command} --${name} takes no value, got "${a.slice(eq + 1)}"`);
+      opts[name] = true;
+      continue;
+    }
+    let value;
+    if (eq > 0) value = a.slice(eq + 1);
+    else if (i + 1 < argv.length && !looksLikeOption(argv[i + 1])) value = argv[++i];
+    else throw new UsageError(`${command} --${name} needs ${KIND_TEXT[spec.kind]}${spec.kind === 'enum' ? ` (${spec.values.join('|')})` : ''}`);
+    opts[name] = checkValue(command, spec, value);
+  }
+  const [lo, hi] = POSITIONAL[command];
+  if (!opts.help) {
+    if (files.length > hi)
+      throw new UsageError(hi === 0 ? `${command} takes no FILE, got "${files[0]}"` : `${command} takes ${hi} FILE, got ${files.length}: ${files.join(' ')}`);
+    if (files.length < lo) throw new UsageError(`${command} needs ${lo === 1 && hi === 1 ? 'one FILE' : 'at least one FILE'}`);
+  }
+  return { files, opts };
+}
