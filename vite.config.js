@@ -9,6 +9,7 @@ import { defineConfig, build } from 'vite';
 import { viteSingleFile } from 'vite-plugin-singlefile';
 import { fileURLToPath } from 'node:url';
 import { gzipSync } from 'node:zlib';
+import { licencePanel } from './scripts/licences.mjs';
 
 const WORKER_ENTRY = fileURLToPath(new URL('./web/src/worker/worker.js', import.meta.url));
 
@@ -84,7 +85,7 @@ export default defineConfig(() => ({
     chunkSizeWarningLimit: 4000,
     target: 'es2022',
   },
-  plugins: [coreWorkerSource(), strictCsp(), ...(process.env.SINGLE ? [viteSingleFile()] : [])],
+  plugins: [coreWorkerSource(), strictCsp(), licencePanel(), ...(process.env.SINGLE ? [viteSingleFile()] : [])],
   server: { host: '127.0.0.1', port: 5173, strictPort: false },
   preview: { host: '127.0.0.1', port: 5173, strictPort: false },
 }));
