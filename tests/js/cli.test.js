@@ -171,10 +171,12 @@ describe('jointfit CLI option checking', () => {
     const o = JSON.parse(a.stdout);
     expect(o.axis.lab.frame).toBe(600);
     expect(o.framesUsed).toBe(501);
-    // a negative frame is a value (not an option) and then the library's range message, exit 1
+    // a negative number is a value (not an option); the library then refuses the frame, exit 1
     const b = run('estimate', KNEE, ...SEG, '--at-frame', '-5', '--json');
     expect(b.status).toBe(1);
-    expect(b.stderr).toMatch(/frame/);
+    expect(b.stderr).toMatch(/--at-frame -5 is before the file's first frame 100/);
+    // and so is a frame before the first one (was silently the default frame)
+    expect(run('estimate', KNEE, ...SEG, '--at-frame', '50', '--json').stderr).toMatch(/--at-frame 50 is before the file's first frame 100/);
     expect(run('info', KNEE, '--json').status).toBe(0);
     expect(run('segments', KNEE, '--json').status).toBe(0);
     const h = run('estimate', '--help');

@@ -125,6 +125,7 @@ export async function estimate(trial, request = {}) {
   let atFrame = -1;
   if (request.atFrame != null) {
     if (!Number.isInteger(request.atFrame)) return fail('invalid-input', `--at-frame ${request.atFrame} is not a frame number`);
+    if (request.atFrame < trial.firstFrame) return fail('invalid-input', `--at-frame ${request.atFrame} is before the file's first frame ${trial.firstFrame}`);
     atFrame = request.atFrame - trial.firstFrame;
   }
   const options = { ...(request.options ?? {}) };
