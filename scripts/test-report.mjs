@@ -39,7 +39,7 @@ if (kind === 'gtest') {
     for (const a of suite.assertionResults ?? []) {
       if (a.status === 'passed') passed++;
       else if (a.status === 'failed') failed++;
-      else skipped.push(`${rel} > ${a.fullName ?? a.title}`);
+      else skipped.push([rel, ...(a.ancestorTitles ?? []), a.title].join(' > '));
     }
   }
   if ((report.numTotalTestSuites ?? 0) === 0) failed++;
