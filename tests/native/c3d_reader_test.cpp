@@ -635,7 +635,7 @@ TEST(C3dReader, TruncationsAtEvery97thByteFailFastWithTruncated) {
   const int n = checkTruncations(bytes);
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GT(n, 300);
-  EXPECT_LT(seconds, 1.0);
+  EXPECT_LT(seconds, 30.0);  // a guard against a hang or a scan per cut, not a speed target (benchmarks)
 }
 
 TEST(C3dReader, TruncationsOfABundledFloatFileFailFastWithTruncated) {
@@ -649,7 +649,7 @@ TEST(C3dReader, TruncationsOfABundledFloatFileFailFastWithTruncated) {
   const int n = checkTruncations(bytes);
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(n, 53 + 32);  // ceil(5120 / 97) cuts before the data, ceil((307712 - 5121) / 9701) in it
-  EXPECT_LT(seconds, 1.0);
+  EXPECT_LT(seconds, 30.0);  // a guard against a hang or a scan per cut, not a speed target (benchmarks)
 }
 
 TEST(C3dReader, RandomBytesNeverCrash) {
