@@ -37,6 +37,22 @@ for (const frames of quick ? [1000, 10000, 100000] : [1000, 10000, 100000, 10000
   out({ bench: 'bootstrap', method: 'sara', frames: 10000, resamples: 200, median_s: s });
 }
 {
+  // The expected error of SARA on right_knee.c3d, as `jointfit estimate --accuracy 100` runs it.
+  const { readFileSync } = await import('node:fs');
+  const rec = await jf.readTrial(new Uint8Array(readFileSync('tests/data/c3d/right_knee.c3d')), 'right_knee.c3d');
+  if (!rec.ok) throw new Error(rec.error.message);
+  const knee = { reference: ['RTHI1', 'RTHI2', 'RTHI3'], moving: ['RLEG1', 'RLEG2', 'RLEG3'], method: 'sara' };
+  for (const trials of [0, 100]) {
+    let frames = 0;
+    const s = await median(trials ? 3 : 11, async () => {
+      const r = await jf.estimate(rec.value.trial, { ...knee, accuracy: trials });
+      if (!r.ok || r.value.results[0].status !== 'ok') throw new Error('sara failed');
+      frames = r.value.framesUsed;
+    });
+    out({ bench: 'accuracy', method: 'sara', frames, trials, median_s: s });
+  }
+}
+{
   const trials = quick ? 10 : 100;
   const t0 = performance.now();
   await reproduceOnThreads({ trials, seed: 1 });

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "analysis/analysis.h"
+#include "estimators/block_bootstrap.h"
 #include "pose/rigid_fit.h"
 #include "pose/segments.h"
 #include "readers/recording.h"
@@ -123,6 +124,10 @@ EstimateOptions estimateOptions(const val& o) {
   e.warnRomDeg = num(o, "warnRomDeg", e.warnRomDeg);
   e.bootstrap = static_cast<int>(num(o, "bootstrap", e.bootstrap));
   e.bootstrapSeed = static_cast<std::uint64_t>(num(o, "bootstrapSeed", static_cast<double>(e.bootstrapSeed)));
+  if (has(o, "bootstrapMode")) bootstrapModeFromName(o["bootstrapMode"].as<std::string>(), e.bootstrapMode);
+  e.bootstrapBlockLength = static_cast<int>(num(o, "bootstrapBlockLength", e.bootstrapBlockLength));
+  e.accuracy = static_cast<int>(num(o, "accuracy", e.accuracy));
+  e.accuracySeed = static_cast<std::uint64_t>(num(o, "accuracySeed", static_cast<double>(e.accuracySeed)));
   return e;
 }
 
@@ -199,7 +204,25 @@ val resultObject(const MethodOutput& out, int atFrame) {
       b.set("failed", r.bootstrap.failed);
       b.set("coneHalfAngleDeg", r.bootstrap.coneHalfAngleDeg);
       b.set("pointSpreadMm", r.bootstrap.pointSpreadMm);
+      b.set("mode", std::string(bootstrapModeName(r.bootstrap.mode)));
+      b.set("blockLength", r.bootstrap.blockLength);
       o.set("bootstrap", b);
+    }
+    if (r.accuracy.trials > 0) {
+      const AccuracySummary& s = r.accuracy;
+      auto q = [](const ErrorQuantiles& e) { val v = val::object(); v.set("median", e.median); v.set("p95", e.p95); return v; };
+      val a = val::object();
+      a.set("trials", s.trials);
+      a.set("failed", s.failed);
+      if (r.isAxis) { a.set("eq3Mm", q(s.eq3Mm)); a.set("angleDeg", q(s.angleDeg)); }
+      else a.set("centreMm", q(s.centreMm));
+      val n = val::object();
+      n.set("independentSdMm", f64(s.independentSdMm, 2));
+      n.set("independentPhi", f64(s.independentPhi, 2));
+      n.set("collectiveSdMm", s.collectiveSdMm);
+      n.set("collectivePhi", s.collectivePhi);
+      a.set("noise", n);
+      o.set("accuracy", a);
     }
   }
   return o;

@@ -1,13 +1,16 @@
 // jointfit_bench: native benchmarks of the estimator core.
 //   SARA end to end (both segments' poses + the solve) on 1k..1M frames of two 4-marker
-//   clusters; the bootstrap; every method on 10k frames; the reproduction grid at N = 100.
+//   clusters; the bootstrap; every method on 10k frames; the reproduction grid at N = 100;
+//   the expected error (--accuracy 100) on tests/data/c3d/right_knee.c3d (run from the repository root).
 // Prints a table, or with --json one object per line:
 //   {"bench":"sara","impl":"native","frames":N,"median_s":t,...}
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <vector>
@@ -15,6 +18,7 @@
 #include <malloc.h>
 
 #include "analysis/analysis.h"
+#include "readers/recording.h"
 #include "parallel_grid.h"
 #include "simulation/virtual_joint.h"
 
@@ -118,6 +122,30 @@ int main(int argc, char** argv) {
     o.bootstrap = 200;
     const double s = medianSeconds(3, [&] { estimate(Method::Sara, d10k, o); });
     report("bootstrap", ",\"method\":\"sara\",\"frames\":10000,\"resamples\":200", "bootstrap sara 10k frames x 200", s);
+  }
+  // The expected error of SARA on right_knee.c3d (RTHI1-3 / RLEG1-3, 922 frames): the whole
+  // analyse() with 100 simulated trials, beside the same call without them.
+  {
+    std::ifstream in("tests/data/c3d/right_knee.c3d", std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const ReadOutcome rd = readAny(bytes.data(), bytes.size(), "right_knee.c3d");
+    if (!rd.ok) {
+      std::fprintf(stderr, "accuracy bench skipped: tests/data/c3d/right_knee.c3d: %s\n", rd.error.message.c_str());
+    } else {
+      const Trial& trial = rd.recording.trial;
+      AnalysisRequest q;
+      for (const char* l : {"RTHI1", "RTHI2", "RTHI3"}) q.reference.push_back(trial.find(l));
+      for (const char* l : {"RLEG1", "RLEG2", "RLEG3"}) q.moving.push_back(trial.find(l));
+      q.methods = {Method::Sara};
+      for (int trials : {0, 100}) {
+        q.estimate.accuracy = trials;
+        int frames = 0;
+        const double s = medianSeconds(trials ? 3 : 11, [&] { frames = analyse(trial, q).data.size(); });
+        char extra[128];
+        std::snprintf(extra, sizeof extra, ",\"method\":\"sara\",\"frames\":%d,\"trials\":%d", frames, trials);
+        report("accuracy", extra, "right_knee sara, expected error x" + std::to_string(trials), s);
+      }
+    }
   }
   // Every method on 10k frames.
   for (int k = 0; k < kMethodCount; ++k) {

@@ -2,7 +2,8 @@
 // jointfit command line: the same library and WebAssembly module as the page.
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
-//            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--json | --csv]
+//            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
+//            [--accuracy K] [--json | --csv]
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit reproduce --trials N --seed S --out results.csv
@@ -25,12 +26,13 @@ if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
   }
 }
 const jf = await import('../src/lib/jointfit.js');
-const { jsonResult, csvRow, CSV_HEADER } = await import('../src/lib/results.js');
+const { jsonResult, csvRow, CSV_HEADER, describeAccuracy } = await import('../src/lib/results.js');
 
 const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
-           [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--json | --csv]
+           [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
+           [--accuracy K] [--json | --csv]
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv
@@ -77,6 +79,7 @@ async function estimateFile(path, opts) {
     reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'sara',
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
+    bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,
   });
   if (!r.ok) return { ok: false, message: `${path}: ${r.error.message} [${r.error.code}]` };
   const results = r.value.results.map((x) => jsonResult(basename(path), x));
@@ -152,6 +155,7 @@ async function main(argv) {
       if (!files.length) throw new Error('estimate needs at least one FILE');
       if (!opts.reference || !opts.moving) throw new Error('estimate needs --reference and --moving marker lists');
       if (opts.bootstrap != null) intOpt(opts, 'bootstrap');
+      if (opts.accuracy != null) intOpt(opts, 'accuracy');
       if (opts['at-frame'] != null) intOpt(opts, 'at-frame');
       const all = await runFiles(files, opts);
       let code = 0;
@@ -169,7 +173,9 @@ async function main(argv) {
             const sv = x.singularValues.length ? `, sigma6/sigma5 ${fmt(x.singularValues[5] / x.singularValues[4], 3)}` : '';
             const bs = !x.bootstrap ? '' : x.axis ? `, 95% cone ${fmt(x.bootstrap.coneHalfAngleDeg, 2)} deg, spread ${fmt(x.bootstrap.pointSpreadMm, 1)} mm`
               : `, 95% spread ${fmt(x.bootstrap.pointSpreadMm, 1)} mm`;
-            process.stdout.write(`${x.file}  ${x.method}: ${where}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}\n` +
+            const blocks = x.bootstrap ? (x.bootstrap.mode === 'frames' ? ' (frame-wise bootstrap)' : ` (blocks of ${x.bootstrap.blockLength} frames)`) : '';
+            const acc = x.accuracy ? `; ${describeAccuracy(x.accuracy, ' deg')}` : '';
+            process.stdout.write(`${x.file}  ${x.method}: ${where}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}${blocks}${acc}\n` +
               x.warnings.map((w) => `  warning: ${w}\n`).join(''));
           }
         }

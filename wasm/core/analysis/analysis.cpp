@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "analysis/accuracy.h"
+
 namespace jointfit {
 
 Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
@@ -41,6 +43,8 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   for (Method m : q.methods) {
     MethodOutput out;
     out.result = estimate(m, a.data, q.estimate);
+    if (q.estimate.accuracy > 0 && out.result.ok())
+      out.result.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose);
     if (out.result.ok()) {
       if (out.result.isAxis) out.labAxis = labAxisAt(out.result, a.data, i, midpoint);
       else out.labCentre = labCentreAt(out.result, a.data, i);

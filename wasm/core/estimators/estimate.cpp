@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "estimators/block_bootstrap.h"
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "util/rng.h"
@@ -54,14 +55,21 @@ BootstrapSummary bootstrapResult(Method method, const JointData& data, const Res
                                  const EstimateOptions& o) {
   BootstrapSummary b;
   b.resamples = o.bootstrap;
+  b.mode = o.bootstrapMode;
   const int n = data.size();
+  b.blockLength = o.bootstrapMode == BootstrapMode::Frames ? 1
+                  : o.bootstrapBlockLength > 0 ? std::min(o.bootstrapBlockLength, std::max(1, n))
+                                               : automaticBlockLength(data, estimateResult);
   std::vector<double> angles, dists;
   std::vector<int> sel(static_cast<std::size_t>(n));
   EstimateOptions inner = o;
   inner.bootstrap = 0;
   for (int k = 0; k < o.bootstrap; ++k) {
     Rng rng(mixSeed(o.bootstrapSeed, static_cast<std::uint64_t>(k), 0x626f6f74ULL));
-    for (int i = 0; i < n; ++i) sel[static_cast<std::size_t>(i)] = static_cast<int>(rng.below(static_cast<std::uint32_t>(n)));
+    if (b.mode == BootstrapMode::Frames)
+      for (int i = 0; i < n; ++i) sel[static_cast<std::size_t>(i)] = static_cast<int>(rng.below(static_cast<std::uint32_t>(n)));
+    else
+      circularBlockResample(n, b.blockLength, rng, sel);
     const Result r = runMethod(method, data, sel, inner);
     if (!r.ok()) { ++b.failed; continue; }
     if (estimateResult.isAxis) {

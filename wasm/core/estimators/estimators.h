@@ -32,6 +32,11 @@ struct EstimateOptions {
   // Uncertainty.
   int bootstrap = 0;               ///< resamples (0: none)
   std::uint64_t bootstrapSeed = 1;
+  BootstrapMode bootstrapMode = BootstrapMode::Block;
+  int bootstrapBlockLength = 0;    ///< block mode: frames per block; 0 chooses it (block_bootstrap.h)
+  // Simulated accuracy (analysis/accuracy.h; run by analyse(), which has the markers).
+  int accuracy = 0;                ///< simulated trials (0: none)
+  std::uint64_t accuracySeed = 1;
 };
 
 std::vector<int> allFrames(const JointData& data);
@@ -87,8 +92,10 @@ Result sphereFitGeometric(const JointData& data, const std::vector<int>& sel, co
 /// Runs `method` on the selected frames (no bootstrap, no warnings).
 Result runMethod(Method method, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 
-/// The seeded bootstrap over frames: o.bootstrap resamples with replacement, each re-estimated;
-/// the 95th percentiles of the direction angle and of the point (or centre) distance to `r`.
+/// The seeded bootstrap: o.bootstrap resamples, each re-estimated; the 95th percentiles of the
+/// direction angle and of the point (or centre) distance to `r`. Block mode (default) draws
+/// circular blocks of frames (block_bootstrap.h; length o.bootstrapBlockLength or the automatic
+/// one); Frames mode draws single frames with replacement.
 BootstrapSummary bootstrapResult(Method method, const JointData& data, const Result& r, const EstimateOptions& o);
 
 /// Runs `method` on all frames, adds RoM and warnings, and the bootstrap if o.bootstrap > 0.

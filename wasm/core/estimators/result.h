@@ -29,11 +29,37 @@ struct Line {
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
 };
 
+/// How the bootstrap resamples frames: contiguous blocks (circular block bootstrap, the
+/// default: skin artefact is correlated in time) or single frames independently.
+enum class BootstrapMode { Block, Frames };
+
 struct BootstrapSummary {
   int resamples = 0;             ///< resamples requested (0: no bootstrap)
+  BootstrapMode mode = BootstrapMode::Block;
+  int blockLength = 1;           ///< frames per block (1 for BootstrapMode::Frames)
   int failed = 0;                ///< resamples whose estimate did not succeed
   double coneHalfAngleDeg = 0;   ///< 95th percentile of the angle to the estimate (axis)
   double pointSpreadMm = 0;      ///< 95th percentile of the distance of the point near the joint
+};
+
+/// Median and 95th percentile of one error over the simulated trials.
+struct ErrorQuantiles {
+  double median = 0, p95 = 0;
+};
+
+/// The simulated accuracy of one result (analysis/accuracy.h): errors of the same method on
+/// virtual trials built from this trial's motion and noise, with the estimate as the truth.
+struct AccuracySummary {
+  int trials = 0;            ///< simulated trials requested (0: not computed)
+  int failed = 0;            ///< trials whose estimate did not succeed (not in the quantiles)
+  ErrorQuantiles eq3Mm;      ///< axes: Eq. 3 distance, planes +-10 mm about the joint (mm)
+  ErrorQuantiles angleDeg;   ///< axes: angle to the true direction (deg)
+  ErrorQuantiles centreMm;   ///< centres: distance to the true centre (mm)
+  // The noise model measured in the trial (per coordinate, mm; correlation as the AR(1) coefficient per frame).
+  double independentSdMm[2] = {0, 0};  ///< reference, moving markers
+  double independentPhi[2] = {0, 0};
+  double collectiveSdMm = 0;           ///< per cluster (the joint residual's excess, split equally)
+  double collectivePhi = 0;
 };
 
 struct Result {
@@ -54,6 +80,7 @@ struct Result {
   double romDeg = 0, secondaryRomDeg = 0;
   std::vector<std::string> warnings;
   BootstrapSummary bootstrap;
+  AccuracySummary accuracy;
 
   bool ok() const { return status == Status::Ok; }
 };

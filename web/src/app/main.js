@@ -202,7 +202,8 @@ async function estimate() {
   const reference = split($('reference').value), moving = split($('moving').value);
   const frames = $('frames').value.trim() || undefined;
   const method = $('method').value;
-  const request = { reference, moving, method, frames, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)), perFrame: true };
+  const request = { reference, moving, method, frames, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
+    accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
   const token = ++ui.token;
   $('run').disabled = true;
   progress($('estimate-progress'), 0, 0);
@@ -211,7 +212,7 @@ async function estimate() {
     onProgress: (done, total, stage) => {
       if (token !== ui.token) return;
       progress($('estimate-progress'), done, total);
-      status(`Estimating: ${METHOD_NAMES[stage] ?? stage} (${done + 1} of ${total})…`);
+      status(`Estimating: ${METHOD_NAMES[stage] ?? String(stage).replace(/^[\w-]+/, (m) => METHOD_NAMES[m] ?? m)} (${done + 1} of ${total})…`);
     },
   });
   if (token !== ui.token) return;
@@ -229,6 +230,17 @@ async function estimate() {
 
 // ---- results table -------------------------------------------------------------------------
 
+const ACCURACY_WORDING = "simulated from this trial's own motion and noise; skin artefact that follows the joint angle exactly cannot be seen in the data and is not included";
+
+/** The results table's "expected error" cell: 95th percentiles (medians in the tooltip). */
+function accuracyCell(x) {
+  const a = x.accuracy;
+  const text = a.eq3Mm ? `${fx(a.angleDeg.p95, 2)}°, ${fx(a.eq3Mm.p95, 1)} mm` : `${fx(a.centreMm.p95, 1)} mm`;
+  const tip = `${a.trials} simulated trials${a.failed ? `, ${a.failed} failed` : ''}; median ` +
+    (a.eq3Mm ? `${fx(a.angleDeg.median, 2)}°, ${fx(a.eq3Mm.median, 1)} mm` : `${fx(a.centreMm.median, 1)} mm`) + `. ${ACCURACY_WORDING}`;
+  return `<td class="expected-error" title="${esc(tip)}">${text}${a.failed ? ` <small>(${a.failed} failed)</small>` : ''}</td>`;
+}
+
 function renderResults() {
   const a = store.analysis;
   const rec = store.recording;
@@ -243,7 +255,7 @@ function renderResults() {
     const colour = METHOD_COLOURS[x.method];
     const name = `<label class="swatch-cell"><input type="checkbox" data-show="${x.method}" ${ui.hidden.has(x.method) ? '' : 'checked'}>` +
       `<span class="swatch" style="background:${colour}"></span>${esc(METHOD_NAMES[x.method] ?? x.method)}</label>`;
-    if (x.status !== 'ok') return `<tr data-method="${x.method}" class="failed"><td>${name}</td><td colspan="10" class="bad">could not estimate: ${esc(x.message)} <small>[${esc(x.status)}]</small></td></tr>`;
+    if (x.status !== 'ok') return `<tr data-method="${x.method}" class="failed"><td>${name}</td><td colspan="11" class="bad">could not estimate: ${esc(x.message)} <small>[${esc(x.status)}]</small></td></tr>`;
     const lab = labAt(x, a, i);
     const labCells = !lab ? '<td colspan="2" class="muted">no pose of both segments in this frame</td>'
       : x.axis ? `<td class="lab-point" data-value="${esc(JSON.stringify(lab.point))}">${v3(lab.point)}</td><td class="lab-direction" data-value="${esc(JSON.stringify(lab.direction))}">${v3(lab.direction, 4)}</td>`
@@ -260,9 +272,10 @@ function renderResults() {
     } else if (baseline === x) vs = '<td class="muted">baseline</td>';
     const sv = x.singularValues?.length === 6 ? `<td title="${esc(hingeReading(x.singularValues))}">${fx(x.singularValues[5] / x.singularValues[4], 3)}</td>` : '<td class="muted">–</td>';
     const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : '<td class="muted">–</td>';
-    const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="10">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
+    const acc = x.accuracy ? accuracyCell(x) : '<td class="muted">–</td>';
+    const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="11">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
     return `<tr data-method="${x.method}" class="${x.method === ui.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
-      `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}</tr>${warnings}`;
+      `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}${acc}</tr>${warnings}`;
   });
   const saraLike = a.results.find((x) => x.status === 'ok' && x.singularValues?.length === 6);
   const motionNote = a.motion.romDeg < 20 ? `<p class="warn-box">The joint rotated only ${fx(a.motion.romDeg, 0)}° between the segments. The paper (Ehrig et al. 2007) shows errors of several centimetres for most methods below about 20°; SARA and ATT are the most robust, but check the bootstrap cone.</p>` : '';
@@ -270,10 +283,11 @@ function renderResults() {
     <div class="table-wrap"><table id="results-table">
     <thead><tr><th rowspan="2">method</th><th colspan="2">lab, at frame <span id="results-frame">${fileFrame}</span> (mm)</th><th rowspan="2">in the reference segment</th><th rowspan="2">in the moving segment</th>
       <th rowspan="2">vs ${baseline ? esc(METHOD_NAMES[baseline.method] ?? baseline.method) : '–'}</th><th rowspan="2">RoM</th><th rowspan="2">frames</th><th rowspan="2">residual (mm)</th>
-      <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2">95% bootstrap</th></tr>
+      <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2" title="resampling blocks of frames: the precision of this answer">95% bootstrap</th><th rowspan="2" title="${esc(ACCURACY_WORDING)}">expected error (95%)</th></tr>
       <tr><th>point near the joint</th><th>direction</th></tr></thead>
     <tbody>${rows.join('')}</tbody></table></div>
     ${saraLike ? `<p class="reading"><b>Hinge or ball?</b> ${esc(hingeReading(saraLike.singularValues))}</p>` : ''}
+    ${a.results.some((x) => x.accuracy) ? `<p class="hint" id="accuracy-note"><b>Expected error</b>: ${esc(ACCURACY_WORDING)}. The median and the 95th percentile of the error (Eq. 3 distance at ±10 mm about the joint, and the angle; for centres the distance) over the simulated trials; the bootstrap beside it is the precision only.</p>` : ''}
     <p class="hint">Points and directions in the segments' own frames do not change with the frame; the lab columns follow the frame shown. Click a row to show its bootstrap cone; untick to hide a method in the view.</p>`;
 }
 

@@ -99,12 +99,17 @@ function parseFrames(trial, frames) {
   return { first: first - lo, last: last - lo };
 }
 
+/** Most simulated trials one estimate may ask for (the expected error; about 100 is the default use). */
+export const MAX_ACCURACY_TRIALS = 10000;
+
 /**
  * Estimates the joint axis or centre.
  * @param trial    { frames, markers, labels, xyz, firstFrame }
  * @param request  { reference, moving (labels or indices), method ('sara' | ... | 'all' | [..]),
  *                   frames ('F-L' | [F, L] | {first, last}, file frame numbers), atFrame (file frame),
- *                   bootstrap (resamples), options (see EstimateOptions in the core),
+ *                   bootstrap (resamples), bootstrapMode ('block' (default) | 'frames'),
+ *                   accuracy (simulated trials for the expected error, 0: none; see analysis/accuracy.h),
+ *                   options (see EstimateOptions in the core),
  *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer) }
  */
 export async function estimate(trial, request = {}) {
@@ -129,6 +134,12 @@ export async function estimate(trial, request = {}) {
   }
   const options = { ...(request.options ?? {}) };
   if (request.bootstrap != null) options.bootstrap = request.bootstrap;
+  if (request.bootstrapMode != null) options.bootstrapMode = request.bootstrapMode;
+  if (request.accuracy != null) options.accuracy = request.accuracy;
+  if (options.bootstrapMode != null && options.bootstrapMode !== 'block' && options.bootstrapMode !== 'frames')
+    return fail('invalid-input', `bootstrap mode "${options.bootstrapMode}" is not one of block, frames`);
+  if (options.accuracy != null && !(Number.isInteger(options.accuracy) && options.accuracy >= 0 && options.accuracy <= MAX_ACCURACY_TRIALS))
+    return fail('invalid-input', `accuracy trials must be an integer from 0 to ${MAX_ACCURACY_TRIALS}, got ${options.accuracy}`);
   for (const [k, v] of Object.entries(options))
     if (typeof v === 'number' && !Number.isFinite(v)) return fail('invalid-input', `option ${k} is not a finite number`);
   const r = await call((M) => M.analyse(trial.xyz, trial.frames, trial.markers, trial.labels,

@@ -38,7 +38,25 @@ export function jsonResult(file, r) {
   Object.assign(o, { singularValues: vec(r.singularValues), residualRmsMm: r.residualRmsMm, romDeg: r.romDeg,
     secondaryRomDeg: r.secondaryRomDeg, axisMismatchDeg: r.axisMismatchDeg, pairsUsed: r.pairsUsed, iterations: r.iterations });
   if (r.bootstrap) o.bootstrap = { ...r.bootstrap };
+  if (r.accuracy) o.accuracy = accuracyJson(r.accuracy);
   return o;
+}
+
+/** The simulated accuracy as plain JSON (typed arrays -> arrays). */
+export function accuracyJson(a) {
+  const o = { trials: a.trials, failed: a.failed };
+  for (const k of ['eq3Mm', 'angleDeg', 'centreMm']) if (a[k]) o[k] = { median: a[k].median, p95: a[k].p95 };
+  if (a.noise) o.noise = { independentSdMm: vec(a.noise.independentSdMm), independentPhi: vec(a.noise.independentPhi),
+    collectiveSdMm: a.noise.collectiveSdMm, collectivePhi: a.noise.collectivePhi };
+  return o;
+}
+
+/** "expected error (100 simulated trials): Eq. 3 p95 4.1 mm (median 1.9), angle p95 1.20° (median 0.55)". */
+export function describeAccuracy(a, deg = '°') {
+  const f = (x, d) => (Number.isFinite(x) ? x.toFixed(d) : String(x));
+  const head = `expected error (${a.trials} simulated trials${a.failed ? `, ${a.failed} failed` : ''}): `;
+  return head + (a.eq3Mm ? `Eq. 3 p95 ${f(a.eq3Mm.p95, 1)} mm (median ${f(a.eq3Mm.median, 1)}), angle p95 ${f(a.angleDeg.p95, 2)}${deg} (median ${f(a.angleDeg.median, 2)})`
+    : `centre p95 ${f(a.centreMm.p95, 1)} mm (median ${f(a.centreMm.median, 1)})`);
 }
 
 export const CSV_HEADER = 'file,method,status,frame,lab_x,lab_y,lab_z,lab_dx,lab_dy,lab_dz,ref_x,ref_y,ref_z,ref_dx,ref_dy,ref_dz,' +
@@ -174,6 +192,7 @@ export function textReport(analysis, context) {
     if (Number.isFinite(r.residualRmsMm)) s += `, residual ${f(r.residualRmsMm, 2)} mm`;
     if (r.bootstrap) s += r.axis ? `, 95% cone ${f(r.bootstrap.coneHalfAngleDeg, 2)}° / ${f(r.bootstrap.pointSpreadMm, 1)} mm`
       : `, 95% spread ${f(r.bootstrap.pointSpreadMm, 1)} mm`;
+    if (r.accuracy) s += `; ${describeAccuracy(r.accuracy)}`;
     lines.push(s);
     if (r.axis) lines.push(`    in the reference frame: ${v(r.axis.reference.point, 1)} along ${v(r.axis.reference.direction, 4)}; in the moving frame: ${v(r.axis.moving.point, 1)} along ${v(r.axis.moving.direction, 4)}`);
     else lines.push(`    in the reference frame: ${v(r.centre.reference, 1)}; in the moving frame: ${v(r.centre.moving, 1)}`);

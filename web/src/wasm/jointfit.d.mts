@@ -21,7 +21,8 @@ export interface RecordingData {
 }
 export interface EstimateOptions {
   minPairAngleDeg?: number; maxPairs?: number; pairSeed?: number; maxIterations?: number;
-  stackedSvd?: boolean; warnRomDeg?: number; bootstrap?: number; bootstrapSeed?: number; keepNonRigid?: boolean;
+  stackedSvd?: boolean; warnRomDeg?: number; bootstrap?: number; bootstrapSeed?: number;
+  bootstrapMode?: 'block' | 'frames'; bootstrapBlockLength?: number; accuracy?: number; accuracySeed?: number; keepNonRigid?: boolean;
 }
 export interface AnalyseRequest {
   reference: number[]; moving: number[]; methods: string[];
@@ -48,7 +49,10 @@ export interface MethodResult {
   centre?: { lab: Float64Array; frame: number; reference: Float64Array; moving: Float64Array };
   singularValues?: Float64Array; residualRmsMm?: number; axisMismatchDeg?: number;
   pairsUsed?: number; iterations?: number;
-  bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number };
+  bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number; mode: 'block' | 'frames'; blockLength: number };
+  /** simulated accuracy (options.accuracy > 0): eq3Mm and angleDeg for axes, centreMm for centres */
+  accuracy?: { trials: number; failed: number; eq3Mm?: Quantiles; angleDeg?: Quantiles; centreMm?: Quantiles;
+    noise: { independentSdMm: Float64Array; independentPhi: Float64Array; collectiveSdMm: number; collectivePhi: number } };
 }
 export interface AnalysisData {
   poses: { reference: SegmentPosesData; moving: SegmentPosesData };
@@ -98,3 +102,5 @@ export interface JointfitModule {
 }
 
 export default function createJointfit(options?: object): Promise<JointfitModule>;
+
+export interface Quantiles { median: number; p95: number }

@@ -12,11 +12,21 @@ async function* estimate({ trial, request }) {
   if (!trial || !request) return { ok: false, error: { code: 'invalid-input', message: 'estimate needs { trial, request }' } };
   const methods = request.method === 'all' ? jf.ALL_METHODS : request.method === 'axes' ? jf.AXIS_METHODS
     : request.method === 'centres' ? jf.CENTRE_METHODS : Array.isArray(request.method) ? request.method : [request.method ?? 'sara'];
+  // The expected error (request.accuracy simulated trials) is a second step per method, so that
+  // progress moves while it runs: the method with its bootstrap, then its simulation alone.
+  const accuracy = request.accuracy ?? request.options?.accuracy ?? 0;
+  const steps = accuracy > 0 ? 2 : 1, total = methods.length * steps;
   let first = null;
   for (let i = 0; i < methods.length; i++) {
-    yield { progress: { done: i, total: methods.length, stage: methods[i] } };
-    const r = await jf.estimate(trial, { ...request, method: methods[i], perFrame: i === 0 && request.perFrame });
+    yield { progress: { done: i * steps, total, stage: methods[i] } };
+    const r = await jf.estimate(trial, { ...request, method: methods[i], accuracy: 0, perFrame: i === 0 && request.perFrame });
     if (!r.ok) return r;
+    if (accuracy > 0 && r.value.results[0].status === 'ok') {
+      yield { progress: { done: i * steps + 1, total, stage: `${methods[i]}: expected error (${accuracy} simulated trials)` } };
+      const a = await jf.estimate(trial, { ...request, method: methods[i], bootstrap: 0, accuracy, perFrame: false });
+      if (!a.ok) return a;
+      if (a.value.results[0].accuracy) r.value.results[0].accuracy = a.value.results[0].accuracy;
+    }
     if (!first) first = r;
     else first.value.results.push(...r.value.results);
   }

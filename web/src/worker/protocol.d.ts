@@ -12,14 +12,16 @@ export interface EstimateRequest {
   reference: (string | number)[]; moving: (string | number)[];
   method: string | string[];            // a method, 'all' | 'axes' | 'centres', or a list
   frames?: string | [number, number];   // 'FIRST-LAST' in the file's frame numbers
-  atFrame?: number; bootstrap?: number; perFrame?: boolean; options?: Record<string, number | boolean>;
+  atFrame?: number; bootstrap?: number; bootstrapMode?: 'block' | 'frames';
+  accuracy?: number;                    // simulated trials for the expected error (0: none)
+  perFrame?: boolean; options?: Record<string, number | boolean | string>;
 }
 
 export type Requests = {
   ping: { data: undefined; value: 'ready' };
   readTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[] } };
   detectSegments: { data: { trial: TrialData }; value: SegmentSuggestionData & { referenceLabels: string[]; movingLabels: string[] } };
-  /** one method per step, progress { done, total, stage: method } */
+  /** one method per step (two with accuracy: the method, then its expected error), progress { done, total, stage } */
   estimate: { data: { trial: TrialData; request: EstimateRequest }; value: AnalysisData };
   simulate: { data: { options: SimulationOptions }; value: SimulationData };
   reproductionGrid: { data: undefined; value: { cells: GridCell[]; methods: string[] } };

@@ -1,0 +1,206 @@
+// The simulated accuracy (analysis/accuracy.h): its noise measurement, its honesty on simulated
+// knees with a different artefact model, and on right_knee.c3d against the bootstrap.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "analysis/accuracy.h"
+#include "knee_scoring.h"
+#include "readers/recording.h"
+#include "test_data.h"
+
+using namespace jointfit;
+using namespace jointfit_test;
+
+namespace {
+
+double quantile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const double pos = p * (v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(pos), hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+// A virtual hinge with known noise: the joint frame is the reference frame.
+VirtualJoint knownJoint(int frames) {
+  VirtualJoint j;
+  j.shapeRef = Eigen::Matrix3Xd(3, 4);
+  j.shapeMov = Eigen::Matrix3Xd(3, 4);
+  j.shapeRef << 30, -25, 5, -5, 105, 95, 120, 80, 25, 30, -30, -25;
+  j.shapeMov << 25, -30, -5, 10, -155, -145, -170, -130, 30, 20, -25, -30;
+  for (int i = 0; i < frames; ++i) {
+    const double u = double(i) / frames;
+    j.R.push_back(Eigen::AngleAxisd(0.2 * std::sin(6.0 * u), Eigen::Vector3d(0.3, 0.9, 0.1).normalized()).toRotationMatrix());
+    j.t.push_back(Eigen::Vector3d(100 * std::sin(4.0 * u), 50 * std::cos(3.0 * u), 800));
+    j.Q.push_back(Eigen::AngleAxisd(0.4 * std::sin(2 * M_PI * 2 * u), Eigen::Vector3d::UnitZ()).toRotationMatrix());
+    j.q.push_back(Eigen::Vector3d::Zero());  // the axis through the origin of both frames
+  }
+  return j;
+}
+
+}  // namespace
+
+TEST(Accuracy, MeasuresTheNoiseItWasGiven) {
+  // Markers from virtualTrial with known independent and collective AR(1) noise; the accuracy
+  // estimate's noise model must find them again (SDs to 15%, phi to 0.05).
+  const VirtualJoint j = knownJoint(1500);
+  MarkerNoise noise;
+  noise.independentSdMm[0] = 0.5; noise.independentSdMm[1] = 0.8;
+  noise.independentPhi[0] = 0.0; noise.independentPhi[1] = 0.5;
+  noise.collectiveSdMm[0] = noise.collectiveSdMm[1] = 2.0;
+  noise.collectivePhi[0] = noise.collectivePhi[1] = 0.9;
+  const Trial trial = virtualTrial(j, noise, 17);
+  AnalysisRequest q;
+  q.reference = {0, 1, 2, 3};
+  q.moving = {4, 5, 6, 7};
+  q.methods = {Method::Sara};
+  q.estimate.accuracy = 20;
+  const Analysis a = analyse(trial, q);
+  ASSERT_EQ(a.status, Status::Ok) << a.message;
+  ASSERT_TRUE(a.outputs[0].result.ok()) << a.outputs[0].result.message;
+  const AccuracySummary& acc = a.outputs[0].result.accuracy;
+  std::printf("measured: independent %.3f/%.3f mm phi %.3f/%.3f; collective %.3f mm phi %.3f\n", acc.independentSdMm[0],
+              acc.independentSdMm[1], acc.independentPhi[0], acc.independentPhi[1], acc.collectiveSdMm, acc.collectivePhi);
+  EXPECT_NEAR(acc.independentSdMm[0], 0.5, 0.075);
+  EXPECT_NEAR(acc.independentSdMm[1], 0.8, 0.12);
+  EXPECT_NEAR(acc.independentPhi[0], 0.0, 0.05);
+  EXPECT_NEAR(acc.independentPhi[1], 0.5, 0.07);
+  EXPECT_NEAR(acc.collectiveSdMm, 2.0, 0.3);
+  EXPECT_NEAR(acc.collectivePhi, 0.9, 0.05);
+  EXPECT_EQ(acc.trials, 20);
+  EXPECT_EQ(acc.failed, 0);
+  EXPECT_GT(acc.eq3Mm.p95, acc.eq3Mm.median);
+  EXPECT_GT(acc.angleDeg.p95, acc.angleDeg.median);
+}
+
+TEST(Accuracy, IsSeededAndOffUnlessAsked) {
+  KneeOptions ko;
+  const Knee k = makeKnee(ko);
+  EstimateOptions o;
+  EXPECT_EQ(scoreKnee(k, Method::Sara, o).result.accuracy.trials, 0);
+  o.accuracy = 10;
+  const KneeScore a = scoreKnee(k, Method::Sara, o), b = scoreKnee(k, Method::Sara, o);
+  ASSERT_TRUE(a.ok && b.ok);
+  EXPECT_EQ(a.result.accuracy.eq3Mm.p95, b.result.accuracy.eq3Mm.p95);
+  o.accuracySeed = 2;
+  EXPECT_NE(scoreKnee(k, Method::Sara, o).result.accuracy.eq3Mm.p95, a.result.accuracy.eq3Mm.p95);
+}
+
+// The honesty test (issue 10, item 3). Simulated knees (SARA) and ball joints (SCoRE) with
+// collective, temporally correlated skin artefact of 1-6 mm at RoM 8-60 deg, made by
+// artefact_knee.h's smooth model (Gaussian-smoothed noise plus a sinusoid, unequal on the two
+// clusters), not the AR(1) the accuracy estimate simulates, and with other seeds. For each
+// configuration the true error distribution is found by re-simulating it with fresh artefact
+// draws; on held-back draws of the same configuration, the reported p95 must lie above the true
+// error in >= 80% of trials, and the median ratio reported p95 / true p95 must be in [0.5, 2].
+TEST(Accuracy, ReportedP95CoversAndIsCalibratedOnKneesWithSmoothArtefact) {
+  const int truthDraws = 40, heldBack = 3, K = 50;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (Method method : {Method::Sara, Method::Score}) {
+    const bool axis = isAxisMethod(method);
+    std::vector<double> ratioEq3, ratioAngle;
+    int covered[2] = {0, 0}, n = 0;
+    int config = 0;
+    for (double rom : {8.0, 15.0, 30.0, 60.0}) {
+      for (double art : {1.0, 3.0, 6.0}) {
+        ++config;
+        KneeOptions ko;
+        ko.romDeg = rom;
+        ko.artefactMm = art;
+        ko.ball = !axis;
+        ko.motionSeed = mixSeed(424242, config, axis);
+        std::vector<double> trueA, trueB;  // eq3 / angle (axes) or distance (centres)
+        EstimateOptions plain;
+        for (int d = 0; d < truthDraws; ++d) {
+          ko.artefactSeed = mixSeed(777, config, d);
+          const KneeScore s = scoreKnee(makeKnee(ko), method, plain);
+          if (!s.ok) continue;
+          trueA.push_back(axis ? s.eq3Mm : s.pointMm);
+          trueB.push_back(s.angleDeg);
+        }
+        ASSERT_GE(trueA.size(), truthDraws * 0.9) << "rom " << rom << " artefact " << art;
+        const double p95A = quantile(trueA, 0.95), p95B = quantile(trueB, 0.95);
+        for (int h = 0; h < heldBack; ++h) {
+          ko.artefactSeed = mixSeed(31337, config, h);
+          EstimateOptions withAccuracy;
+          withAccuracy.accuracy = K;
+          withAccuracy.accuracySeed = mixSeed(5, config, h);
+          const KneeScore s = scoreKnee(makeKnee(ko), method, withAccuracy);
+          ASSERT_TRUE(s.ok) << "rom " << rom << " artefact " << art;
+          const AccuracySummary& acc = s.result.accuracy;
+          const double repA = axis ? acc.eq3Mm.p95 : acc.centreMm.p95, errA = axis ? s.eq3Mm : s.pointMm;
+          ++n;
+          covered[0] += errA <= repA;
+          ratioEq3.push_back(repA / p95A);
+          if (axis) {
+            covered[1] += s.angleDeg <= acc.angleDeg.p95;
+            ratioAngle.push_back(acc.angleDeg.p95 / p95B);
+          }
+          std::printf("%s rom %2.0f art %.0f: true err %7.2f, reported p95 %7.2f (median %6.2f), true p95 %7.2f%s\n",
+                      methodName(method), rom, art, errA, repA, axis ? acc.eq3Mm.median : acc.centreMm.median, p95A,
+                      errA <= repA ? "" : "  NOT COVERED");
+        }
+      }
+    }
+    const double medianRatio = quantile(ratioEq3, 0.5);
+    std::printf("%s: %s coverage %.2f (%d trials), median ratio reported/true p95 %.2f", methodName(method),
+                axis ? "Eq. 3" : "centre", double(covered[0]) / n, n, medianRatio);
+    if (axis) std::printf("; angle coverage %.2f, median ratio %.2f", double(covered[1]) / n, quantile(ratioAngle, 0.5));
+    std::printf("\n");
+    EXPECT_GE(covered[0], 0.8 * n) << methodName(method);
+    EXPECT_GE(medianRatio, 0.5) << methodName(method);
+    EXPECT_LE(medianRatio, 2.0) << methodName(method);
+    if (axis) {
+      EXPECT_GE(covered[1], 0.8 * n);
+      EXPECT_GE(quantile(ratioAngle, 0.5), 0.5);
+      EXPECT_LE(quantile(ratioAngle, 0.5), 2.0);
+    }
+  }
+  std::printf("honesty test: %.1f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
+// right_knee.c3d: the expected error is reported and larger than the (block) bootstrap's cone
+// and spread, which see precision only.
+TEST(Accuracy, RightKneeExpectedErrorExceedsTheBootstrapCone) {
+  const std::string path = dataPath("c3d/right_knee.c3d");
+  const std::vector<std::uint8_t> bytes = loadBytes(path);
+  ASSERT_FALSE(bytes.empty()) << path;
+  const ReadOutcome rd = readAny(bytes.data(), bytes.size(), "right_knee.c3d");
+  ASSERT_TRUE(rd.ok) << rd.error.message;
+  const Trial& trial = rd.recording.trial;
+  AnalysisRequest q;
+  for (const char* l : {"RTHI1", "RTHI2", "RTHI3"}) q.reference.push_back(trial.find(l));
+  for (const char* l : {"RLEG1", "RLEG2", "RLEG3"}) q.moving.push_back(trial.find(l));
+  for (int m : q.reference) ASSERT_GE(m, 0);
+  for (int m : q.moving) ASSERT_GE(m, 0);
+  q.methods = {Method::Sara};
+  q.estimate.bootstrap = 200;
+  q.estimate.accuracy = 100;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Analysis a = analyse(trial, q);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(a.status, Status::Ok) << a.message;
+  const Result& r = a.outputs[0].result;
+  ASSERT_TRUE(r.ok()) << r.message;
+  q.estimate.bootstrapMode = BootstrapMode::Frames;
+  q.estimate.accuracy = 0;
+  const Result frames = analyse(trial, q).outputs[0].result;
+  const AccuracySummary& acc = r.accuracy;
+  std::printf("right_knee SARA (%d frames, %.2f s): bootstrap block %d frames: cone %.3f deg, spread %.2f mm; "
+              "frame-wise: cone %.3f deg, spread %.2f mm\n",
+              r.framesUsed, s, r.bootstrap.blockLength, r.bootstrap.coneHalfAngleDeg, r.bootstrap.pointSpreadMm,
+              frames.bootstrap.coneHalfAngleDeg, frames.bootstrap.pointSpreadMm);
+  std::printf("  expected error (%d trials, %d failed): Eq. 3 median %.2f p95 %.2f mm, angle median %.3f p95 %.3f deg\n",
+              acc.trials, acc.failed, acc.eq3Mm.median, acc.eq3Mm.p95, acc.angleDeg.median, acc.angleDeg.p95);
+  std::printf("  noise: independent %.3f / %.3f mm (phi %.2f / %.2f), collective %.3f mm (phi %.3f)\n", acc.independentSdMm[0],
+              acc.independentSdMm[1], acc.independentPhi[0], acc.independentPhi[1], acc.collectiveSdMm, acc.collectivePhi);
+  EXPECT_EQ(acc.trials, 100);
+  EXPECT_LE(acc.failed, 5);
+  EXPECT_GT(acc.collectiveSdMm, 0.0);
+  EXPECT_GT(acc.angleDeg.p95, r.bootstrap.coneHalfAngleDeg);
+  EXPECT_GT(acc.eq3Mm.p95, r.bootstrap.pointSpreadMm);
+  EXPECT_GE(r.bootstrap.blockLength, 2);  // the real residuals are correlated in time
+}
