@@ -1,7 +1,10 @@
 #include "analysis/accuracy.h"
 
+#include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <string>
 
@@ -18,6 +21,8 @@ namespace {
 constexpr int kPilotTrials = 4;                   ///< independent-noise-only trials for the collective excess
 constexpr std::uint64_t kAccuracyStream = 0x616363ULL;  ///< "acc"
 constexpr std::uint64_t kPilotStream = 0x70696cULL;     ///< "pil"
+constexpr std::uint64_t kCalibrationStream = 0x63616cULL;  ///< "cal"
+constexpr double kMaxCalibrationGain = 10.0;  ///< most a spectrum bin is scaled up by the calibration
 
 /// A stationary AR(1) series of SD sd: x_0 ~ N(0, sd^2), x_i = phi x_{i-1} + sd sqrt(1 - phi^2) eps_i.
 struct Ar1 {
@@ -69,22 +74,6 @@ VirtualRun runVirtual(const VirtualJoint& joint, const MarkerNoise& noise, std::
   return v;
 }
 
-/// Variance per coordinate and long-run variance of the three coordinate series of e (pooled).
-struct ResidualStats {
-  double variance = 0, longRunVariance = 0;
-};
-ResidualStats residualStats(const std::vector<Eigen::Vector3d>& e) {
-  ResidualStats s;
-  std::vector<double> x(e.size());
-  for (int c = 0; c < 3; ++c) {
-    for (std::size_t i = 0; i < e.size(); ++i) x[i] = e[i][c];
-    const SerialDependence d = serialDependence(x);
-    s.variance += d.variance / 3.0;
-    s.longRunVariance += d.longRunVariance / 3.0;
-  }
-  return s;
-}
-
 /// Independent marker noise of one segment over the used frames: each marker's SD along the local
 /// axes, and the AR(1) coefficient of the pooled per-marker, per-coordinate fit residual series.
 void independentNoise(const Trial& trial, const SegmentPoses& p, const std::vector<int>& frames,
@@ -126,7 +115,161 @@ double rmsSd(const std::vector<Eigen::Vector3d>& sd) {
   return sd.empty() ? 0.0 : std::sqrt(s / (3.0 * sd.size()));
 }
 
+/// Rotation vector of a unit quaternion (angle in (-pi, pi]).
+Eigen::Vector3d rotationVector(Eigen::Quaterniond q) {
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  return s > 1e-15 ? Eigen::Vector3d(q.vec() * (2.0 * std::atan2(s, q.w()) / s)) : Eigen::Vector3d(2.0 * q.vec());
+}
+
+Eigen::Matrix3d expRotation(const Eigen::Vector3d& v) {
+  const double a = v.norm();
+  return a > 1e-15 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+
+/// Swing-twist split of the relative rotations about the axis a, with the swing's cubic fit in
+/// the twist angle: Q_i = exp(s_i) Rot(a, theta_i), s_i = fit_i + residual_i.
+struct SwingTwist {
+  std::vector<double> theta;
+  std::vector<Eigen::Vector3d> fit, residual;
+  Eigen::Vector3d e1, e2;  ///< a basis perpendicular to a
+};
+SwingTwist swingTwist(const std::vector<Eigen::Matrix3d>& Q, const Eigen::Vector3d& axis) {
+  SwingTwist st;
+  const Eigen::Vector3d a = axis.normalized();
+  const int n = static_cast<int>(Q.size());
+  st.e1 = a.unitOrthogonal();
+  st.e2 = a.cross(st.e1);
+  std::vector<Eigen::Vector3d> swing(static_cast<std::size_t>(n));
+  st.theta.resize(static_cast<std::size_t>(n));
+  double mean = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Quaterniond q(Q[i]);
+    const double p = q.vec().dot(a);
+    Eigen::Quaterniond twist(q.w(), p * a.x(), p * a.y(), p * a.z());
+    const double norm = twist.norm();
+    twist = norm > 1e-12 ? Eigen::Quaterniond(twist.coeffs() / norm) : Eigen::Quaterniond::Identity();
+    st.theta[i] = 2.0 * std::atan2(twist.vec().dot(a), twist.w());
+    swing[i] = rotationVector(q * twist.conjugate());
+    mean += st.theta[i] / n;
+  }
+  // The swing as a cubic in the (centred, scaled) twist angle: the rotation that follows the angle.
+  double sd = 0;
+  for (double t : st.theta) sd += (t - mean) * (t - mean) / n;
+  sd = std::sqrt(sd) > 1e-9 ? std::sqrt(sd) : 1.0;
+  Eigen::MatrixXd A(n, 4);
+  Eigen::MatrixXd B(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double u = (st.theta[i] - mean) / sd;
+    A.row(i) << 1.0, u, u * u, u * u * u;
+    B.row(i) = swing[i].transpose();
+  }
+  const Eigen::MatrixXd C = A.colPivHouseholderQr().solve(B);
+  const Eigen::MatrixXd F = A * C;
+  st.fit.resize(static_cast<std::size_t>(n));
+  st.residual.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    st.fit[i] = F.row(i).transpose();
+    st.residual[i] = swing[i] - st.fit[i];
+  }
+  return st;
+}
+
+/// In-place iterative radix-2 FFT (size a power of two); inverse without the 1/N factor.
+void fft(std::vector<std::complex<double>>& a, bool inverse) {
+  const std::size_t N = a.size();
+  for (std::size_t i = 1, j = 0; i < N; ++i) {
+    std::size_t bit = N >> 1;
+    for (; j & bit; bit >>= 1) j ^= bit;
+    j ^= bit;
+    if (i < j) std::swap(a[i], a[j]);
+  }
+  for (std::size_t len = 2; len <= N; len <<= 1) {
+    const double ang = 2 * kPi / static_cast<double>(len) * (inverse ? 1 : -1);
+    const std::complex<double> wl(std::cos(ang), std::sin(ang));
+    for (std::size_t i = 0; i < N; i += len) {
+      std::complex<double> w(1);
+      for (std::size_t k = 0; k < len / 2; ++k) {
+        const std::complex<double> u = a[i + k], v = a[i + k + len / 2] * w;
+        a[i + k] = u + v;
+        a[i + k + len / 2] = u - v;
+        w *= wl;
+      }
+    }
+  }
+}
+
+std::size_t embeddingSize(std::size_t n) {
+  std::size_t N = 1;
+  while (N < 2 * n) N <<= 1;
+  return N;
+}
+
+/// Mean periodogram of the coordinate series of e along `dirs` (or the 3 coordinates when empty).
+std::vector<double> meanPeriodogram(const std::vector<Eigen::Vector3d>& e, const std::vector<Eigen::Vector3d>& dirs) {
+  std::vector<double> sum, x(e.size());
+  const std::vector<Eigen::Vector3d> axes =
+      dirs.empty() ? std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()} : dirs;
+  for (const Eigen::Vector3d& d : axes) {
+    for (std::size_t i = 0; i < e.size(); ++i) x[i] = e[i].dot(d);
+    const std::vector<double> p = periodogram(x);
+    if (sum.empty()) sum.assign(p.size(), 0.0);
+    for (std::size_t k = 0; k < p.size(); ++k) sum[k] += p[k] / static_cast<double>(axes.size());
+  }
+  return sum;
+}
+
+/// Daniell smoothing over 3 neighbouring bins (circular).
+std::vector<double> smooth3(const std::vector<double>& p) {
+  const std::size_t N = p.size();
+  std::vector<double> out(N);
+  for (std::size_t k = 0; k < N; ++k) out[k] = (p[(k + N - 1) % N] + p[k] + p[(k + 1) % N]) / 3.0;
+  return out;
+}
+
+/// Variance and lag-1 autocorrelation of a spectrum (power per sample at k / N).
+void spectrumSummary(const std::vector<double>& S, double& sd, double& lag1) {
+  double v = 0, c = 0;
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    v += S[k];
+    c += S[k] * std::cos(2 * kPi * static_cast<double>(k) / static_cast<double>(S.size()));
+  }
+  sd = S.empty() ? 0.0 : std::sqrt(v / static_cast<double>(S.size()));
+  lag1 = v > 0 ? c / v : 0.0;
+}
+
 }  // namespace
+
+std::vector<double> periodogram(const std::vector<double>& xs) {
+  const std::size_t n = xs.size();
+  if (n == 0) return {};
+  const std::size_t N = embeddingSize(n);
+  double mean = 0;
+  for (double v : xs) mean += v / static_cast<double>(n);
+  std::vector<std::complex<double>> a(N, 0.0);
+  for (std::size_t i = 0; i < n; ++i) a[i] = xs[i] - mean;
+  fft(a, false);
+  std::vector<double> p(N);
+  for (std::size_t k = 0; k < N; ++k) p[k] = std::norm(a[k]) / static_cast<double>(n);
+  return p;
+}
+
+std::vector<double> spectralSeries(const std::vector<double>& spectrum, int n, std::uint64_t seed) {
+  const std::size_t N = spectrum.size();
+  std::vector<double> y(static_cast<std::size_t>(std::max(0, n)), 0.0);
+  if (N == 0 || n <= 0) return y;
+  Rng rng(seed);
+  // Z_k complex Gaussian with E|Z_k|^2 = N S_k; y = sqrt(2) Re(IDFT(Z)) / N has Var = mean(S).
+  std::vector<std::complex<double>> z(N);
+  for (std::size_t k = 0; k < N; ++k) {
+    const double a = std::sqrt(std::max(0.0, spectrum[k]) * static_cast<double>(N) / 2.0);
+    const double re = rng.normal(), im = rng.normal();
+    z[k] = std::complex<double>(a * re, a * im);
+  }
+  fft(z, true);
+  for (int i = 0; i < n && static_cast<std::size_t>(i) < N; ++i) y[i] = std::sqrt(2.0) * z[i].real() / static_cast<double>(N);
+  return y;
+}
 
 Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uint64_t seed) {
   const int F = joint.frames();
@@ -150,12 +293,33 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
   }
   for (int s = 0; s < 2; ++s)
     for (int c = 0; c < 3; ++c) collective.emplace_back(noise.collectiveSdMm[s], noise.collectivePhi[s]);
+  Ar1 rotation[2] = {Ar1(noise.rotationSdRad, noise.rotationPhi), Ar1(noise.rotationSdRad, noise.rotationPhi)};
+  const Eigen::Vector3d a = noise.rotationAxisRef.normalized(), e1 = a.unitOrthogonal(), e2 = a.cross(e1);
+  const Eigen::Vector3d& p = noise.rotationCentreRef;
+  // Spectral collective and rotational series, when given, drawn up front from the same stream.
+  std::vector<double> spectralOffset[6], spectralRotation[2];
+  if (!noise.collectiveSpectrum.empty())
+    for (auto& v : spectralOffset) v = spectralSeries(noise.collectiveSpectrum, F, rng.next());
+  if (!noise.rotationSpectrum.empty())
+    for (auto& v : spectralRotation) v = spectralSeries(noise.rotationSpectrum, F, rng.next());
+  const bool rotates = noise.rotationSdRad > 0 || !noise.rotationSpectrum.empty();
   for (int f = 0; f < F; ++f) {
-    const Eigen::Matrix3d S = joint.R[f] * joint.Q[f];
-    const Eigen::Vector3d d = joint.R[f] * joint.q[f] + joint.t[f];
+    // Rotational artefact: the moving segment turned about p by E (reference coordinates).
+    Eigen::Matrix3d Q = joint.Q[f];
+    Eigen::Vector3d q = joint.q[f];
+    if (rotates) {
+      const double r1 = noise.rotationSpectrum.empty() ? rotation[0].next(rng) : spectralRotation[0][f];
+      const double r2 = noise.rotationSpectrum.empty() ? rotation[1].next(rng) : spectralRotation[1][f];
+      const Eigen::Matrix3d E = expRotation(r1 * e1 + r2 * e2);
+      Q = E * Q;
+      q = E * (q - p) + p;
+    }
+    const Eigen::Matrix3d S = joint.R[f] * Q;
+    const Eigen::Vector3d d = joint.R[f] * q + joint.t[f];
     Eigen::Vector3d offset[2];
     for (int s = 0; s < 2; ++s)
-      for (int c = 0; c < 3; ++c) offset[s][c] = collective[s * 3 + c].next(rng);
+      for (int c = 0; c < 3; ++c)
+        offset[s][c] = noise.collectiveSpectrum.empty() ? collective[s * 3 + c].next(rng) : spectralOffset[s * 3 + c][f];
     for (int m = 0; m < nr + nm; ++m) {
       const int s = m < nr ? 0 : 1;
       Eigen::Vector3d x = s == 0 ? Eigen::Vector3d(joint.R[f] * joint.shapeRef.col(m) + joint.t[f])
@@ -187,11 +351,19 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   VirtualJoint joint;
   joint.shapeRef = reference.shapeLocal;
   joint.shapeMov = moving.shapeLocal;
+  std::vector<Eigen::Matrix3d> realQ(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) realQ[i] = data.Q(i);
+  SwingTwist realSt;
+  if (r.isAxis) realSt = swingTwist(realQ, r.axisRef.direction);
   for (int i = 0; i < n; ++i) {
     joint.R.push_back(data.R[i]);
     joint.t.push_back(data.t[i]);
-    joint.Q.push_back(data.Q(i));
-    joint.q.push_back(pRef - data.Q(i) * pMov);
+    // Axes: the twist and the swing that follows it; the rest of the swing is artefact (below).
+    const Eigen::Matrix3d Q =
+        r.isAxis ? Eigen::Matrix3d(expRotation(realSt.fit[i]) * Eigen::AngleAxisd(realSt.theta[i], r.axisRef.direction.normalized()))
+                 : realQ[i];
+    joint.Q.push_back(Q);
+    joint.q.push_back(pRef - Q * pMov);
   }
   // Independent noise per segment, from the cluster fit residuals.
   MarkerNoise noise;
@@ -213,35 +385,87 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   }
   noise.independentSdMm[0] = rmsSd(noise.markerSdMm[0]);
   noise.independentSdMm[1] = rmsSd(noise.markerSdMm[1]);
-  // Collective noise: the real joint residual's excess over pilots with the independent noise only,
-  // the pilots' residual taken at the truth point carried into their own reference frame.
-  const ResidualStats real = residualStats(jointResiduals(data, r));
-  ResidualStats pilot;
-  int pilots = 0;
-  for (int k = 0; k < kPilotTrials; ++k) {
-    const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kPilotStream),
-                                    false, pose);
-    if (!v.ok) continue;
-    Result truthThere = r;
-    const Eigen::Vector3d p = v.R.transpose() * (pRef - v.t);  // real local -> virtual local
-    truthThere.axisRef.point = p;
-    truthThere.centreRef = p;
-    const ResidualStats s = residualStats(jointResiduals(v.data, truthThere));
-    pilot.variance += s.variance;
-    pilot.longRunVariance += s.longRunVariance;
-    ++pilots;
+  // Collective noise. The residuals of the real trial are taken at its own estimate, which has
+  // absorbed the part of the artefact that looks like a shifted axis (most of it when the
+  // artefact is slow); so every virtual trial's residuals are taken at ITS own estimate by the
+  // same method too, and compared like with like:
+  //   1. pilots with the independent noise only: the spectra it alone leaves in the residuals;
+  //   2. first guess: the real spectra's excess over the pilots';
+  //   3. calibration trials with that guess: each bin is rescaled by (real - pilots) / (calibration
+  //      - pilots), so that the virtual residuals at their own estimates match the real ones.
+  EstimateOptions inner = o;
+  inner.bootstrap = 0;
+  inner.accuracy = 0;
+  const bool withMarkers = needsMarkers(method);
+  const std::vector<double> realSpectrum = smooth3(meanPeriodogram(jointResiduals(data, r), {}));
+  const std::vector<double> realRotSpectrum =
+      r.isAxis ? smooth3(meanPeriodogram(realSt.residual, {realSt.e1, realSt.e2})) : std::vector<double>{};
+  // Mean residual spectra of `count` virtual trials with `noise`, each at its own estimate.
+  auto virtualSpectra = [&](std::uint64_t stream, std::vector<double>& S, std::vector<double>& SR) {
+    S.assign(realSpectrum.size(), 0.0);
+    SR.assign(realRotSpectrum.size(), 0.0);
+    int used = 0;
+    for (int k = 0; k < kPilotTrials; ++k) {
+      const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), stream), withMarkers, pose);
+      if (!v.ok) continue;
+      const Result e = runMethod(method, v.data, allFrames(v.data), inner);
+      if (!e.ok()) continue;
+      const std::vector<double> ps = meanPeriodogram(jointResiduals(v.data, e), {});
+      if (ps.size() != S.size()) continue;  // frames lost in this trial: not comparable
+      std::vector<double> pr;
+      if (r.isAxis) {
+        std::vector<Eigen::Matrix3d> Qv(static_cast<std::size_t>(v.data.size()));
+        for (int i = 0; i < v.data.size(); ++i) Qv[i] = v.data.Q(i);
+        const SwingTwist st = swingTwist(Qv, e.axisRef.direction);
+        pr = meanPeriodogram(st.residual, {st.e1, st.e2});
+        if (pr.size() != SR.size()) continue;
+      }
+      for (std::size_t j = 0; j < ps.size(); ++j) S[j] += ps[j];
+      for (std::size_t j = 0; j < pr.size(); ++j) SR[j] += pr[j];
+      ++used;
+    }
+    for (double& x : S) x /= std::max(1, used);
+    for (double& x : SR) x /= std::max(1, used);
+    S = smooth3(S);
+    SR = smooth3(SR);
+    return used > 0;
+  };
+  std::vector<double> pilotS, pilotSR;
+  virtualSpectra(kPilotStream, pilotS, pilotSR);
+  auto excess = [](const std::vector<double>& a, const std::vector<double>& b, double share) {
+    std::vector<double> e(a.size());
+    for (std::size_t k = 0; k < a.size(); ++k) e[k] = share * std::max(0.0, a[k] - b[k]);
+    return e;
+  };
+  // The joint residual sees the sum of the two clusters' offsets: half the excess to each.
+  noise.collectiveSpectrum = excess(realSpectrum, pilotS, 0.5);
+  if (r.isAxis) {
+    noise.rotationSpectrum = excess(realRotSpectrum, pilotSR, 1.0);
+    noise.rotationAxisRef = r.axisRef.direction;
+    noise.rotationCentreRef = pRef;
   }
-  if (pilots > 0) {
-    pilot.variance /= pilots;
-    pilot.longRunVariance /= pilots;
+  std::vector<double> calS, calSR;
+  if (virtualSpectra(kCalibrationStream, calS, calSR)) {
+    auto rescale = [](std::vector<double>& S, const std::vector<double>& real, const std::vector<double>& pilot,
+                      const std::vector<double>& cal) {
+      for (std::size_t k = 0; k < S.size(); ++k) {
+        const double want = real[k] - pilot[k], got = cal[k] - pilot[k];
+        if (S[k] > 0 && got > 0) S[k] *= std::min(kMaxCalibrationGain, std::max(0.0, want / got));
+      }
+    };
+    rescale(noise.collectiveSpectrum, realSpectrum, pilotS, calS);
+    if (r.isAxis) rescale(noise.rotationSpectrum, realRotSpectrum, pilotSR, calSR);
   }
-  const double excess = std::max(0.0, real.variance - pilot.variance);
-  const double excessLongRun = std::max(0.0, real.longRunVariance - pilot.longRunVariance);
-  const double collectiveSd = std::sqrt(0.5 * excess);  // Var(e) = sigma_ref^2 + sigma_mov^2, split equally
-  const double collectivePhi = excess > 0 ? ar1FromLongRunRatio(excessLongRun / excess) : 0.0;
+  double collectiveSd = 0, collectivePhi = 0;
+  spectrumSummary(noise.collectiveSpectrum, collectiveSd, collectivePhi);
   for (int s = 0; s < 2; ++s) {
     noise.collectiveSdMm[s] = collectiveSd;
     noise.collectivePhi[s] = collectivePhi;
+  }
+  if (r.isAxis) {
+    spectrumSummary(noise.rotationSpectrum, noise.rotationSdRad, noise.rotationPhi);
+    out.rotationSdDeg = deg(noise.rotationSdRad);
+    out.rotationPhi = noise.rotationPhi;
   }
   out.independentSdMm[0] = noise.independentSdMm[0];
   out.independentSdMm[1] = noise.independentSdMm[1];
@@ -250,10 +474,6 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   out.collectiveSdMm = collectiveSd;
   out.collectivePhi = collectivePhi;
   // The K virtual trials, each re-estimated with the same method and options.
-  EstimateOptions inner = o;
-  inner.bootstrap = 0;
-  inner.accuracy = 0;
-  const bool withMarkers = needsMarkers(method);
   const Line truth{pRef, r.isAxis ? r.axisRef.direction.normalized() : Eigen::Vector3d::UnitZ()};
   std::vector<double> eq3, angle, centre;
   for (int k = 0; k < out.trials; ++k) {

@@ -7,9 +7,13 @@
 // paper's virtual joint (Ehrig et al. 2007, §2.3) but shaped after the real trial:
 //   - truth: the estimated axis (point p_ref nearest the joint, direction a_ref) or centre c_ref
 //     of the real trial, in the reference segment's local frame;
-//   - motion: the real reference poses (R_i, t_i) and ALL of the real relative rotations Q_i, with
-//     the relative translation set so that the truth point is fixed in both segments,
-//     q_i = p_ref - Q_i p_mov, p_mov = mean_i Q_i^T (p_ref - q_i^real);
+//   - motion: the real reference poses (R_i, t_i) and the real relative rotations Q_i, with the
+//     relative translation set so that the truth point is fixed in both segments,
+//     q_i = p_ref - Q_i p_mov, p_mov = mean_i Q_i^T (p_ref - q_i^real). For an axis, each Q_i is
+//     split into a twist theta_i about a_ref and a swing s_i (the off-axis rotation vector,
+//     swing-twist decomposition Q_i = exp(s_i) Rot(a_ref, theta_i)); the part of the swing that
+//     follows the flexion angle (a least-squares cubic in theta) stays in the motion, as the
+//     joint's own coupled rotation; what is left, s_i - s(theta_i), is rotational artefact;
 //   - clusters: the two segments' reference shapes (SegmentPoses::shapeLocal), hence their real
 //     distances from the joint;
 //   - noise measured in the trial:
@@ -17,24 +21,33 @@
 //         residuals, sigma^2 = mean r^2 * N / (N - 2) (the fit takes 6 of the 3N degrees of
 //         freedom), then scaled so that a pilot virtual trial's fit residuals have the real RMS;
 //       collective, per cluster (one offset per cluster and frame, shared by its markers): the
-//         variance of the joint residual e_i = p_ref - Q_i p_mov - q_i (block_bootstrap.h) beyond
-//         what the independent noise alone gives it (measured on pilot virtual trials with that
-//         noise only), split equally between the two clusters (the joint residual sees only the
-//         sum of the two offsets);
-//       temporal correlation of each: an AR(1) whose long-run variance ratio (1 + phi)/(1 - phi)
-//         matches the one measured (Politis-White flat-top estimate, block_bootstrap.h) in the
-//         residual series: per marker coordinate for the independent noise, the joint residual's
-//         excess over the pilots' for the collective noise;
+//         power of the joint residual e_i = p_ref - Q_i p_mov - q_i (block_bootstrap.h) beyond
+//         what the independent noise alone leaves in it (pilot virtual trials with that noise
+//         only), split equally between the two clusters (the joint residual sees only the sum of
+//         the two offsets), then rescaled bin by bin on calibration virtual trials so that their
+//         residuals, like the real ones taken at their own estimate (which absorbs part of a slow
+//         artefact), match the real residuals;
+//       rotational (axes only): the off-axis rotation left after the cubic, beyond what the
+//         pilots show, simulated as a relative rotation about the truth point perpendicular to
+//         the axis (which leaves the joint residual unchanged);
+//       temporal correlation: for the independent noise an AR(1) whose long-run variance ratio
+//         (1 + phi)/(1 - phi) matches the one measured (Politis-White flat-top estimate,
+//         block_bootstrap.h) in the per-marker fit residuals; for the collective translation and
+//         rotation the whole measured spectrum: the periodogram of the real series (smoothed over
+//         3 bins) minus the pilots' mean periodogram, clipped at 0, simulated by spectralSeries
+//         (slow and periodic artefact keep their correlation at every lag, which an AR(1) fitted
+//         at short lags misses);
 //   - each virtual trial runs the full pipeline (markers -> poses -> the same method, same
 //     options), its estimate is mapped into the real reference frame through the fit of its
 //     reference shape onto the real one, and scored: Eq. 3 with planes +-10 mm about the joint
 //     (the truth point) and the direction angle for axes; the distance for centres.
 // Reported: median and 95th percentile over the trials that succeeded.
 // Limitations: artefact that follows the joint angle exactly (a function of the angle) is part
-// of the motion the data show, so it is neither measured nor simulated; the collective noise is
-// a translation of the whole cluster (no cluster rotation or deformation beyond the per-marker
-// noise) with one AR(1) correlation per kind; the real rotations, which carry the real noise
-// already, are kept as the truth, so the rotation noise is counted about twice.
+// of the motion the data show, so it is neither measured nor simulated (the cubic in the angle
+// treats any off-axis rotation that is a smooth function of it as the joint's); the collective
+// noise is a translation of each cluster and a relative rotation, each with one AR(1)
+// correlation, and the split of the translation between the clusters is not observable; the
+// kept rotations, which carry the real noise of the flexion already, get it once more.
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
@@ -64,7 +77,26 @@ struct MarkerNoise {
   /// per marker of that segment), instead of independentSdMm.
   std::vector<Eigen::Vector3d> markerSdMm[2];
   double collectiveSdMm[2] = {0, 0}, collectivePhi[2] = {0, 0};
+  /// Rotational artefact of the moving segment relative to the reference one: a rotation about
+  /// `rotationCentreRef` (reference coordinates) whose rotation vector lies perpendicular to
+  /// `rotationAxisRef`, each of its two components an AR(1) of SD rotationSdRad.
+  double rotationSdRad = 0, rotationPhi = 0;
+  Eigen::Vector3d rotationAxisRef = Eigen::Vector3d::UnitZ(), rotationCentreRef = Eigen::Vector3d::Zero();
+  /// When not empty: the collective offsets (each coordinate of each cluster) and the rotation
+  /// components are Gaussian series with this power spectrum instead of the AR(1) (see
+  /// spectralSeries); the SD and phi fields above are then only a summary.
+  std::vector<double> collectiveSpectrum, rotationSpectrum;
 };
+
+/// A stationary Gaussian series of length n whose autocovariance is the inverse DFT of
+/// `spectrum` (size N, a power of two >= 2n: the circulant embedding, Dietrich & Newsam 1997),
+/// drawn with random complex Gaussian Fourier coefficients (as in phase-randomised surrogate
+/// data, Theiler et al. 1992). spectrum[k] is the power per sample at frequency k / N, so the
+/// series' variance is the mean of the spectrum.
+std::vector<double> spectralSeries(const std::vector<double>& spectrum, int n, std::uint64_t seed);
+
+/// The periodogram |X_k|^2 / n of x (mean removed) on N = the smallest power of two >= 2n points.
+std::vector<double> periodogram(const std::vector<double>& x);
 
 /// The markers of one virtual trial: reference markers first ("R1".."Rn"), then moving ("M1"..),
 /// every marker visible; seeded (util/rng.h), the same on every platform.

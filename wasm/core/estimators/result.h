@@ -60,6 +60,8 @@ struct AccuracySummary {
   double independentPhi[2] = {0, 0};
   double collectiveSdMm = 0;           ///< per cluster (the joint residual's excess, split equally)
   double collectivePhi = 0;
+  double rotationSdDeg = 0;            ///< axes: off-axis rotational artefact, per component
+  double rotationPhi = 0;
 };
 
 struct Result {
