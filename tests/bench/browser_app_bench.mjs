@@ -36,9 +36,23 @@ for (let i = 0; i < (quick ? 2 : 5); i++) {
   await page.waitForFunction(() => /^Done/.test(document.getElementById('status').textContent) && window.jointfit.store.recording.fileName === 'right_knee.c3d', null, { timeout: 60000 });
   runs.knee.push((Date.now() - t) / 1000);
 }
+// The expected error in the page: SARA on right_knee.c3d (the suggested segments) with 200
+// bootstrap resamples, without and with 100 simulated trials, from the click to "Done".
+const accuracyRuns = { 0: [], 100: [] };
+for (let i = 0; i < (quick ? 1 : 3); i++) {
+  for (const trials of [0, 100]) {
+    await page.fill('#accuracy', String(trials));
+    const t = Date.now();
+    await page.click('#run');
+    await page.waitForFunction(() => /^Done/.test(document.getElementById('status').textContent), null, { timeout: 60000 });
+    accuracyRuns[trials].push((Date.now() - t) / 1000);
+  }
+}
 await ctx.close();
 const median = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)];
 out({ bench: 'app-first-paint', median_s: median(runs.paint) });
 out({ bench: 'app-core-ready', median_s: median(runs.ready) });
-out({ bench: 'app-example-to-axis', median_s: median(runs.example), status: 'load + suggest + SARA with 200 bootstrap' });
-out({ bench: 'app-right-knee-to-axis', median_s: median(runs.knee), status: 'read + suggest + SARA with 200 bootstrap' });
+out({ bench: 'app-example-to-axis', median_s: median(runs.example), status: 'load + suggest + SARA with 200 bootstrap and 100-trial expected error' });
+out({ bench: 'app-right-knee-to-axis', median_s: median(runs.knee), status: 'read + suggest + SARA with 200 bootstrap and 100-trial expected error' });
+for (const trials of [0, 100])
+  out({ bench: 'app-right-knee-estimate', trials, median_s: median(accuracyRuns[trials]), status: `SARA + 200 bootstrap${trials ? ' + expected error, 100 trials' : ''}` });

@@ -109,9 +109,22 @@ function suite(name, target) {
       await shot('knee-sara');
     });
 
+    it('shows the expected error beside the bootstrap, with its wording, equal to `jointfit estimate --accuracy 100`', async () => {
+      // The load above estimated SARA with the page's defaults: 200 bootstrap resamples, 100 simulated trials.
+      expect(await page.textContent('#results-table thead')).toContain('expected error');
+      const cell = await page.textContent('#results-table tr[data-method="sara"] .expected-error');
+      const [cliSara] = cli('estimate', KNEE, '--reference', SUGGESTED.reference, '--moving', SUGGESTED.moving, '--method', 'sara',
+        '--accuracy', '100', '--json').trim().split('\n').map((l) => JSON.parse(l));
+      expect(cliSara.accuracy.trials).toBe(100);
+      expect(cell).toBe(`${cliSara.accuracy.angleDeg.p95.toFixed(2)}°, ${cliSara.accuracy.eq3Mm.p95.toFixed(1)} mm`);
+      expect(await page.textContent('#accuracy-note')).toContain("simulated from this trial's own motion and noise; skin artefact that follows the joint angle exactly cannot be seen in the data and is not included");
+      await shot('knee-expected-error');
+    });
+
     it('compares every method side by side, equal to the CLI, and exports JSON and CSV with the CLI\'s fields', async () => {
       await page.selectOption('#method', 'all');
       await page.fill('#bootstrap', '0');
+      await page.fill('#accuracy', '0');
       await page.click('#run');
       await waitStatus(/^Done/);
       const all = cliJson('all');

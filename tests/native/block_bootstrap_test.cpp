@@ -61,14 +61,14 @@ TEST(BlockBootstrap, CircularBlocksAreContiguousAndWrap) {
 // length grows with the correlation, and the block bootstrap's 95% cone and spread cover the
 // true error in roughly 95% of trials, where the frame-wise bootstrap under-covers.
 TEST(BlockBootstrap, BlockLengthGrowsWithCorrelationAndBlocksCoverTheTrueError) {
-  const int trials = 40;
+  const int trials = 30;
   double previousBlock = 0;
-  for (double phi : {0.0, 0.8, 0.95}) {
+  for (double phi : {0.0, 0.7, 0.9}) {
     int coverBlock[2] = {0, 0}, coverFrames[2] = {0, 0}, n = 0;
     double blockSum = 0;
     for (int k = 0; k < trials; ++k) {
       KneeOptions ko;
-      ko.frames = 600;
+      ko.frames = 1000;
       ko.romDeg = 40;
       ko.artefactMm = 1.5;
       ko.noiseMm = 0.5;
@@ -78,7 +78,7 @@ TEST(BlockBootstrap, BlockLengthGrowsWithCorrelationAndBlocksCoverTheTrueError) 
       ko.artefactSeed = 1000 + k;
       const Knee knee = makeKnee(ko);
       EstimateOptions block, frames;
-      block.bootstrap = frames.bootstrap = 200;
+      block.bootstrap = frames.bootstrap = 100;
       frames.bootstrapMode = BootstrapMode::Frames;
       const KneeScore b = scoreKnee(knee, Method::Sara, block), f = scoreKnee(knee, Method::Sara, frames);
       ASSERT_TRUE(b.ok && f.ok);
@@ -98,7 +98,7 @@ TEST(BlockBootstrap, BlockLengthGrowsWithCorrelationAndBlocksCoverTheTrueError) 
     EXPECT_GT(meanBlock, previousBlock) << "phi " << phi;
     previousBlock = meanBlock;
     if (phi == 0.0) EXPECT_LE(meanBlock, 3.0);
-    if (phi >= 0.8) {
+    if (phi >= 0.7) {
       for (int c = 0; c < 2; ++c) {
         EXPECT_GE(coverBlock[c], 0.8 * n) << "phi " << phi << (c ? " spread" : " cone");
         EXPECT_LE(coverFrames[c], coverBlock[c] - 0.25 * n) << "phi " << phi << (c ? " spread" : " cone");

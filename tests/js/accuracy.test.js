@@ -1,0 +1,74 @@
+// The block bootstrap and the expected error (simulated accuracy) through the CLI, the JS library
+// and the core worker, on the bundled right_knee.c3d.
+import { describe, it, expect, afterAll } from 'vitest';
+import { spawnSync } from 'node:child_process';
+import { readFileSync } from 'node:fs';
+import { CoreWorker } from '../../web/src/worker/client.js';
+import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
+import * as jf from '../../web/src/lib/jointfit.js';
+import { bundledFile } from './support/data.js';
+
+const KNEE = bundledFile('c3d/right_knee.c3d');
+const SEG = ['--reference', 'RTHI1,RTHI2,RTHI3', '--moving', 'RLEG1,RLEG2,RLEG3'];
+const run = (...args) => spawnSync('node', ['web/cli/jointfit.mjs', ...args], { encoding: 'utf8', maxBuffer: 1 << 28 });
+const core = new CoreWorker(spawnNodeCoreWorker);
+afterAll(() => core.dispose());
+
+describe('block bootstrap and expected error', () => {
+  it('estimate --json: the block bootstrap by default, its block length, and the frame-wise mode as an option', () => {
+    const block = JSON.parse(run('estimate', KNEE, ...SEG, '--json', '--bootstrap', '100').stdout);
+    const frames = JSON.parse(run('estimate', KNEE, ...SEG, '--json', '--bootstrap', '100', '--bootstrap-mode', 'frames').stdout);
+    expect(block.bootstrap.mode).toBe('block');
+    expect(block.bootstrap.blockLength).toBeGreaterThan(5);
+    expect(frames.bootstrap).toMatchObject({ mode: 'frames', blockLength: 1, resamples: 100 });
+    // The real residuals are correlated in time: blocks see a wider spread than single frames.
+    expect(block.bootstrap.coneHalfAngleDeg).toBeGreaterThan(2 * frames.bootstrap.coneHalfAngleDeg);
+    expect(block.bootstrap.pointSpreadMm).toBeGreaterThan(2 * frames.bootstrap.pointSpreadMm);
+    const bad = run('estimate', KNEE, ...SEG, '--bootstrap', '10', '--bootstrap-mode', 'blocks');
+    expect(bad.status).not.toBe(0);
+    expect(bad.stderr).toMatch(/bootstrap mode "blocks" is not one of block, frames/);
+  });
+
+  it('estimate --accuracy K adds the expected error to --json and to the text line, larger than the bootstrap cone', () => {
+    const r = run('estimate', KNEE, ...SEG, '--json', '--bootstrap', '200', '--accuracy', '30');
+    expect(r.status, r.stderr).toBe(0);
+    const o = JSON.parse(r.stdout);
+    expect(o.accuracy.trials).toBe(30);
+    expect(o.accuracy.failed).toBe(0);
+    expect(o.accuracy.centreMm).toBeUndefined();
+    for (const k of ['eq3Mm', 'angleDeg']) {
+      expect(o.accuracy[k].p95).toBeGreaterThan(o.accuracy[k].median);
+      expect(o.accuracy[k].median).toBeGreaterThan(0);
+    }
+    expect(o.accuracy.noise.independentSdMm).toHaveLength(2);
+    expect(o.accuracy.angleDeg.p95).toBeGreaterThan(o.bootstrap.coneHalfAngleDeg);
+    expect(o.accuracy.eq3Mm.p95).toBeGreaterThan(o.bootstrap.pointSpreadMm);
+    const text = run('estimate', KNEE, ...SEG, '--accuracy', '30');
+    expect(text.stdout).toContain(`expected error (30 simulated trials): Eq. 3 p95 ${o.accuracy.eq3Mm.p95.toFixed(1)} mm`);
+    expect(text.stdout).toContain(`angle p95 ${o.accuracy.angleDeg.p95.toFixed(2)} deg`);
+    // Centre methods report the distance instead.
+    const c = JSON.parse(run('estimate', KNEE, ...SEG, '--json', '--method', 'score', '--accuracy', '10').stdout);
+    expect(c.accuracy.centreMm.p95).toBeGreaterThan(0);
+    expect(c.accuracy.eq3Mm).toBeUndefined();
+    for (const v of ['-1', 'many']) {
+      const bad = run('estimate', KNEE, ...SEG, '--accuracy', v);
+      expect(bad.status).not.toBe(0);
+      expect(bad.stderr).toMatch(/accuracy/);
+    }
+  });
+
+  it('the worker computes the expected error as a second step per method, with progress, and the same figures', async () => {
+    const rec = await jf.readTrial(new Uint8Array(readFileSync(KNEE)), 'right_knee.c3d');
+    expect(rec.ok).toBe(true);
+    const request = { reference: ['RTHI1', 'RTHI2', 'RTHI3'], moving: ['RLEG1', 'RLEG2', 'RLEG3'], method: ['sara', 'score'], bootstrap: 20, accuracy: 10 };
+    const progress = [];
+    const r = await core.call('estimate', { trial: rec.value.trial, request }, { onProgress: (d, t, s) => progress.push([d, t, s]) });
+    expect(r.ok).toBe(true);
+    expect(progress).toEqual([[0, 4, 'sara'], [1, 4, 'sara: expected error (10 simulated trials)'], [2, 4, 'score'], [3, 4, 'score: expected error (10 simulated trials)']]);
+    const direct = await jf.estimate(rec.value.trial, request);
+    for (let i = 0; i < 2; i++) {
+      expect(r.value.results[i].accuracy).toEqual(direct.value.results[i].accuracy);
+      expect(r.value.results[i].bootstrap).toEqual(direct.value.results[i].bootstrap);
+    }
+  });
+});
