@@ -7,6 +7,7 @@ import { CoreWorker } from '../../web/src/worker/client.js';
 import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
 import * as jf from '../../web/src/lib/jointfit.js';
 import { bundledFile } from './support/data.js';
+import { describeAccuracy, jsonResult, textReport } from '../../web/src/lib/results.js';
 
 const KNEE = bundledFile('c3d/right_knee.c3d');
 const SEG = ['--reference', 'RTHI1,RTHI2,RTHI3', '--moving', 'RLEG1,RLEG2,RLEG3'];
@@ -70,5 +71,21 @@ describe('block bootstrap and expected error', () => {
       expect(r.value.results[i].accuracy).toEqual(direct.value.results[i].accuracy);
       expect(r.value.results[i].bootstrap).toEqual(direct.value.results[i].bootstrap);
     }
+  });
+
+  it('words and JSON for the expected error: axis and centre', () => {
+    const axis = { trials: 100, failed: 2, eq3Mm: { median: 1.94, p95: 4.06 }, angleDeg: { median: 0.554, p95: 1.204 },
+      noise: { independentSdMm: new Float64Array([0.5, 0.7]), independentPhi: new Float64Array([0.1, 0.2]), collectiveSdMm: 1.5, collectivePhi: 0.9 } };
+    expect(describeAccuracy(axis)).toBe('expected error (100 simulated trials, 2 failed): Eq. 3 p95 4.1 mm (median 1.9), angle p95 1.20° (median 0.55)');
+    expect(describeAccuracy({ trials: 50, failed: 0, centreMm: { median: 3.04, p95: 7.25 } })).toBe('expected error (50 simulated trials): centre p95 7.3 mm (median 3.0)');
+    const r = { method: 'sara', kind: 'axis', status: 'ok', framesUsed: 10, warnings: [], romDeg: 40, secondaryRomDeg: 1, singularValues: [], residualRmsMm: 1,
+      axis: { lab: { point: [1, 2, 3], direction: [0, 0, 1], frame: 1 }, reference: { point: [1, 2, 3], direction: [0, 0, 1] }, moving: { point: [1, 2, 3], direction: [0, 0, 1] } },
+      accuracy: axis };
+    const j = jsonResult('a.c3d', r);
+    expect(j.accuracy).toEqual({ trials: 100, failed: 2, eq3Mm: { median: 1.94, p95: 4.06 }, angleDeg: { median: 0.554, p95: 1.204 },
+      noise: { independentSdMm: [0.5, 0.7], independentPhi: [0.1, 0.2], collectiveSdMm: 1.5, collectivePhi: 0.9 } });
+    expect(JSON.parse(JSON.stringify(j)).accuracy.noise.independentSdMm).toEqual([0.5, 0.7]);
+    const text = textReport({ framesUsed: 10, atFrame: 1, motion: { romDeg: 40 }, results: [r] }, { file: 'a.c3d', reference: ['A'], moving: ['B'], when: 'now' });
+    expect(text).toContain('; expected error (100 simulated trials, 2 failed): Eq. 3 p95 4.1 mm');
   });
 });

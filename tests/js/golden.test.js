@@ -53,6 +53,21 @@ describe('wasm equals native', () => {
     expect(compared).toBe(4 * 10 + 4);
   });
 
+  it('on the expected error (simulated accuracy) of SARA and SCoRE', async () => {
+    expect(golden.accuracy.length).toBe(2);
+    for (const g of golden.accuracy) {
+      const c = golden.cases.find((x) => x.seed === g.seed);
+      const sim = await jf.simulate({ scenario: c.scenario, noise: c.noise, romDeg: c.romDeg, seed: c.seed, ball: c.ball });
+      const r = await jf.estimate(sim.value.trial, { reference: Array.from(sim.value.reference), moving: Array.from(sim.value.moving), method: g.method, accuracy: 10 });
+      const a = r.value.results[0].accuracy;
+      expect(a.failed).toBe(g.failed);
+      // The simulation's spectra go through sin/cos (FFT), which may differ in the last bit between libcs.
+      if (g.method === 'sara') close([a.eq3Mm.p95, a.angleDeg.p95], [g.eq3, g.angle], 1e-7);
+      else close([a.centreMm.p95], [g.centre], 1e-7);
+      close([a.noise.collectiveSdMm], [g.collective], 1e-7);
+    }
+  });
+
   it('on reproduction-grid trial distances', async () => {
     for (const c of golden.cells) {
       const d = await jf.reproduceCell({ trials: 3, seed: 11 }, c.cell, 0, 3);

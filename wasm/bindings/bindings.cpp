@@ -221,6 +221,7 @@ val resultObject(const MethodOutput& out, int atFrame) {
       n.set("independentPhi", f64(s.independentPhi, 2));
       n.set("collectiveSdMm", s.collectiveSdMm);
       n.set("collectivePhi", s.collectivePhi);
+      if (r.isAxis) { n.set("rotationSdDeg", s.rotationSdDeg); n.set("rotationPhi", s.rotationPhi); }
       a.set("noise", n);
       o.set("accuracy", a);
     }

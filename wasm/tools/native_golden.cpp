@@ -63,6 +63,24 @@ int main() {
     for (std::size_t i = 0; i < d.size(); ++i) std::printf("%s%.17g", i ? "," : "", std::isfinite(d[i]) ? d[i] : -1.0);
     std::printf("]}");
   }
+  // The expected error (analysis/accuracy.h): SARA on a hinge, SCoRE on a ball joint, 10 trials.
+  std::printf("],\"accuracy\":[");
+  bool firstAccuracy = true;
+  for (const Case& c : {cases[1], cases[4]}) {
+    SimulationOptions so;
+    so.scenario = c.s; so.noise = c.n; so.romDeg = c.rom; so.seed = static_cast<std::uint64_t>(c.seed); so.ball = c.ball;
+    const SimulatedTrial sim = simulateHinge(so);
+    AnalysisRequest q;
+    q.reference = sim.reference;
+    q.moving = sim.moving;
+    q.methods = {c.ball ? Method::Score : Method::Sara};
+    q.estimate.accuracy = 10;
+    const AccuracySummary& acc = analyse(sim.trial, q).outputs[0].result.accuracy;
+    std::printf("%s{\"seed\":%d,\"method\":\"%s\",\"failed\":%d,\"eq3\":%.17g,\"angle\":%.17g,\"centre\":%.17g,\"collective\":%.17g}",
+                firstAccuracy ? "" : ",", c.seed, c.ball ? "score" : "sara", acc.failed, acc.eq3Mm.p95, acc.angleDeg.p95,
+                acc.centreMm.p95, acc.collectiveSdMm);
+    firstAccuracy = false;
+  }
   std::printf("]}\n");
   return 0;
 }

@@ -47,7 +47,8 @@ export function accuracyJson(a) {
   const o = { trials: a.trials, failed: a.failed };
   for (const k of ['eq3Mm', 'angleDeg', 'centreMm']) if (a[k]) o[k] = { median: a[k].median, p95: a[k].p95 };
   if (a.noise) o.noise = { independentSdMm: vec(a.noise.independentSdMm), independentPhi: vec(a.noise.independentPhi),
-    collectiveSdMm: a.noise.collectiveSdMm, collectivePhi: a.noise.collectivePhi };
+    collectiveSdMm: a.noise.collectiveSdMm, collectivePhi: a.noise.collectivePhi,
+    ...(a.noise.rotationSdDeg != null ? { rotationSdDeg: a.noise.rotationSdDeg, rotationPhi: a.noise.rotationPhi } : {}) };
   return o;
 }
 

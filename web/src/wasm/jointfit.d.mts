@@ -52,7 +52,7 @@ export interface MethodResult {
   bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number; mode: 'block' | 'frames'; blockLength: number };
   /** simulated accuracy (options.accuracy > 0): eq3Mm and angleDeg for axes, centreMm for centres */
   accuracy?: { trials: number; failed: number; eq3Mm?: Quantiles; angleDeg?: Quantiles; centreMm?: Quantiles;
-    noise: { independentSdMm: Float64Array; independentPhi: Float64Array; collectiveSdMm: number; collectivePhi: number } };
+    noise: { independentSdMm: Float64Array; independentPhi: Float64Array; collectiveSdMm: number; collectivePhi: number; rotationSdDeg?: number; rotationPhi?: number } };
 }
 export interface AnalysisData {
   poses: { reference: SegmentPosesData; moving: SegmentPosesData };
