@@ -53,13 +53,44 @@ SimulatedTrial hingeTrial(int frames) {
   o.seed = 42;
   return simulateHinge(o);
 }
+void benchAccuracy() {
+  // The expected error of SARA on right_knee.c3d (RTHI1-3 / RLEG1-3, 922 frames): the whole
+// analyse() with 100 simulated trials, beside the same call without them.
+{
+  std::ifstream in("tests/data/c3d/right_knee.c3d", std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const ReadOutcome rd = readAny(bytes.data(), bytes.size(), "right_knee.c3d");
+  if (!rd.ok) {
+    std::fprintf(stderr, "accuracy bench skipped: tests/data/c3d/right_knee.c3d: %s\n", rd.error.message.c_str());
+  } else {
+    const Trial& trial = rd.recording.trial;
+    AnalysisRequest q;
+    for (const char* l : {"RTHI1", "RTHI2", "RTHI3"}) q.reference.push_back(trial.find(l));
+    for (const char* l : {"RLEG1", "RLEG2", "RLEG3"}) q.moving.push_back(trial.find(l));
+    q.methods = {Method::Sara};
+    for (int trials : {0, 100}) {
+      q.estimate.accuracy = trials;
+      int frames = 0;
+      const double s = medianSeconds(trials ? 3 : 11, [&] { frames = analyse(trial, q).data.size(); });
+      char extra[128];
+      std::snprintf(extra, sizeof extra, ",\"method\":\"sara\",\"frames\":%d,\"trials\":%d", frames, trials);
+      report("accuracy", extra, "right_knee sara, expected error x" + std::to_string(trials), s);
+    }
+  }
+}
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false;
+  bool quick = false, accuracyOnly = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--json")) json = true;
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    if (!std::strcmp(argv[i], "--accuracy-only")) accuracyOnly = true;
+  }
+  if (accuracyOnly) {  // just the expected-error figures (a quick check of that cost)
+    benchAccuracy();
+    return 0;
   }
   // SARA end to end, first "cold" (each run's arrays are fresh pages from the kernel, as in a
   // one-off run; page faults are expensive on these VMs), then with the heap kept ("sara": freed
@@ -123,30 +154,7 @@ int main(int argc, char** argv) {
     const double s = medianSeconds(3, [&] { estimate(Method::Sara, d10k, o); });
     report("bootstrap", ",\"method\":\"sara\",\"frames\":10000,\"resamples\":200", "bootstrap sara 10k frames x 200", s);
   }
-  // The expected error of SARA on right_knee.c3d (RTHI1-3 / RLEG1-3, 922 frames): the whole
-  // analyse() with 100 simulated trials, beside the same call without them.
-  {
-    std::ifstream in("tests/data/c3d/right_knee.c3d", std::ios::binary);
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const ReadOutcome rd = readAny(bytes.data(), bytes.size(), "right_knee.c3d");
-    if (!rd.ok) {
-      std::fprintf(stderr, "accuracy bench skipped: tests/data/c3d/right_knee.c3d: %s\n", rd.error.message.c_str());
-    } else {
-      const Trial& trial = rd.recording.trial;
-      AnalysisRequest q;
-      for (const char* l : {"RTHI1", "RTHI2", "RTHI3"}) q.reference.push_back(trial.find(l));
-      for (const char* l : {"RLEG1", "RLEG2", "RLEG3"}) q.moving.push_back(trial.find(l));
-      q.methods = {Method::Sara};
-      for (int trials : {0, 100}) {
-        q.estimate.accuracy = trials;
-        int frames = 0;
-        const double s = medianSeconds(trials ? 3 : 11, [&] { frames = analyse(trial, q).data.size(); });
-        char extra[128];
-        std::snprintf(extra, sizeof extra, ",\"method\":\"sara\",\"frames\":%d,\"trials\":%d", frames, trials);
-        report("accuracy", extra, "right_knee sara, expected error x" + std::to_string(trials), s);
-      }
-    }
-  }
+  benchAccuracy();
   // Every method on 10k frames.
   for (int k = 0; k < kMethodCount; ++k) {
     const Method m = static_cast<Method>(k);
