@@ -24,6 +24,8 @@ export const OPTIONS = {
     { name: 'frames', kind: 'string' },
     { name: 'at-frame', kind: 'int' },
     { name: 'bootstrap', kind: 'int', min: 0 },
+    { name: 'bootstrap-mode', kind: 'enum', values: ['block', 'frames'] },
+    { name: 'accuracy', kind: 'int', min: 0 },
     { name: 'json', kind: 'flag' },
     { name: 'csv', kind: 'flag' },
   ],

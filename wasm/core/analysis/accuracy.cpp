@@ -1,0 +1,503 @@
+#include "analysis/accuracy.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <string>
+
+#include "estimators/block_bootstrap.h"
+#include "estimators/geometry.h"
+#include "pose/rigid_fit.h"
+#include "simulation/virtual_joint.h"
+#include "util/rng.h"
+
+namespace jointfit {
+
+namespace {
+
+constexpr int kPilotTrials = 4;                   ///< independent-noise-only trials for the collective excess
+constexpr std::uint64_t kAccuracyStream = 0x616363ULL;  ///< "acc"
+constexpr std::uint64_t kPilotStream = 0x70696cULL;     ///< "pil"
+constexpr std::uint64_t kCalibrationStream = 0x63616cULL;  ///< "cal"
+constexpr double kMaxCalibrationGain = 10.0;  ///< most a spectrum bin is scaled up by the calibration
+
+/// A stationary AR(1) series of SD sd: x_0 ~ N(0, sd^2), x_i = phi x_{i-1} + sd sqrt(1 - phi^2) eps_i.
+struct Ar1 {
+  double sd, phi, innovation, x = 0;
+  bool started = false;
+  Ar1(double s, double p) : sd(s), phi(p), innovation(s * std::sqrt(std::max(0.0, 1.0 - p * p))) {}
+  double next(Rng& rng) {
+    x = started ? phi * x + innovation * rng.normal() : sd * rng.normal();
+    started = true;
+    return x;
+  }
+};
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(pos);
+  const std::size_t hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+ErrorQuantiles quantiles(const std::vector<double>& v) { return {quantile(v, 0.5), quantile(v, 0.95)}; }
+
+/// The poses and joint data of a virtual trial (markers 0..nr-1 reference, the rest moving).
+struct VirtualRun {
+  SegmentPoses ref, mov;
+  JointData data;
+  bool ok = false;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  ///< virtual reference local -> real reference local
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+
+VirtualRun runVirtual(const VirtualJoint& joint, const MarkerNoise& noise, std::uint64_t seed, bool withMarkers,
+                      const PoseOptions& pose) {
+  VirtualRun v;
+  const Trial trial = virtualTrial(joint, noise, seed);
+  const int nr = static_cast<int>(joint.shapeRef.cols()), nm = static_cast<int>(joint.shapeMov.cols());
+  std::vector<int> refIdx(nr), movIdx(nm);
+  for (int k = 0; k < nr; ++k) refIdx[k] = k;
+  for (int k = 0; k < nm; ++k) movIdx[k] = nr + k;
+  v.ref = estimatePoses(trial, refIdx, pose);
+  v.mov = estimatePoses(trial, movIdx, pose);
+  if (v.ref.status != Status::Ok || v.mov.status != Status::Ok) return v;
+  v.data = makeJointData(trial, v.ref, v.mov, withMarkers);
+  if (v.data.size() < 2) return v;
+  umeyamaRotation(v.ref.shapeLocal, joint.shapeRef, v.R, v.t);
+  v.ok = true;
+  return v;
+}
+
+/// Independent marker noise of one segment over the used frames: each marker's SD along the local
+/// axes, and the AR(1) coefficient of the pooled per-marker, per-coordinate fit residual series.
+void independentNoise(const Trial& trial, const SegmentPoses& p, const std::vector<int>& frames,
+                      std::vector<Eigen::Vector3d>& sd, double& phi) {
+  const int N = static_cast<int>(p.markers.size());
+  double var = 0, lrv = 0;
+  std::vector<double> series[3];
+  sd.assign(static_cast<std::size_t>(N), Eigen::Vector3d::Zero());
+  for (int k = 0; k < N; ++k) {
+    for (auto& s : series) s.clear();
+    for (int f : frames) {
+      if (!trial.visible(f, p.markers[k])) continue;
+      const Eigen::Vector3d r = p.R[f].transpose() * (trial.at(f, p.markers[k]) - p.t[f]) - p.shapeLocal.col(k);
+      for (int c = 0; c < 3; ++c) series[c].push_back(r[c]);
+    }
+    for (int c = 0; c < 3; ++c) {
+      const SerialDependence d = serialDependence(series[c]);
+      var += d.variance;
+      lrv += d.longRunVariance;
+      sd[k][c] = N > 2 ? std::sqrt(d.variance * N / (N - 2.0)) : 0.0;
+    }
+  }
+  phi = var > 0 ? ar1FromLongRunRatio(lrv / var) : 0.0;
+}
+
+/// Mean square of the per-frame RMS fit residual over the given trial frames.
+double meanSquareFitResidual(const SegmentPoses& p, const std::vector<int>& frames) {
+  double s = 0;
+  int n = 0;
+  for (int f : frames)
+    if (std::isfinite(p.rmsResidualMm[f])) { s += p.rmsResidualMm[f] * p.rmsResidualMm[f]; ++n; }
+  return n > 0 ? s / n : 0.0;
+}
+
+/// RMS over markers and axes of the per-marker SDs.
+double rmsSd(const std::vector<Eigen::Vector3d>& sd) {
+  double s = 0;
+  for (const auto& v : sd) s += v.squaredNorm();
+  return sd.empty() ? 0.0 : std::sqrt(s / (3.0 * sd.size()));
+}
+
+/// Rotation vector of a unit quaternion (angle in (-pi, pi]).
+Eigen::Vector3d rotationVector(Eigen::Quaterniond q) {
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  return s > 1e-15 ? Eigen::Vector3d(q.vec() * (2.0 * std::atan2(s, q.w()) / s)) : Eigen::Vector3d(2.0 * q.vec());
+}
+
+Eigen::Matrix3d expRotation(const Eigen::Vector3d& v) {
+  const double a = v.norm();
+  return a > 1e-15 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+
+/// Swing-twist split of the relative rotations about the axis a, with the swing's cubic fit in
+/// the twist angle: Q_i = exp(s_i) Rot(a, theta_i), s_i = fit_i + residual_i.
+struct SwingTwist {
+  std::vector<double> theta;
+  std::vector<Eigen::Vector3d> fit, residual;
+  Eigen::Vector3d e1, e2;  ///< a basis perpendicular to a
+};
+SwingTwist swingTwist(const std::vector<Eigen::Matrix3d>& Q, const Eigen::Vector3d& axis) {
+  SwingTwist st;
+  const Eigen::Vector3d a = axis.normalized();
+  const int n = static_cast<int>(Q.size());
+  st.e1 = a.unitOrthogonal();
+  st.e2 = a.cross(st.e1);
+  std::vector<Eigen::Vector3d> swing(static_cast<std::size_t>(n));
+  st.theta.resize(static_cast<std::size_t>(n));
+  double mean = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Quaterniond q(Q[i]);
+    const double p = q.vec().dot(a);
+    Eigen::Quaterniond twist(q.w(), p * a.x(), p * a.y(), p * a.z());
+    const double norm = twist.norm();
+    twist = norm > 1e-12 ? Eigen::Quaterniond(twist.coeffs() / norm) : Eigen::Quaterniond::Identity();
+    st.theta[i] = 2.0 * std::atan2(twist.vec().dot(a), twist.w());
+    swing[i] = rotationVector(q * twist.conjugate());
+    mean += st.theta[i] / n;
+  }
+  // The swing as a cubic in the (centred, scaled) twist angle: the rotation that follows the angle.
+  double sd = 0;
+  for (double t : st.theta) sd += (t - mean) * (t - mean) / n;
+  sd = std::sqrt(sd) > 1e-9 ? std::sqrt(sd) : 1.0;
+  Eigen::MatrixXd A(n, 4);
+  Eigen::MatrixXd B(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double u = (st.theta[i] - mean) / sd;
+    A.row(i) << 1.0, u, u * u, u * u * u;
+    B.row(i) = swing[i].transpose();
+  }
+  const Eigen::MatrixXd C = A.colPivHouseholderQr().solve(B);
+  const Eigen::MatrixXd F = A * C;
+  st.fit.resize(static_cast<std::size_t>(n));
+  st.residual.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    st.fit[i] = F.row(i).transpose();
+    st.residual[i] = swing[i] - st.fit[i];
+  }
+  return st;
+}
+
+/// In-place iterative radix-2 FFT (size a power of two); inverse without the 1/N factor.
+void fft(std::vector<std::complex<double>>& a, bool inverse) {
+  const std::size_t N = a.size();
+  for (std::size_t i = 1, j = 0; i < N; ++i) {
+    std::size_t bit = N >> 1;
+    for (; j & bit; bit >>= 1) j ^= bit;
+    j ^= bit;
+    if (i < j) std::swap(a[i], a[j]);
+  }
+  for (std::size_t len = 2; len <= N; len <<= 1) {
+    const double ang = 2 * kPi / static_cast<double>(len) * (inverse ? 1 : -1);
+    const std::complex<double> wl(std::cos(ang), std::sin(ang));
+    for (std::size_t i = 0; i < N; i += len) {
+      std::complex<double> w(1);
+      for (std::size_t k = 0; k < len / 2; ++k) {
+        const std::complex<double> u = a[i + k], v = a[i + k + len / 2] * w;
+        a[i + k] = u + v;
+        a[i + k + len / 2] = u - v;
+        w *= wl;
+      }
+    }
+  }
+}
+
+std::size_t embeddingSize(std::size_t n) {
+  std::size_t N = 1;
+  while (N < 2 * n) N <<= 1;
+  return N;
+}
+
+/// Mean periodogram of the coordinate series of e along `dirs` (or the 3 coordinates when empty).
+std::vector<double> meanPeriodogram(const std::vector<Eigen::Vector3d>& e, const std::vector<Eigen::Vector3d>& dirs) {
+  std::vector<double> sum, x(e.size());
+  const std::vector<Eigen::Vector3d> axes =
+      dirs.empty() ? std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()} : dirs;
+  for (const Eigen::Vector3d& d : axes) {
+    for (std::size_t i = 0; i < e.size(); ++i) x[i] = e[i].dot(d);
+    const std::vector<double> p = periodogram(x);
+    if (sum.empty()) sum.assign(p.size(), 0.0);
+    for (std::size_t k = 0; k < p.size(); ++k) sum[k] += p[k] / static_cast<double>(axes.size());
+  }
+  return sum;
+}
+
+/// Daniell smoothing over 3 neighbouring bins (circular).
+std::vector<double> smooth3(const std::vector<double>& p) {
+  const std::size_t N = p.size();
+  std::vector<double> out(N);
+  for (std::size_t k = 0; k < N; ++k) out[k] = (p[(k + N - 1) % N] + p[k] + p[(k + 1) % N]) / 3.0;
+  return out;
+}
+
+/// Variance and lag-1 autocorrelation of a spectrum (power per sample at k / N).
+void spectrumSummary(const std::vector<double>& S, double& sd, double& lag1) {
+  double v = 0, c = 0;
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    v += S[k];
+    c += S[k] * std::cos(2 * kPi * static_cast<double>(k) / static_cast<double>(S.size()));
+  }
+  sd = S.empty() ? 0.0 : std::sqrt(v / static_cast<double>(S.size()));
+  lag1 = v > 0 ? c / v : 0.0;
+}
+
+}  // namespace
+
+std::vector<double> periodogram(const std::vector<double>& xs) {
+  const std::size_t n = xs.size();
+  if (n == 0) return {};
+  const std::size_t N = embeddingSize(n);
+  double mean = 0;
+  for (double v : xs) mean += v / static_cast<double>(n);
+  std::vector<std::complex<double>> a(N, 0.0);
+  for (std::size_t i = 0; i < n; ++i) a[i] = xs[i] - mean;
+  fft(a, false);
+  std::vector<double> p(N);
+  for (std::size_t k = 0; k < N; ++k) p[k] = std::norm(a[k]) / static_cast<double>(n);
+  return p;
+}
+
+std::vector<double> spectralSeries(const std::vector<double>& spectrum, int n, std::uint64_t seed) {
+  const std::size_t N = spectrum.size();
+  std::vector<double> y(static_cast<std::size_t>(std::max(0, n)), 0.0);
+  if (N == 0 || n <= 0) return y;
+  Rng rng(seed);
+  // Z_k complex Gaussian with E|Z_k|^2 = N S_k; y = sqrt(2) Re(IDFT(Z)) / N has Var = mean(S).
+  std::vector<std::complex<double>> z(N);
+  for (std::size_t k = 0; k < N; ++k) {
+    const double a = std::sqrt(std::max(0.0, spectrum[k]) * static_cast<double>(N) / 2.0);
+    const double re = rng.normal(), im = rng.normal();
+    z[k] = std::complex<double>(a * re, a * im);
+  }
+  fft(z, true);
+  for (int i = 0; i < n && static_cast<std::size_t>(i) < N; ++i) y[i] = std::sqrt(2.0) * z[i].real() / static_cast<double>(N);
+  return y;
+}
+
+Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uint64_t seed) {
+  const int F = joint.frames();
+  const int nr = static_cast<int>(joint.shapeRef.cols()), nm = static_cast<int>(joint.shapeMov.cols());
+  Trial trial;
+  trial.frames = F;
+  trial.markers = nr + nm;
+  trial.rateHz = 100.0;
+  trial.xyz.resize(static_cast<std::size_t>(F) * trial.markers * 3);
+  for (int k = 0; k < nr; ++k) trial.labels.push_back("R" + std::to_string(k + 1));
+  for (int k = 0; k < nm; ++k) trial.labels.push_back("M" + std::to_string(k + 1));
+  Rng rng(seed);
+  // One AR(1) per marker coordinate (independent) and per cluster coordinate (collective).
+  std::vector<Ar1> independent, collective;
+  std::vector<Eigen::Vector3d> sdLocal;  // per marker, along its segment's local axes
+  for (int m = 0; m < nr + nm; ++m) {
+    const int s = m < nr ? 0 : 1, k = m < nr ? m : m - nr;
+    const std::vector<Eigen::Vector3d>& own = noise.markerSdMm[s];
+    sdLocal.push_back(static_cast<int>(own.size()) > k ? own[k] : Eigen::Vector3d::Constant(noise.independentSdMm[s]));
+    for (int c = 0; c < 3; ++c) independent.emplace_back(1.0, noise.independentPhi[s]);
+  }
+  for (int s = 0; s < 2; ++s)
+    for (int c = 0; c < 3; ++c) collective.emplace_back(noise.collectiveSdMm[s], noise.collectivePhi[s]);
+  Ar1 rotation[2] = {Ar1(noise.rotationSdRad, noise.rotationPhi), Ar1(noise.rotationSdRad, noise.rotationPhi)};
+  const Eigen::Vector3d a = noise.rotationAxisRef.normalized(), e1 = a.unitOrthogonal(), e2 = a.cross(e1);
+  const Eigen::Vector3d& p = noise.rotationCentreRef;
+  // Spectral collective and rotational series, when given, drawn up front from the same stream.
+  std::vector<double> spectralOffset[6], spectralRotation[2];
+  if (!noise.collectiveSpectrum.empty())
+    for (auto& v : spectralOffset) v = spectralSeries(noise.collectiveSpectrum, F, rng.next());
+  if (!noise.rotationSpectrum.empty())
+    for (auto& v : spectralRotation) v = spectralSeries(noise.rotationSpectrum, F, rng.next());
+  const bool rotates = noise.rotationSdRad > 0 || !noise.rotationSpectrum.empty();
+  for (int f = 0; f < F; ++f) {
+    // Rotational artefact: the moving segment turned about p by E (reference coordinates).
+    Eigen::Matrix3d Q = joint.Q[f];
+    Eigen::Vector3d q = joint.q[f];
+    if (rotates) {
+      const double r1 = noise.rotationSpectrum.empty() ? rotation[0].next(rng) : spectralRotation[0][f];
+      const double r2 = noise.rotationSpectrum.empty() ? rotation[1].next(rng) : spectralRotation[1][f];
+      const Eigen::Matrix3d E = expRotation(r1 * e1 + r2 * e2);
+      Q = E * Q;
+      q = E * (q - p) + p;
+    }
+    const Eigen::Matrix3d S = joint.R[f] * Q;
+    const Eigen::Vector3d d = joint.R[f] * q + joint.t[f];
+    Eigen::Vector3d offset[2];
+    for (int s = 0; s < 2; ++s)
+      for (int c = 0; c < 3; ++c)
+        offset[s][c] = noise.collectiveSpectrum.empty() ? collective[s * 3 + c].next(rng) : spectralOffset[s * 3 + c][f];
+    for (int m = 0; m < nr + nm; ++m) {
+      const int s = m < nr ? 0 : 1;
+      Eigen::Vector3d x = s == 0 ? Eigen::Vector3d(joint.R[f] * joint.shapeRef.col(m) + joint.t[f])
+                                 : Eigen::Vector3d(S * joint.shapeMov.col(m - nr) + d);
+      x += offset[s];
+      Eigen::Vector3d e;
+      for (int c = 0; c < 3; ++c) e[c] = sdLocal[m][c] * independent[m * 3 + c].next(rng);
+      x += (s == 0 ? joint.R[f] : S) * e;
+      double* out = &trial.xyz[(static_cast<std::size_t>(f) * trial.markers + m) * 3];
+      out[0] = x[0]; out[1] = x[1]; out[2] = x[2];
+    }
+  }
+  return trial;
+}
+
+AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
+                                  const JointData& data, Method method, const Result& r, const EstimateOptions& o,
+                                  const PoseOptions& pose) {
+  AccuracySummary out;
+  out.trials = std::max(0, o.accuracy);
+  const int n = data.size();
+  if (out.trials == 0 || !r.ok() || n < 2) return out;
+  // Truth and motion (see the header): the real reference poses and relative rotations, the
+  // relative translation that keeps the estimated point fixed in both segments.
+  const Eigen::Vector3d pRef = r.isAxis ? r.axisRef.point : r.centreRef;
+  Eigen::Vector3d pMov = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) pMov += data.Q(i).transpose() * (pRef - data.q(i));
+  pMov /= n;
+  VirtualJoint joint;
+  joint.shapeRef = reference.shapeLocal;
+  joint.shapeMov = moving.shapeLocal;
+  std::vector<Eigen::Matrix3d> realQ(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) realQ[i] = data.Q(i);
+  SwingTwist realSt;
+  if (r.isAxis) realSt = swingTwist(realQ, r.axisRef.direction);
+  for (int i = 0; i < n; ++i) {
+    joint.R.push_back(data.R[i]);
+    joint.t.push_back(data.t[i]);
+    // Axes: the twist and the swing that follows it; the rest of the swing is artefact (below).
+    const Eigen::Matrix3d Q =
+        r.isAxis ? Eigen::Matrix3d(expRotation(realSt.fit[i]) * Eigen::AngleAxisd(realSt.theta[i], r.axisRef.direction.normalized()))
+                 : realQ[i];
+    joint.Q.push_back(Q);
+    joint.q.push_back(pRef - Q * pMov);
+  }
+  // Independent noise per segment, from the cluster fit residuals.
+  MarkerNoise noise;
+  independentNoise(trial, reference, data.frames, noise.markerSdMm[0], noise.independentPhi[0]);
+  independentNoise(trial, moving, data.frames, noise.markerSdMm[1], noise.independentPhi[1]);
+  {
+    // Scale so that the virtual fit residuals match the real ones (the N / (N - 2) correction is
+    // exact only for isotropic noise).
+    const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, 0x7363616cULL, kPilotStream), false, pose);
+    if (v.ok) {
+      const double realMs[2] = {meanSquareFitResidual(reference, data.frames), meanSquareFitResidual(moving, data.frames)};
+      std::vector<int> all(static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i) all[i] = i;
+      const double virtualMs[2] = {meanSquareFitResidual(v.ref, all), meanSquareFitResidual(v.mov, all)};
+      for (int s = 0; s < 2; ++s)
+        if (virtualMs[s] > 0)
+          for (auto& sd : noise.markerSdMm[s]) sd *= std::sqrt(realMs[s] / virtualMs[s]);
+    }
+  }
+  noise.independentSdMm[0] = rmsSd(noise.markerSdMm[0]);
+  noise.independentSdMm[1] = rmsSd(noise.markerSdMm[1]);
+  // Collective noise. The residuals of the real trial are taken at its own estimate, which has
+  // absorbed the part of the artefact that looks like a shifted axis (most of it when the
+  // artefact is slow); so every virtual trial's residuals are taken at ITS own estimate by the
+  // same method too, and compared like with like:
+  //   1. pilots with the independent noise only: the spectra it alone leaves in the residuals;
+  //   2. first guess: the real spectra's excess over the pilots';
+  //   3. calibration trials with that guess: each bin is rescaled by (real - pilots) / (calibration
+  //      - pilots), so that the virtual residuals at their own estimates match the real ones.
+  EstimateOptions inner = o;
+  inner.bootstrap = 0;
+  inner.accuracy = 0;
+  const bool withMarkers = needsMarkers(method);
+  const std::vector<double> realSpectrum = smooth3(meanPeriodogram(jointResiduals(data, r), {}));
+  const std::vector<double> realRotSpectrum =
+      r.isAxis ? smooth3(meanPeriodogram(realSt.residual, {realSt.e1, realSt.e2})) : std::vector<double>{};
+  // Mean residual spectra of `count` virtual trials with `noise`, each at its own estimate.
+  auto virtualSpectra = [&](std::uint64_t stream, std::vector<double>& S, std::vector<double>& SR) {
+    S.assign(realSpectrum.size(), 0.0);
+    SR.assign(realRotSpectrum.size(), 0.0);
+    int used = 0;
+    for (int k = 0; k < kPilotTrials; ++k) {
+      const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), stream), withMarkers, pose);
+      if (!v.ok) continue;
+      const Result e = runMethod(method, v.data, allFrames(v.data), inner);
+      if (!e.ok()) continue;
+      const std::vector<double> ps = meanPeriodogram(jointResiduals(v.data, e), {});
+      if (ps.size() != S.size()) continue;  // frames lost in this trial: not comparable
+      std::vector<double> pr;
+      if (r.isAxis) {
+        std::vector<Eigen::Matrix3d> Qv(static_cast<std::size_t>(v.data.size()));
+        for (int i = 0; i < v.data.size(); ++i) Qv[i] = v.data.Q(i);
+        const SwingTwist st = swingTwist(Qv, e.axisRef.direction);
+        pr = meanPeriodogram(st.residual, {st.e1, st.e2});
+        if (pr.size() != SR.size()) continue;
+      }
+      for (std::size_t j = 0; j < ps.size(); ++j) S[j] += ps[j];
+      for (std::size_t j = 0; j < pr.size(); ++j) SR[j] += pr[j];
+      ++used;
+    }
+    for (double& x : S) x /= std::max(1, used);
+    for (double& x : SR) x /= std::max(1, used);
+    S = smooth3(S);
+    SR = smooth3(SR);
+    return used > 0;
+  };
+  std::vector<double> pilotS, pilotSR;
+  virtualSpectra(kPilotStream, pilotS, pilotSR);
+  auto excess = [](const std::vector<double>& a, const std::vector<double>& b, double share) {
+    std::vector<double> e(a.size());
+    for (std::size_t k = 0; k < a.size(); ++k) e[k] = share * std::max(0.0, a[k] - b[k]);
+    return e;
+  };
+  // The joint residual sees the sum of the two clusters' offsets: half the excess to each.
+  noise.collectiveSpectrum = excess(realSpectrum, pilotS, 0.5);
+  if (r.isAxis) {
+    noise.rotationSpectrum = excess(realRotSpectrum, pilotSR, 1.0);
+    noise.rotationAxisRef = r.axisRef.direction;
+    noise.rotationCentreRef = pRef;
+  }
+  std::vector<double> calS, calSR;
+  if (virtualSpectra(kCalibrationStream, calS, calSR)) {
+    auto rescale = [](std::vector<double>& S, const std::vector<double>& real, const std::vector<double>& pilot,
+                      const std::vector<double>& cal) {
+      for (std::size_t k = 0; k < S.size(); ++k) {
+        const double want = real[k] - pilot[k], got = cal[k] - pilot[k];
+        if (S[k] > 0 && got > 0) S[k] *= std::min(kMaxCalibrationGain, std::max(0.0, want / got));
+      }
+    };
+    rescale(noise.collectiveSpectrum, realSpectrum, pilotS, calS);
+    if (r.isAxis) rescale(noise.rotationSpectrum, realRotSpectrum, pilotSR, calSR);
+  }
+  double collectiveSd = 0, collectivePhi = 0;
+  spectrumSummary(noise.collectiveSpectrum, collectiveSd, collectivePhi);
+  for (int s = 0; s < 2; ++s) {
+    noise.collectiveSdMm[s] = collectiveSd;
+    noise.collectivePhi[s] = collectivePhi;
+  }
+  if (r.isAxis) {
+    spectrumSummary(noise.rotationSpectrum, noise.rotationSdRad, noise.rotationPhi);
+    out.rotationSdDeg = deg(noise.rotationSdRad);
+    out.rotationPhi = noise.rotationPhi;
+  }
+  out.independentSdMm[0] = noise.independentSdMm[0];
+  out.independentSdMm[1] = noise.independentSdMm[1];
+  out.independentPhi[0] = noise.independentPhi[0];
+  out.independentPhi[1] = noise.independentPhi[1];
+  out.collectiveSdMm = collectiveSd;
+  out.collectivePhi = collectivePhi;
+  // The K virtual trials, each re-estimated with the same method and options.
+  const Line truth{pRef, r.isAxis ? r.axisRef.direction.normalized() : Eigen::Vector3d::UnitZ()};
+  std::vector<double> eq3, angle, centre;
+  for (int k = 0; k < out.trials; ++k) {
+    const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kAccuracyStream),
+                                    withMarkers, pose);
+    if (!v.ok) { ++out.failed; continue; }
+    const Result e = runMethod(method, v.data, allFrames(v.data), inner);
+    if (!e.ok()) { ++out.failed; continue; }
+    if (r.isAxis) {
+      Line l;
+      l.point = v.R * e.axisRef.point + v.t;
+      l.direction = v.R * e.axisRef.direction;
+      double d = 0;
+      if (!axisDistanceEq3(l, truth, pRef, d)) { ++out.failed; continue; }  // Eq. (3)
+      eq3.push_back(d);
+      angle.push_back(lineAngleDeg(l.direction, truth.direction));
+    } else {
+      centre.push_back((v.R * e.centreRef + v.t - pRef).norm());
+    }
+  }
+  out.eq3Mm = quantiles(eq3);
+  out.angleDeg = quantiles(angle);
+  out.centreMm = quantiles(centre);
+  return out;
+}
+
+}  // namespace jointfit
