@@ -5,6 +5,7 @@
 
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
+#include "estimators/joint_reading.h"
 #include "util/rng.h"
 
 namespace jointfit {
@@ -82,26 +83,25 @@ Result estimate(Method method, const JointData& data, const EstimateOptions& o) 
   const MotionRange range = motionRange(data);
   r.romDeg = range.primaryDeg;
   r.secondaryRomDeg = range.secondaryDeg;
+  // The hinge-or-ball reading (joint_reading.h), the same for every method.
+  r.jointReading = readJoint(data, allFrames(data));
+  const JointReading& reading = r.jointReading;
+  if (r.ok() && r.isAxis && reading.valid && reading.kind == JointKind::Ball) {
+    Result refused = failed(method, Status::NotHinge, reading.words + "; use a centre method such as SCoRE");
+    refused.singularValues = r.singularValues;
+    refused.framesUsed = r.framesUsed;
+    refused.romDeg = r.romDeg;
+    refused.secondaryRomDeg = r.secondaryRomDeg;
+    refused.jointReading = reading;
+    return refused;
+  }
   if (!r.ok()) return r;
   if (range.primaryDeg < o.warnRomDeg)
     r.warnings.push_back("RoM " + fmt("%.0f", range.primaryDeg) +
                          " deg: the paper shows errors of several cm below " + fmt("%.0f", o.warnRomDeg) + " deg");
-  // The hinge-vs-ball reading (paper §4): sigma6/sigma5 of the SARA system, for every method.
-  Eigen::VectorXd sv = r.singularValues;
-  if (sv.size() != 6) {
-    EstimateOptions svdOnly = o;
-    svdOnly.notHingeRatio = 2.0;  // only the singular values are wanted here
-    sv = sara(data, allFrames(data), svdOnly).singularValues;
-  }
-  if (sv.size() == 6 && sv[4] > 0) {
-    const double ratio = sv[5] / sv[4];
-    if (r.isAxis && ratio > o.ballRatio)
-      r.warnings.push_back("sigma6/sigma5 = " + fmt("%.2f", ratio) +
-                           ": the motion is not well described by one axis; the joint behaves more like a ball joint");
-    if (!r.isAxis && ratio < o.ballRatio)
-      r.warnings.push_back("sigma6/sigma5 = " + fmt("%.2f", ratio) +
-                           ": the motion is close to a hinge, so the centre is poorly defined along the axis");
-  }
+  if (reading.valid && r.isAxis && reading.kind == JointKind::Unclear) r.warnings.push_back(reading.words);
+  if (reading.valid && !r.isAxis && reading.kind == JointKind::Hinge)
+    r.warnings.push_back(reading.words + ", so the centre is poorly defined along the axis");
   // An axis (or centre) far from both segments is not a joint's: say so rather than let it pass.
   const double offJoint = r.isAxis ? (r.axisRef.point - data.jointRef).norm() : (r.centreRef - data.jointRef).norm();
   if (offJoint > o.farFromJointMm)

@@ -6,6 +6,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "estimators/joint_data.h"
@@ -13,21 +14,35 @@
 
 namespace jointfit {
 
+/// Where the iterative axis fits start: both the algebraic fit and the SARA line, keeping the
+/// lower cost (Best), or one of them only (Algebraic reproduces the single start of earlier versions).
+enum class FitStart { Best, Algebraic, Sara };
+const char* fitStartName(FitStart f);  ///< "best", "algebraic", "sara"
+bool fitStartFromName(const std::string& name, FitStart& f);
+/// The origin of each pair axis's "point nearest the origin" that the Schwartz averages average
+/// (helical.cpp): the joint-centre estimate (the SARA line's point nearest the cluster midpoint),
+/// the reference cluster's centroid (the reference frame's origin), or the moving cluster's
+/// centroid (its mean position in reference coordinates).
+enum class SchwartzOrigin { Joint, ReferenceCentroid, MovingCentroid };
+const char* schwartzOriginName(SchwartzOrigin s);  ///< "joint", "reference-centroid", "moving-centroid"
+bool schwartzOriginFromName(const std::string& name, SchwartzOrigin& s);
+
 struct EstimateOptions {
   // Frame-pair methods (mean helical axis, Schwartz).
   double minPairAngleDeg = 2.0;   ///< pairs rotating less than this are skipped
   int maxPairs = 20000;           ///< above this many pairs, a seeded sample of pairs is used
   std::uint64_t pairSeed = 1;
+  SchwartzOrigin schwartzOrigin = SchwartzOrigin::Joint;
   // Iterative fits (geometric axis, cylinder, geometric sphere).
   int maxIterations = 200;
   double relativeTolerance = 1e-12;  ///< stop when the relative cost decrease is below this
+  FitStart fitStart = FitStart::Best;  ///< geometric and cylinder axis fits
   // SARA / SCoRE / ATT solved through the 6x6 normal matrix (default) or the SVD of the
   // stacked 3n x 6 system.
   bool stackedSvd = false;
   // Warnings.
   double warnRomDeg = 20.0;        ///< paper Figs. 3-4: errors rise fast below this RoM
-  double ballRatio = 0.3;          ///< sigma6/sigma5 above this: warn that the joint looks like a ball joint
-  double notHingeRatio = 0.75;     ///< sigma6/sigma5 above this: no axis is defined (Status::NotHinge)
+  // The hinge-or-ball reading (joint_reading.h) decides Status::NotHinge and its warnings.
   double farFromJointMm = 300.0;   ///< warn when the axis/centre is this far from the segments' midpoint
   // Uncertainty.
   int bootstrap = 0;               ///< resamples (0: none)
@@ -67,7 +82,12 @@ struct HelicalPairs {
   long long considered = 0;       ///< pairs formed (all, or the seeded sample)
   double minPairAngleDeg = 0;
   HelicalSums weighted, unweighted;  ///< w = sin^2(theta/2), w = 1
+  /// Origin (reference frame) of the points the Schwartz averages average: each pair axis's
+  /// point nearest it (EstimateOptions::schwartzOrigin; see schwartzOriginPoint).
+  Eigen::Vector3d schwartzOrigin = Eigen::Vector3d::Zero();
 };
+/// The point EstimateOptions::schwartzOrigin names, in reference coordinates, for the selected frames.
+Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted);
 Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging);

@@ -310,8 +310,17 @@ Result axisResult(Method m, const JointData& data, const std::vector<int>& sel, 
   return r;
 }
 
+/// Where one start of the iterative fit ended.
+struct LmOutcome {
+  Axis axis;
+  double cost = 0;
+  int iterations = 0;
+  bool converged = false;
+  double lastDecrease = 0;
+};
+
 /// Levenberg-Marquardt on the 4 axis parameters with the per-marker radii (and plane offsets)
-/// projected out, started from the algebraic fit. The model Hessian is the exact one (Eq. F13)
+/// projected out, from `start`. The model Hessian is the exact one (Eq. F13)
 /// when it is positive definite with the damping added, else the Gauss-Newton J^T J: with the
 /// residuals the noise leaves on short arcs, Gauss-Newton alone converges only linearly (rate
 /// ~0.8 at 5 degrees RoM, 1 mm noise), and would need ~50 steps to meet the default tolerance.
@@ -319,18 +328,10 @@ Result axisResult(Method m, const JointData& data, const std::vector<int>& sel, 
 /// is saddle-like (the cylinder fit on short arcs lives there) and undamped Gauss-Newton steps
 /// creep, each gaining several times what the model promised; such a step is extrapolated by
 /// doubling it while the cost keeps falling (every evaluation counts as an iteration).
+/// `scale`: RMS distance of the samples from their centroid, for the step tolerance.
 template <bool kPlaneTerm>
-Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  MarkerSamples s;
-  Result fail;
-  if (!gatherSamples(data, sel, m, "a fit", s, fail)) return fail;
-  Axis axis;
-  if (!algebraicAxis(s, m, axis, fail)) return fail;
-
-  double scale = 0;  // RMS distance of the samples from their centroid, for the step tolerance
-  for (const auto& x : s.p) scale += x.squaredNorm();
-  scale = std::sqrt(scale / s.count());
-
+LmOutcome minimiseAxis(const MarkerSamples& s, const Axis& start, double scale, const EstimateOptions& o) {
+  Axis axis = start;
   Eigen::Vector3d u1, u2;
   tangentBasis(axis.n, u1, u2);
   AxisModel model, trialModel, extraModel;
@@ -413,12 +414,86 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
       if (lambda > kMaxDamping) converged = true;  // no representable step lowers the cost
     }
   }
-  const double rms = std::sqrt(model.cost / s.count());
-  Result r = axisResult(m, data, sel, s, axis, rms, it);
-  if (r.ok() && !converged) {
+  LmOutcome out;
+  out.axis = axis;
+  out.cost = model.cost;
+  out.iterations = it;
+  out.converged = converged;
+  out.lastDecrease = lastDecrease;
+  return out;
+}
+
+/// Two fitted lines differ materially (for the warning that the starts disagreed) beyond these.
+constexpr double kStartsDifferDeg = 0.5;
+constexpr double kStartsDifferMm = 1.0;
+/// Relative cost difference below this: the starts reached the same minimum.
+constexpr double kSameCostRelative = 1e-9;
+
+/// The SARA line as a start in the samples' centred coordinates; false when SARA has no line.
+bool saraStart(const JointData& data, const std::vector<int>& sel, const MarkerSamples& s, const EstimateOptions& o,
+               Axis& axis) {
+  EstimateOptions plain = o;
+  plain.bootstrap = 0;
+  const Result r = sara(data, sel, plain);
+  if (!r.ok()) return false;
+  axis.n = r.axisRef.direction.normalized();
+  axis.p0 = r.axisRef.point - s.origin;
+  axis.p0 -= axis.n * axis.n.dot(axis.p0);
+  return axis.p0.allFinite() && axis.n.allFinite();
+}
+
+/// The iterative fit from the starts o.fitStart asks for (the algebraic fit, Eq. F5-F6, and the
+/// SARA line, which needs only the poses): the same objective minimised from each, the lowest
+/// cost kept (ties: the first start). The cost surface of both fits has several stationary
+/// points on short arcs (Ehrig et al. 2007 scenario B at 5-10 degrees: from the algebraic start
+/// 10-30 % of trials end at one of higher cost far from the axis), so one start is not enough.
+/// Every start's end is recorded in Result::fitStarts; a warning says when the kept line differs
+/// materially from another start's.
+template <bool kPlaneTerm>
+Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
+  MarkerSamples s;
+  Result fail;
+  if (!gatherSamples(data, sel, m, "a fit", s, fail)) return fail;
+  Axis algebraic;
+  if (!algebraicAxis(s, m, algebraic, fail)) return fail;
+
+  double scale = 0;  // RMS distance of the samples from their centroid, for the step tolerance
+  for (const auto& x : s.p) scale += x.squaredNorm();
+  scale = std::sqrt(scale / s.count());
+
+  struct Start { const char* from; Axis axis; };
+  std::vector<Start> starts;
+  Axis fromSara;
+  const bool haveSara = o.fitStart != FitStart::Algebraic && saraStart(data, sel, s, o, fromSara);
+  if (o.fitStart != FitStart::Sara || !haveSara) starts.push_back({"algebraic", algebraic});
+  if (haveSara) starts.push_back({"sara", fromSara});
+  std::vector<LmOutcome> ends;
+  std::size_t best = 0;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    ends.push_back(minimiseAxis<kPlaneTerm>(s, starts[k].axis, scale, o));
+    if (ends[k].cost < ends[best].cost) best = k;
+  }
+  const LmOutcome& kept = ends[best];
+  const double rms = std::sqrt(kept.cost / s.count());
+  Result r = axisResult(m, data, sel, s, kept.axis, rms, kept.iterations);
+  for (std::size_t k = 0; k < starts.size(); ++k)
+    r.fitStarts.push_back({starts[k].from, ends[k].cost, ends[k].iterations, ends[k].converged, k == best});
+  if (!r.ok()) return r;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    if (k == best || ends[k].cost - kept.cost <= kSameCostRelative * kept.cost) continue;
+    const Eigen::Vector3d nk = ends[k].axis.n.normalized(), nb = kept.axis.n.normalized();
+    const Eigen::Vector3d joint = data.jointRef - s.origin;
+    const double dist = (nearestOnLine(ends[k].axis.p0, nk, joint) - nearestOnLine(kept.axis.p0, nb, joint)).norm();
+    if (lineAngleDeg(nk, nb) > kStartsDifferDeg || dist > kStartsDifferMm)
+      r.warnings.push_back("the fit reached different minima from the " + std::string(starts[best].from) + " and the " +
+                           starts[k].from + " starts (cost " + num(kept.cost) + " vs " + num(ends[k].cost) +
+                           " mm^2, lines " + num(lineAngleDeg(nk, nb)) + " deg and " + num(dist) +
+                           " mm apart at the joint); the lower one is kept");
+  }
+  if (!kept.converged) {
     r.status = Status::NotConverged;
-    r.message = std::string(methodName(m)) + " axis fit did not converge in " + std::to_string(it) +
-                " iterations (last relative cost decrease " + num(lastDecrease) +
+    r.message = std::string(methodName(m)) + " axis fit did not converge in " + std::to_string(kept.iterations) +
+                " iterations (last relative cost decrease " + num(kept.lastDecrease) +
                 "); the axis given is the last iterate";
   }
   return r;
@@ -457,15 +532,15 @@ Result algebraicAxisFit(const JointData& data, const std::vector<int>& sel, cons
 /// the sum of squared distances of every marker sample to its own circle (common axis, one radius
 /// r_k and one plane offset h_k per marker). r_k, h_k are projected out (Eq. F9), and
 /// Levenberg-Marquardt runs over the 4 axis parameters with the analytic Jacobian and Hessian
-/// (Eq. F11-F13), re-basing the local parametrisation after each accepted step; start: the
-/// algebraic fit. Converged when an accepted step lowers the cost by less than
+/// (Eq. F11-F13), re-basing the local parametrisation after each accepted step; starts: the
+/// algebraic fit and the SARA line, the lower cost kept (o.fitStart; see iterativeAxisFit). Converged when an accepted step lowers the cost by less than
 /// o.relativeTolerance (relative), when a step for which the quadratic model promises less than
 /// that fails to lower the cost (the round-off floor), or when the step is below 1e-12
 /// (relative). Otherwise Status::NotConverged, with the last iterate. Typical (200 frames x 4
 /// markers, 1 mm noise): 3 steps at 90 degrees RoM, 7 at 10 degrees, 9 at 5 degrees.
 /// residualRmsMm: RMS geometric distance sqrt(f_geo / samples); iterations: LM steps tried.
-/// Limitations: a local method (starts where the algebraic fit ends); a single marker on the
-/// axis contributes no radial information.
+/// Limitations: a local method (it finds the lowest of the minima its starts lead to); a single
+/// marker on the axis contributes no radial information.
 Result geometricAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
   return iterativeAxisFit<true>(Method::GeometricAxis, data, sel, o);
 }
@@ -473,7 +548,7 @@ Result geometricAxisFit(const JointData& data, const std::vector<int>& sel, cons
 /// Cylinder axis fit: the common axis of coaxial cylinders through the moving markers' samples.
 ///
 /// Minimises Eq. (F10), the squared radial residuals only (no plane term), by the same projected
-/// Levenberg-Marquardt as the geometric fit, started from the algebraic fit. Without the plane
+/// Levenberg-Marquardt as the geometric fit, from the same starts. Without the plane
 /// term a short arc barely constrains the direction: Ehrig et al. (2007, §3) find this fit far
 /// less accurate than the others, and this implementation reproduces that on purpose: below
 /// ~30 degrees RoM (1 mm noise) its minimum often lies far from the true axis, nearly

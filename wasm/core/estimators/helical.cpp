@@ -17,8 +17,15 @@
 // coincides with the ATT; w = 1 is the unweighted average.
 //
 // Schwartz & Rozumalski (2005, J Biomech 38:107): average the pairs' directions (sign-aligned)
-// and their points nearest the origin, component-wise, by mean, median or mode; normalise the
-// direction and remove the point's component along it.
+// and their points nearest an origin O, component-wise, by mean, median or mode; normalise the
+// direction and remove the point's component along it (relative to O). The point nearest O on a
+// pair axis is s + n (n.O) (s is normal to n). The averages depend on O: a pair axis tilted by a
+// small angle e from the joint's axis moves its point nearest O by about e times the distance of
+// O from the axis, so an origin far from the joint (the moving cluster's centroid, 150 mm away
+// in the paper's scenario) spreads the points and biases the median and the mode. The default
+// (SchwartzOrigin::Joint) is therefore a point on the joint's axis: the SARA line's point nearest
+// the cluster midpoint (JointData::jointRef), the least-squares point fixed in both segments
+// (Eq. 1) -- available on real data without the truth, and for a hinge on the axis up to noise.
 //
 // Cost: with ~20 000 pairs per 200-frame trial these averages dominate the reproduction grid, so
 // the sums the mean helical axis needs are gathered once when the pairs are formed, and each
@@ -104,6 +111,7 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
     }
     *pairsConsidered = o.maxPairs;
   }
+  out.schwartzOrigin = schwartzOriginPoint(data, sel, o);
   // Both weightings' sums in one pass (in pair order), in locals the compiler keeps in registers.
   HelicalSums weighted, unweighted;
   for (const HelicalAxis& h : axes) {
@@ -113,6 +121,22 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
   out.weighted = weighted;
   out.unweighted = unweighted;
   return out;
+}
+
+Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
+  switch (o.schwartzOrigin) {
+    case SchwartzOrigin::ReferenceCentroid: return Eigen::Vector3d::Zero();  // the reference frame's origin
+    case SchwartzOrigin::MovingCentroid: {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // the moving frame's origin is at q_i
+      for (int i : sel) sum += data.q(i);
+      return sel.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(sel.size()));
+    }
+    case SchwartzOrigin::Joint: break;
+  }
+  EstimateOptions plain = o;
+  plain.bootstrap = 0;
+  const Result r = sara(data, sel, plain);
+  return r.ok() ? r.axisRef.point : data.jointRef;
 }
 
 namespace {
@@ -323,7 +347,11 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   const std::size_t n = axes.size();
   // sign[k] = -1 flips pair k's direction (an exact negation; a multiplication, because the
   // flips are as random as the order of the two frames' angles, i.e. unpredictable branches).
-  auto component = [&](const HelicalAxis& h, double sign, int c) { return c < 3 ? sign * h.n[c] : h.s[c - 3]; };
+  // Points: the pair axis's point nearest the origin O, relative to O: s + n (n.O) - O.
+  const Eigen::Vector3d& O = pairs.schwartzOrigin;
+  auto component = [&](const HelicalAxis& h, double sign, int c) {
+    return c < 3 ? sign * h.n[c] : h.s[c - 3] + h.n[c - 3] * h.n.dot(O) - O[c - 3];
+  };
   std::vector<double> sign(n);
   double sum[6], vmin[6], vmax[6];
   sign[0] = axes[0].n.dot(ref) < 0 ? -1.0 : 1.0;
@@ -369,7 +397,7 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     if (!(dir[w].norm() > 1e-12)) { out[w] = failed(m, Status::IllConditioned, "the averaged direction vanishes"); continue; }
     Line axis;
     axis.direction = dir[w].normalized();
-    axis.point = point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point
+    axis.point = O + point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point about O
     out[w] = finishAxis(m, data, sel, axis, static_cast<int>(n));
     ok[w] = out[w].ok() && residuals;
   }

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "estimators/geometry.h"
+#include "estimators/joint_reading.h"
 
 namespace jointfit {
 
@@ -58,6 +59,8 @@ JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const
     data.jointRef = sumRef / count;
     data.jointMov = sumMov / count;
   }
+  data.orientationCovRef = orientationNoise(reference);
+  data.orientationCovMov = orientationNoise(moving);
   return data;
 }
 

@@ -20,6 +20,10 @@ struct JointData {
   /// The joint "midpoint": the midpoint of the two cluster centroids, averaged over frames and
   /// expressed in each local frame. Reported axis points are the axis points nearest to it.
   Eigen::Vector3d jointRef = Eigen::Vector3d::Zero(), jointMov = Eigen::Vector3d::Zero();
+  /// Orientation noise of each segment's poses: covariance of the rotation vector (local frame,
+  /// rad^2) from its rigid-fit residuals and shape (orientationNoise, joint_reading.h). The
+  /// hinge-or-ball reading calibrates itself with it. Zero for exact data.
+  Eigen::Matrix3d orientationCovRef = Eigen::Matrix3d::Zero(), orientationCovMov = Eigen::Matrix3d::Zero();
 
   int size() const { return static_cast<int>(frames.size()); }
   /// Relative pose of the moving segment in the reference frame: Q = R^T S, q = R^T (d - t).

@@ -42,4 +42,8 @@ const std::vector<Method>& centreMethods() {
   return v;
 }
 
+const char* jointKindName(JointKind k) {
+  return k == JointKind::Hinge ? "hinge" : k == JointKind::Ball ? "ball" : "unclear";
+}
+
 }  // namespace jointfit

@@ -36,6 +36,29 @@ struct BootstrapSummary {
   double pointSpreadMm = 0;      ///< 95th percentile of the distance of the point near the joint
 };
 
+/// One start of an iterative axis fit (geometric, cylinder): where it started and where it ended.
+struct FitStartRecord {
+  std::string from;         ///< "algebraic" or "sara"
+  double cost = 0;          ///< the fit's objective at the end (Eq. F8 or F10), mm^2
+  int iterations = 0;
+  bool converged = false;
+  bool kept = false;        ///< this start's end is the reported axis
+};
+
+/// The hinge-or-ball reading of the relative motion (joint_reading.h): sigma6/sigma5 of the
+/// SARA system against what a perfect hinge gives with this trial's noise and angles.
+enum class JointKind { Hinge, Ball, Unclear };
+const char* jointKindName(JointKind k);  ///< "hinge", "ball", "unclear"
+struct JointReading {
+  bool valid = false;               ///< false: not computed (e.g. no rotation)
+  JointKind kind = JointKind::Unclear;
+  double ratio = 0;                 ///< observed sigma6/sigma5
+  double expectedHingeRatio = 0;    ///< median sigma6/sigma5 of a perfect hinge with this noise and these angles
+  double hingeUpperRatio = 0;       ///< its 95th percentile
+  double noiseDeg = 0;              ///< measured relative-orientation noise, SD per axis (deg)
+  std::string words;                ///< the reading in plain words (the page and the warnings use these)
+};
+
 struct Result {
   Method method = Method::Sara;
   Status status = Status::Ok;
@@ -54,6 +77,8 @@ struct Result {
   double romDeg = 0, secondaryRomDeg = 0;
   std::vector<std::string> warnings;
   BootstrapSummary bootstrap;
+  std::vector<FitStartRecord> fitStarts;  ///< iterative axis fits: every start tried (empty otherwise)
+  JointReading jointReading;              ///< set by estimate() for every method
 
   bool ok() const { return status == Status::Ok; }
 };

@@ -114,10 +114,10 @@ Result axisFromDecomposition(Method method, const JointData& data, const std::ve
   if (!(s5 > kNoRotationRatio * s1))
     return failed(method, Status::NoRotation, "the segments do not rotate relative to each other (sigma5/sigma1 = " +
                                                   std::to_string(s5 / s1) + ")");
-  if (s6 > o.notHingeRatio * s5)
-    return failed(method, Status::NotHinge,
-                  "the relative motion is not about one axis (sigma6/sigma5 = " + std::to_string(s6 / s5) +
-                      "): the joint behaves like a ball joint; use a centre method such as SCoRE");
+  // Whether the motion is a hinge at all is the hinge-or-ball reading's call (joint_reading.h),
+  // made once in estimate() for every axis method; here the line is defined whenever sigma5 is.
+  (void)s6;
+  (void)o;
   // Eq. (2): the axis is x + s v6 with x the minimum-norm solution on sigma1..sigma5.
   const Vector6d x = solveRank(dec, 5);
   const Vector6d v6 = dec.V.col(5);

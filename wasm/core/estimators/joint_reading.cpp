@@ -1,0 +1,170 @@
+#include "estimators/joint_reading.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "estimators/geometry.h"
+#include "util/rng.h"
+
+namespace jointfit {
+namespace {
+
+/// Virtual hinge trials behind the expected ratio (seeded: the same reading on every run).
+constexpr int kHingeDraws = 40;
+constexpr std::uint64_t kReadingSeed = 0x6a6f696e74ULL;  // "joint"
+/// sigma5/sigma1 below this: no rotation (as in transformation.cpp).
+constexpr double kNoRotationRatio = 1e-5;
+/// Observed ratio up to this times the 95th percentile of the noisy perfect hinges: a hinge.
+constexpr double kConsistentFactor = 1.25;
+/// Anatomical hinges are not perfect: a knee's secondary rotations that are not coupled to
+/// flexion raise sigma6/sigma5 above the noise alone. Up to this ratio the motion is still read
+/// as a hinge (the value the earlier fixed rule warned above).
+constexpr double kHingeAllowance = 0.3;
+/// A ball joint needs an observed ratio at least this many times the hinge's 95th percentile,
+/// and at least kBallFloor: circumduction gives 0.5-1.
+constexpr double kBallFactor = 2.0;
+constexpr double kBallFloor = 0.45;
+
+std::string fmt(const char* f, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+/// sigma6/sigma5 of the SARA system from the sum of the n relative rotations (header comment).
+double ratioOfSum(const Eigen::Matrix3d& sumQ, double n, double* sigma5sq = nullptr) {
+  const Eigen::Vector3d s = Eigen::JacobiSVD<Eigen::Matrix3d>(sumQ).singularValues();
+  const double s6 = std::max(0.0, n - s[0]), s5 = std::max(0.0, n - s[1]);
+  if (sigma5sq) *sigma5sq = s5;
+  return s5 > 0 ? std::sqrt(s6 / s5) : 1.0;
+}
+
+/// A rotation by a draw from N(0, C) (L: the symmetric square root of C) without its component
+/// along `axis`: the measured hinge angles already carry the noise about the axis.
+Eigen::Matrix3d noisyRotation(const Eigen::Matrix3d& L, const Eigen::Vector3d& axis, Rng& rng) {
+  Eigen::Vector3d v = L * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+  v -= axis * axis.dot(v);
+  const double a = v.norm();
+  return a > 0 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+
+Eigen::Matrix3d sqrtPsd(const Eigen::Matrix3d& C) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  return es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
+}
+
+}  // namespace
+
+Eigen::Matrix3d orientationNoise(const SegmentPoses& p) {
+  if (p.status != Status::Ok || p.shapeLocal.cols() < 3) return Eigen::Matrix3d::Zero();
+  // Per frame: sum of squared residuals / degrees of freedom (3m - 6 for m >= 3 markers).
+  std::vector<double> v;
+  int dofSum = 0;
+  for (std::size_t f = 0; f < p.issue.size(); ++f) {
+    if (p.issue[f] != FrameIssue::None || !std::isfinite(p.rmsResidualMm[f])) continue;
+    const int m = p.visibleCount[f];
+    if (m < 3) continue;
+    const int dof = std::max(3, 3 * m - 6);
+    v.push_back(p.rmsResidualMm[f] * p.rmsResidualMm[f] * m / dof);
+    dofSum += dof;
+  }
+  if (v.empty()) return Eigen::Matrix3d::Zero();
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  const double k = static_cast<double>(dofSum) / static_cast<double>(v.size());
+  // Median of chi^2_k / k (Wilson-Hilferty): the median of the per-frame variances is this
+  // fraction of the variance (robust to the occasional frame with a slipping marker).
+  const double medianFraction = std::pow(1.0 - 2.0 / (9.0 * k), 3);
+  const double s2 = v[v.size() / 2] / medianFraction;  // mm^2
+  if (!(s2 > 0)) return Eigen::Matrix3d::Zero();
+  Eigen::Vector3d c = p.shapeLocal.rowwise().mean();
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  for (Eigen::Index k2 = 0; k2 < p.shapeLocal.cols(); ++k2) {
+    const Eigen::Vector3d r = p.shapeLocal.col(k2) - c;
+    J += r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(J);
+  if (!(es.eigenvalues()[0] > 1e-9 * es.eigenvalues()[2])) return Eigen::Matrix3d::Zero();  // collinear
+  return s2 * es.eigenvectors() * es.eigenvalues().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+}
+
+JointReading readJoint(const JointData& data, const std::vector<int>& sel) {
+  JointReading out;
+  const double n = static_cast<double>(sel.size());
+  if (sel.size() < 3) {
+    out.words = "too few frames to tell a hinge from a ball joint";
+    return out;
+  }
+  Eigen::Matrix3d sumQ = Eigen::Matrix3d::Zero();
+  for (int i : sel) sumQ += data.Q(i);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sumQ, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  double s5sq = 0;
+  out.ratio = ratioOfSum(sumQ, n, &s5sq);
+  const double s1sq = n + svd.singularValues()[0];
+  if (!(s5sq > kNoRotationRatio * kNoRotationRatio * s1sq)) {
+    out.words = "the segments do not rotate relative to each other";
+    return out;
+  }
+  // The hinge that fits best: axis a (reference frame) = top left singular vector of sum Q_i,
+  // mean rotation Qbar = U V^T; the hinge angles are the twists of Q_i Qbar^T about a.
+  const Eigen::Vector3d a = svd.matrixU().col(0);
+  Eigen::Matrix3d Qbar = svd.matrixU() * svd.matrixV().transpose();
+  if (Qbar.determinant() < 0) {
+    Eigen::Matrix3d U = svd.matrixU();
+    U.col(2) = -U.col(2);
+    Qbar = U * svd.matrixV().transpose();
+  }
+  std::vector<Eigen::Matrix3d> hinge;
+  hinge.reserve(sel.size());
+  for (int i : sel) {
+    const Eigen::Quaterniond q(data.Q(i) * Qbar.transpose());
+    const double twist = 2.0 * std::atan2(q.vec().dot(a), q.w());
+    hinge.push_back(Eigen::AngleAxisd(twist, a).toRotationMatrix() * Qbar);
+  }
+  // Virtual perfect hinges with the measured pose noise: Q = exp(e_ref) H exp(e_mov).
+  const Eigen::Matrix3d Lref = sqrtPsd(data.orientationCovRef), Lmov = sqrtPsd(data.orientationCovMov);
+  out.noiseDeg = deg(std::sqrt((data.orientationCovRef.trace() + data.orientationCovMov.trace()) / 3.0));
+  const Eigen::Vector3d aMov = Qbar.transpose() * a;  // the axis in the moving frame
+  std::vector<double> ratios(kHingeDraws);
+  Rng rng(mixSeed(kReadingSeed, sel.size()));
+  for (int k = 0; k < kHingeDraws; ++k) {
+    Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+    for (const Eigen::Matrix3d& H : hinge) sum += noisyRotation(Lref, a, rng) * H * noisyRotation(Lmov, aMov, rng);
+    ratios[static_cast<std::size_t>(k)] = ratioOfSum(sum, n);
+  }
+  std::sort(ratios.begin(), ratios.end());
+  const auto pct = [&](double p) {
+    const double pos = p * (kHingeDraws - 1);
+    const int lo = static_cast<int>(pos);
+    const int hi = std::min(kHingeDraws - 1, lo + 1);
+    return ratios[lo] + (pos - lo) * (ratios[hi] - ratios[lo]);
+  };
+  out.expectedHingeRatio = pct(0.5);
+  out.hingeUpperRatio = pct(0.95);
+  out.valid = true;
+  const double hingeLimit = std::max(kConsistentFactor * out.hingeUpperRatio, kHingeAllowance);
+  const double ballLimit = std::max(kBallFactor * out.hingeUpperRatio, kBallFloor);
+  const std::string observed = "sigma6/sigma5 = " + fmt("%.2f", out.ratio);
+  const std::string expected = "a perfect hinge gives " + fmt("%.2f", out.expectedHingeRatio) + " (95% up to " +
+                               fmt("%.2f", out.hingeUpperRatio) + ") with this trial's angles and pose noise (" +
+                               fmt("%.2g", out.noiseDeg) + " deg)";
+  if (out.ratio <= hingeLimit) {
+    out.kind = JointKind::Hinge;
+    out.words = observed + "; " + expected + ": the motion is consistent with a hinge";
+  } else if (out.ratio >= ballLimit) {
+    out.kind = JointKind::Ball;
+    out.words = observed + ", well above what " + expected +
+                ": the motion is not about one axis; the joint behaves like a ball joint";
+  } else {
+    out.kind = JointKind::Unclear;
+    out.words = observed + ", above what " + expected +
+                ": there is off-axis motion, but not clearly a ball joint; treat the axis with caution";
+  }
+  return out;
+}
+
+}  // namespace jointfit
