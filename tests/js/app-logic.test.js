@@ -21,10 +21,13 @@ describe('geometry between methods', () => {
 
 describe('words for the numbers', () => {
   it('reads the SARA singular values as hinge, unclear, or ball', () => {
-    expect(hingeReading([9, 8, 7, 6, 5, 0.01])).toMatch(/hinge/);
-    expect(hingeReading([9, 8, 7, 6, 5, 0.5])).toMatch(/clear smallest/);
-    expect(hingeReading([9, 8, 7, 0.1, 0.09, 0.08])).toMatch(/ball joint/);
-    expect(hingeReading([1, 2, 3])).toBe('');
+    // The page's words are the core's (jointReading), not a cut-off of its own.
+    const reading = (kind, words) => ({ jointReading: { kind, ratio: 0.4, expectedHingeRatio: 0.38, words } });
+    expect(hingeReading(reading('hinge', 'sigma6/sigma5 = 0.40; a perfect hinge gives 0.38'))).toBe('Hinge: sigma6/sigma5 = 0.40; a perfect hinge gives 0.38.');
+    expect(hingeReading(reading('ball', 'x'))).toMatch(/^Ball joint: x/);
+    expect(hingeReading(reading('unclear', 'y'))).toMatch(/^Unclear: y/);
+    expect(hingeReading({ singularValues: [9, 8, 7, 0.1, 0.09, 0.08] })).toBe('');
+    expect(hingeReading(undefined)).toBe('');
   });
   it('writes a notebook report with each method, its frames and warnings', () => {
     const analysis = {

@@ -12,6 +12,8 @@
 #include "eigen_near.h"
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
+#include "pose/pose.h"
+#include "simulation/reproduction.h"
 #include "util/rng.h"
 
 namespace jointfit {
@@ -440,6 +442,101 @@ TEST(AxisFits, GeometricBeatsAlgebraicAndCylinderIsWorstOnAShortNoisyArc) {
   EXPECT_LT(rmsGeo, rmsAlg);
   EXPECT_GT(rmsCyl, rmsAlg);
   EXPECT_GT(rmsCyl, rmsGeo);
+}
+
+// ---- starts ---------------------------------------------------------------------------------
+
+/// The joint data of trial `trial` of cell `cell` of the paper's grid at seed 1, exactly as
+/// cellDistances builds it (simulation/reproduction.cpp).
+JointData gridTrial(int cell, int trial) {
+  const GridCell& c = reproductionGrid().at(static_cast<std::size_t>(cell));
+  SimulationOptions so;
+  so.scenario = c.scenario;
+  so.noise = c.noise;
+  so.romDeg = c.romDeg;
+  so.seed = mixSeed(1, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
+  const SimulatedTrial sim = simulateHinge(so);
+  const SegmentPoses ref = estimatePoses(sim.trial, sim.reference), mov = estimatePoses(sim.trial, sim.moving);
+  EXPECT_EQ(ref.status, Status::Ok);
+  EXPECT_EQ(mov.status, Status::Ok);
+  return makeJointData(sim.trial, ref, mov);
+}
+
+// Scenario B, independent noise (grid cells 18: 5 degrees, 19: 10 degrees), seed 1: trials on
+// which the fit started from the algebraic fit alone ends at a stationary point of higher cost
+// than the one reached from the SARA line (found by running all 200 trials of each cell: 63 and
+// 22 of 200 for the geometric fit, 12 and 111 for the cylinder fit).
+TEST(AxisFits, TwoStartsReachTheLowerCostOnSeedsWhereTheAlgebraicStartFails) {
+  struct Case { int cell, trial; Method method; } cases[] = {
+      {18, 1, Method::GeometricAxis}, {18, 2, Method::GeometricAxis}, {19, 5, Method::GeometricAxis},
+      {18, 5, Method::CylinderAxis},  {19, 1, Method::CylinderAxis},  {19, 2, Method::CylinderAxis}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(methodName(c.method)) + " cell " + std::to_string(c.cell) + " trial " + std::to_string(c.trial));
+    const JointData data = gridTrial(c.cell, c.trial);
+    EstimateOptions algebraicOnly, saraOnly;
+    algebraicOnly.fitStart = FitStart::Algebraic;
+    saraOnly.fitStart = FitStart::Sara;
+    const Result best = runMethod(c.method, data, allFrames(data), EstimateOptions{});
+    const Result oldStart = runMethod(c.method, data, allFrames(data), algebraicOnly);
+    const Result fromSara = runMethod(c.method, data, allFrames(data), saraOnly);
+    ASSERT_TRUE(best.ok() && oldStart.ok() && fromSara.ok()) << best.message << oldStart.message << fromSara.message;
+    ASSERT_EQ(best.fitStarts.size(), 2u);
+    ASSERT_EQ(oldStart.fitStarts.size(), 1u);
+    ASSERT_EQ(fromSara.fitStarts.size(), 1u);
+    EXPECT_EQ(best.fitStarts[0].from, "algebraic");
+    EXPECT_EQ(best.fitStarts[1].from, "sara");
+    EXPECT_EQ(oldStart.fitStarts[0].from, "algebraic");
+    EXPECT_EQ(fromSara.fitStarts[0].from, "sara");
+    const double costBest = std::min(best.fitStarts[0].cost, best.fitStarts[1].cost);
+    const double costOld = oldStart.fitStarts[0].cost, costSara = fromSara.fitStarts[0].cost;
+    // The default keeps the lowest cost of both starts ...
+    EXPECT_LE(costBest, costOld);
+    EXPECT_LE(costBest, costSara);
+    EXPECT_TRUE(best.fitStarts[1].kept);
+    EXPECT_FALSE(best.fitStarts[0].kept);
+    // ... the same starts as when each runs alone ...
+    EXPECT_DOUBLE_EQ(best.fitStarts[0].cost, costOld);
+    EXPECT_DOUBLE_EQ(best.fitStarts[1].cost, costSara);
+    // ... and the old single start ends far higher on these seeds, and the result says so.
+    EXPECT_GT(costOld, 1.3 * costBest);
+    ASSERT_EQ(best.warnings.size(), 1u);
+    EXPECT_NE(best.warnings[0].find("different minima from the sara and the algebraic starts"), std::string::npos)
+        << best.warnings[0];
+    EXPECT_TRUE(oldStart.warnings.empty());
+    // The kept line is where the SARA start ended.
+    EXPECT_LT(lineAngleDeg(best.axisRef.direction, fromSara.axisRef.direction), 1e-9);
+  }
+}
+
+// Where both starts reach the same minimum (a long arc), the result is the old one, without a warning.
+TEST(AxisFits, StartsThatAgreeGiveTheOldAnswerWithoutAWarning) {
+  HingeOptions o;
+  o.romDeg = 60;
+  o.noiseMm = 1;
+  const Hinge h = makeHinge(o);
+  EstimateOptions algebraicOnly;
+  algebraicOnly.fitStart = FitStart::Algebraic;
+  for (Method m : {Method::GeometricAxis, Method::CylinderAxis}) {
+    const Result best = runMethod(m, h.data, everyFrame(h.data), EstimateOptions{});
+    const Result old = runMethod(m, h.data, everyFrame(h.data), algebraicOnly);
+    ASSERT_TRUE(best.ok() && old.ok()) << methodName(m);
+    ASSERT_EQ(best.fitStarts.size(), 2u);
+    EXPECT_NEAR(best.fitStarts[0].cost, best.fitStarts[1].cost, 1e-9 * best.fitStarts[0].cost) << methodName(m);
+    EXPECT_TRUE(best.warnings.empty()) << methodName(m);
+    EXPECT_LT(lineAngleDeg(best.axisRef.direction, old.axisRef.direction), 1e-6) << methodName(m);
+  }
+}
+
+// Fit-start names round-trip; an unknown one is refused.
+TEST(AxisFits, FitStartNamesRoundTrip) {
+  for (FitStart f : {FitStart::Best, FitStart::Algebraic, FitStart::Sara}) {
+    FitStart back = FitStart::Best;
+    EXPECT_TRUE(fitStartFromName(fitStartName(f), back));
+    EXPECT_EQ(back, f);
+  }
+  FitStart x = FitStart::Sara;
+  EXPECT_FALSE(fitStartFromName("random", x));
+  EXPECT_EQ(x, FitStart::Sara);
 }
 
 }  // namespace

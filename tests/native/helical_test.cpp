@@ -1,6 +1,13 @@
 #include "eigen_near.h"
 #include "joint_test_support.h"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+
+#include "simulation/reproduction.h"
+
 using namespace jointfit;
 using namespace jointfit_test;
 
@@ -40,12 +47,16 @@ TEST(FramePairMethods, StayAccurateWithNoiseAndGaps) {
   }
 }
 
-TEST(MeanHelicalAxis, WeightedOverAllPairsMatchesTheAtt) {
-  // The paper (§4): with w = sin^2(theta/2) over all frame pairs the mean helical axis and the
-  // ATT coincide. With our Woltring-style averaging the two agree to first order in the noise:
-  // their difference is far below either's error.
+TEST(MeanHelicalAxis, WeightedOverAllPairsEqualsTheAttToRoundOff) {
+  // The paper (§4): with w = sin^2(theta/2) over all frame pairs (no minimum angle) the mean
+  // helical axis and the ATT coincide. The identity is exact: sum_ij sin^2(theta_ij/2) n n^T and
+  // the pairs' weighted points are quadratic forms of the same sum of the relative rotations as
+  // the ATT's normal equations, so on a noisy trial with gaps the two lines agree to round-off,
+  // not merely to first order in the noise. (The method as used skips pairs below 2 degrees,
+  // EstimateOptions::minPairAngleDeg, and then differs from the ATT.)
   SyntheticOptions o;
-  o.noiseSdMm = 0.5;
+  o.noiseSdMm = 1.0;
+  o.gapFraction = 0.05;
   o.romDeg = 40;
   const auto s = makeSynthetic(o);
   const Fixture fx_data = fixture(s);
@@ -56,13 +67,21 @@ TEST(MeanHelicalAxis, WeightedOverAllPairsMatchesTheAtt) {
   const Result u = meanHelicalAxis(data, allFrames(data), false, all);
   const Result a = att(data, allFrames(data), all);
   ASSERT_TRUE(w.ok() && u.ok() && a.ok());
-  EXPECT_EQ(w.pairsUsed, 200 * 199 / 2);
-  const double wa = lineAngleDeg(w.axisRef.direction, a.axisRef.direction);
-  const double ua = lineAngleDeg(u.axisRef.direction, a.axisRef.direction);
-  const AxisError ea = axisError(a, fx_data);
-  EXPECT_LT(wa, 0.1 * ea.angleDeg + 1e-3);
-  EXPECT_LT(wa, ua);
-  EXPECT_LT((w.axisRef.point - a.axisRef.point).norm(), 0.3);
+  EXPECT_EQ(w.pairsUsed, data.size() * (data.size() - 1) / 2);
+  const double angle = lineAngleDeg(w.axisRef.direction, a.axisRef.direction);
+  const Eigen::Vector3d pw = nearestOnLine(w.axisRef.point, w.axisRef.direction, data.jointRef);
+  const Eigen::Vector3d pa = nearestOnLine(a.axisRef.point, a.axisRef.direction, data.jointRef);
+  std::printf("MHA (weighted, all pairs) vs ATT: %.3g deg, %.3g mm; unweighted vs ATT: %.3g deg\n", angle,
+              (pw - pa).norm(), lineAngleDeg(u.axisRef.direction, a.axisRef.direction));
+  EXPECT_LT(angle, 1e-9);
+  EXPECT_LT((pw - pa).norm(), 1e-9);
+  // The unweighted mean is a different estimator, and the noise shows it.
+  EXPECT_GT(lineAngleDeg(u.axisRef.direction, a.axisRef.direction), 1e-4);
+  // The default minimum pair angle (2 degrees) leaves pairs out: no longer the ATT.
+  const Result w2 = meanHelicalAxis(data, allFrames(data), true, EstimateOptions{});
+  ASSERT_TRUE(w2.ok());
+  EXPECT_LT(w2.pairsUsed, w.pairsUsed);
+  EXPECT_GT(lineAngleDeg(w2.axisRef.direction, a.axisRef.direction), 1e-6);
 }
 
 TEST(MeanHelicalAxis, SkipsPairsBelowTheMinimumAngle) {
@@ -118,6 +137,10 @@ TEST(Schwartz, ModeAndMedianResistOutlyingPairsThatSkewTheMean) {
   const JointData& data = fx_data.data;
     EstimateOptions opt;
     opt.minPairAngleDeg = 0.5;
+    // The reference frame's origin (the cluster centroid, ~100 mm from the axis): the wild axes'
+    // points nearest it scatter widely. (About the default origin, a point on the joint's axis,
+    // they scatter far less and the mean is no longer reliably the worst.)
+    opt.schwartzOrigin = SchwartzOrigin::ReferenceCentroid;
     const Result mean = schwartz(data, allFrames(data), Averaging::Mean, opt);
     const Result median = schwartz(data, allFrames(data), Averaging::Median, opt);
     const Result mode = schwartz(data, allFrames(data), Averaging::Mode, opt);
@@ -126,4 +149,85 @@ TEST(Schwartz, ModeAndMedianResistOutlyingPairsThatSkewTheMean) {
     meanWorse += em > axisError(median, fx_data).distanceMm && em > axisError(mode, fx_data).distanceMm;
   }
   EXPECT_GE(meanWorse, 6);
+}
+
+// ---- the Schwartz averages' origin ------------------------------------------------------------
+
+namespace {
+
+/// RMS over `trials` of Eq. 3 (mm) of the Schwartz averages on one cell of the paper's grid.
+std::array<double, 3> schwartzRmsMm(int cell, int trials, SchwartzOrigin origin) {
+  ReproductionOptions o;
+  o.seed = 1;
+  o.estimate.schwartzOrigin = origin;
+  const std::vector<double> d = cellDistances(o, cell, 0, trials);
+  const std::vector<Method>& methods = axisMethods();
+  std::array<double, 3> rms{};
+  const Method which[3] = {Method::SchwartzMean, Method::SchwartzMedian, Method::SchwartzMode};
+  for (int w = 0; w < 3; ++w) {
+    const std::size_t m = static_cast<std::size_t>(std::find(methods.begin(), methods.end(), which[w]) - methods.begin());
+    double ss = 0;
+    for (int t = 0; t < trials; ++t) ss += std::pow(d[static_cast<std::size_t>(t) * methods.size() + m], 2);
+    rms[static_cast<std::size_t>(w)] = std::sqrt(ss / trials);
+  }
+  return rms;
+}
+
+int gridCell(Scenario s, Noise n, double rom) {
+  const auto& g = reproductionGrid();
+  for (std::size_t k = 0; k < g.size(); ++k)
+    if (g[k].scenario == s && g[k].noise == n && g[k].romDeg == rom) return static_cast<int>(k);
+  return -1;
+}
+
+}  // namespace
+
+TEST(Schwartz, JointOriginGivesASmallerEq3ErrorThanTheMovingCentroid) {
+  // The paper's scenario B (both segments moving, combined noise) at 10 and 20 degrees: the same
+  // seeds with each origin. The moving cluster sits 150 mm from the axis, so the points nearest it
+  // spread with the pair axes' tilt, and the median and the mode of the spread points are biased.
+  for (double rom : {10.0, 20.0}) {
+    const int cell = gridCell(Scenario::B, Noise::Combined, rom);
+    ASSERT_GE(cell, 0);
+    const auto joint = schwartzRmsMm(cell, 100, SchwartzOrigin::Joint);
+    const auto refc = schwartzRmsMm(cell, 100, SchwartzOrigin::ReferenceCentroid);
+    const auto movc = schwartzRmsMm(cell, 100, SchwartzOrigin::MovingCentroid);
+    for (int w = 0; w < 3; ++w) {
+      std::printf("B combined %g deg, Schwartz %s: Eq. 3 RMS joint %.2f mm, reference centroid %.2f, moving centroid %.2f\n",
+                  rom, w == 0 ? "mean" : w == 1 ? "median" : "mode", joint[w], refc[w], movc[w]);
+      EXPECT_LT(joint[w], movc[w]) << rom << " " << w;
+    }
+  }
+}
+
+TEST(Schwartz, ResultsMoveWithTheLabWhenTheJointIsTheOrigin) {
+  SyntheticOptions o;
+  o.noiseSdMm = 1.0;
+  o.romDeg = 30;
+  const auto s = makeSynthetic(o);
+  const Eigen::Matrix3d G = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d g(1500.0, -800.0, 2500.0);
+  Synthetic moved = s;
+  moved.trial = transformed(s.trial, Eigen::Matrix3d::Identity(), g);
+  Synthetic turned = s;
+  turned.trial = transformed(s.trial, G, g);
+  const Fixture f0 = fixture(s), f1 = fixture(moved), f2 = fixture(turned);
+  EstimateOptions eo;
+  eo.schwartzOrigin = SchwartzOrigin::Joint;
+  for (Method m : {Method::SchwartzMean, Method::SchwartzMedian, Method::SchwartzMode}) {
+    const Result r0 = estimate(m, f0.data, eo), r1 = estimate(m, f1.data, eo), r2 = estimate(m, f2.data, eo);
+    ASSERT_TRUE(r0.ok() && r1.ok() && r2.ok()) << methodName(m);
+    // In the lab at frame 0: translated by g, and rotated by G then translated.
+    const Line l0 = labAxisAt(r0, f0.data, 0, f0.data.t[0]);
+    const Line l1 = labAxisAt(r1, f1.data, 0, f1.data.t[0]);
+    const Line l2 = labAxisAt(r2, f2.data, 0, f2.data.t[0]);
+    EXPECT_LT(lineAngleDeg(l0.direction, l1.direction), 1e-9) << methodName(m);
+    EXPECT_LT((l0.point + g - l1.point).norm(), 1e-6) << methodName(m);
+    // A lab rotation turns the local frames (their axes are the lab's at the first frame): the
+    // component-wise mean turns with them; the median and the mode are component-wise order
+    // statistics and depend on the axes (Schwartz & Rozumalski's averaging), so only the mean is held.
+    if (m != Method::SchwartzMean) continue;
+    EXPECT_LT(lineAngleDeg(G * l0.direction, l2.direction), 1e-6) << methodName(m);
+    EXPECT_LT((G * l0.point + g - l2.point).norm(), 1e-4) << methodName(m);
+  }
 }

@@ -142,14 +142,15 @@ TEST(Sara, DegenerateMotionGivesSpecificStatusesNeverNaN) {
   EXPECT_EQ(sara(d0, {0}).status, Status::TooFewFrames);
   EXPECT_EQ(sara(d0, {}).status, Status::TooFewFrames);
   EXPECT_EQ(att(d0, allFrames(d0)).status, Status::NoRotation);
-  // Rotation about several axes: a hinge method must refuse it.
+  // Rotation about several axes: a hinge method must refuse it (the hinge-or-ball reading,
+  // applied by estimate() to every axis method).
   SyntheticOptions ball;
   ball.ball = true;
   ball.romDeg = 40;
   const auto sb = makeSynthetic(ball);
   const Fixture fx_db = fixture(sb);
   const JointData& db = fx_db.data;
-  const Result nh = sara(db, allFrames(db));
+  const Result nh = estimate(Method::Sara, db);
   EXPECT_EQ(nh.status, Status::NotHinge) << nh.message;
   EXPECT_FALSE(nh.message.empty());
 }

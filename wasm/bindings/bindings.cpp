@@ -11,6 +11,7 @@
 
 #include <exception>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,8 @@ template <typename F>
 val guarded(F&& f) {
   try {
     return f();
+  } catch (const std::invalid_argument& e) {
+    return error("invalid-input", e.what());
   } catch (const std::bad_alloc&) {
     return error("out-of-memory", "the data does not fit in memory");
   } catch (const std::exception& e) {
@@ -123,6 +126,10 @@ EstimateOptions estimateOptions(const val& o) {
   e.warnRomDeg = num(o, "warnRomDeg", e.warnRomDeg);
   e.bootstrap = static_cast<int>(num(o, "bootstrap", e.bootstrap));
   e.bootstrapSeed = static_cast<std::uint64_t>(num(o, "bootstrapSeed", static_cast<double>(e.bootstrapSeed)));
+  if (has(o, "fitStart") && !fitStartFromName(o["fitStart"].as<std::string>(), e.fitStart))
+    throw std::invalid_argument("fitStart must be best, algebraic or sara");
+  if (has(o, "schwartzOrigin") && !schwartzOriginFromName(o["schwartzOrigin"].as<std::string>(), e.schwartzOrigin))
+    throw std::invalid_argument("schwartzOrigin must be joint, reference-centroid or moving-centroid");
   return e;
 }
 
@@ -171,6 +178,16 @@ val resultObject(const MethodOutput& out, int atFrame) {
   o.set("romDeg", r.romDeg);
   o.set("secondaryRomDeg", r.secondaryRomDeg);
   o.set("warnings", strings(r.warnings));
+  if (r.jointReading.valid) {
+    val j = val::object();
+    j.set("kind", std::string(jointKindName(r.jointReading.kind)));
+    j.set("ratio", r.jointReading.ratio);
+    j.set("expectedHingeRatio", r.jointReading.expectedHingeRatio);
+    j.set("hingeUpperRatio", r.jointReading.hingeUpperRatio);
+    j.set("noiseDeg", r.jointReading.noiseDeg);
+    j.set("words", r.jointReading.words);
+    o.set("jointReading", j);
+  }
   if (r.ok()) {
     if (r.isAxis) {
       val axis = val::object();
@@ -193,6 +210,19 @@ val resultObject(const MethodOutput& out, int atFrame) {
     o.set("axisMismatchDeg", r.axisMismatchDeg);
     o.set("pairsUsed", r.pairsUsed);
     o.set("iterations", r.iterations);
+    if (!r.fitStarts.empty()) {
+      val starts = val::array();
+      for (const FitStartRecord& f : r.fitStarts) {
+        val x = val::object();
+        x.set("from", f.from);
+        x.set("cost", f.cost);
+        x.set("iterations", f.iterations);
+        x.set("converged", f.converged);
+        x.set("kept", f.kept);
+        starts.call<void>("push", x);
+      }
+      o.set("fitStarts", starts);
+    }
     if (r.bootstrap.resamples > 0) {
       val b = val::object();
       b.set("resamples", r.bootstrap.resamples);

@@ -1,6 +1,7 @@
 // jointfit_reproduce: the paper's virtual-hinge-joint experiment (Ehrig et al. 2007, §2.3).
 //   jointfit_reproduce --trials N --seed S --out results.csv [--threads T] [--angle-law symmetric|one-sided]
 //                      [--layout opposite|angled] [--global-rotation DEG] [--global-translation MM]
+//                      [--fit-start best|algebraic|sara] [--schwartz-origin joint|reference-centroid|moving-centroid]
 // Writes the CSV and, beside it, the same data as figures 3 and 4 (results.svg).
 #include <chrono>
 #include <cstdio>
@@ -17,7 +18,8 @@ static int usage(const char* msg) {
   std::fprintf(stderr,
                "%s\nusage: jointfit_reproduce --trials N --seed S --out results.csv [--threads T]\n"
                "       [--angle-law symmetric|one-sided] [--layout opposite|angled]\n"
-               "       [--global-translation MM] [--global-rotation DEG] [--min-pair-angle DEG]\n",
+               "       [--global-translation MM] [--global-rotation DEG] [--min-pair-angle DEG]\n"
+               "       [--fit-start best|algebraic|sara] [--schwartz-origin joint|reference-centroid|moving-centroid]\n",
                msg);
   return 2;
 }
@@ -45,6 +47,12 @@ int main(int argc, char** argv) {
     } else if (a == "--global-translation" && (v = value())) o.globalTranslationMm = std::atof(v);
     else if (a == "--global-rotation" && (v = value())) o.globalRotationDeg = std::atof(v);
     else if (a == "--min-pair-angle" && (v = value())) o.estimate.minPairAngleDeg = std::atof(v);
+    else if (a == "--fit-start" && (v = value())) {
+      if (!fitStartFromName(v, o.estimate.fitStart)) return usage("--fit-start must be best, algebraic or sara");
+    } else if (a == "--schwartz-origin" && (v = value())) {
+      if (!schwartzOriginFromName(v, o.estimate.schwartzOrigin))
+        return usage("--schwartz-origin must be joint, reference-centroid or moving-centroid");
+    }
     else return usage(("unknown or incomplete option " + a).c_str());
   }
   if (o.trials < 1 || o.trials > 1000000) return usage("--trials must be between 1 and 1000000");

@@ -5,7 +5,8 @@
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--json | --csv]
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
-//   jointfit reproduce --trials N --seed S --out results.csv
+//   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
+//            [--schwartz-origin joint|reference-centroid|moving-centroid]
 import { readFile, writeFile } from 'node:fs/promises';
 import { basename } from 'node:path';
 import { cpus } from 'node:os';
@@ -33,7 +34,9 @@ const USAGE = `usage:
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--json | --csv]
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
-  jointfit reproduce --trials N --seed S --out results.csv
+  jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
+           [--schwartz-origin joint|reference-centroid|moving-centroid]
+  (estimate also takes --fit-start and --schwartz-origin)
 methods: ${jf.ALL_METHODS.join(', ')}`;
 
 // ---- argument parsing -----------------------------------------------------------------------
@@ -58,6 +61,18 @@ const intOpt = (opts, k) => {
   return Number(opts[k]);
 };
 
+// --fit-start and --schwartz-origin, checked here so that a typo fails before any work.
+const CHOICES = { 'fit-start': ['best', 'algebraic', 'sara'], 'schwartz-origin': ['joint', 'reference-centroid', 'moving-centroid'] };
+function coreOptions(opts) {
+  const o = {};
+  for (const [k, allowed] of Object.entries(CHOICES)) {
+    if (opts[k] == null) continue;
+    if (!allowed.includes(opts[k])) throw new Error(`--${k} must be one of ${allowed.join(', ')}, got "${opts[k]}"`);
+    o[k === 'fit-start' ? 'fitStart' : 'schwartzOrigin'] = opts[k];
+  }
+  return o;
+}
+
 async function load(path) {
   let bytes;
   try {
@@ -77,6 +92,7 @@ async function estimateFile(path, opts) {
     reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'sara',
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
+    options: coreOptions(opts),
   });
   if (!r.ok) return { ok: false, message: `${path}: ${r.error.message} [${r.error.code}]` };
   const results = r.value.results.map((x) => jsonResult(basename(path), x));
@@ -151,6 +167,7 @@ async function main(argv) {
     case 'estimate': {
       if (!files.length) throw new Error('estimate needs at least one FILE');
       if (!opts.reference || !opts.moving) throw new Error('estimate needs --reference and --moving marker lists');
+      coreOptions(opts);
       if (opts.bootstrap != null) intOpt(opts, 'bootstrap');
       if (opts['at-frame'] != null) intOpt(opts, 'at-frame');
       const all = await runFiles(files, opts);
@@ -208,7 +225,7 @@ async function main(argv) {
       if (trials < 1) throw new Error('--trials must be at least 1');
       const { reproduceOnThreads } = await import('./node-worker.mjs');
       const t0 = performance.now();
-      const rows = await reproduceOnThreads({ trials, seed }, (done, total) => {
+      const rows = await reproduceOnThreads({ trials, seed, ...coreOptions(opts) }, (done, total) => {
         const w = 30, k = Math.round((w * done) / total);
         process.stderr.write(`\r[${'#'.repeat(k)}${'.'.repeat(w - k)}] ${done}/${total} cells`);
       });

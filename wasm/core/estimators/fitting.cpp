@@ -445,8 +445,9 @@ bool saraStart(const JointData& data, const std::vector<int>& sel, const MarkerS
 /// The iterative fit from the starts o.fitStart asks for (the algebraic fit, Eq. F5-F6, and the
 /// SARA line, which needs only the poses): the same objective minimised from each, the lowest
 /// cost kept (ties: the first start). The cost surface of both fits has several stationary
-/// points on short arcs (Ehrig et al. 2007 scenario B at 5-10 degrees: from the algebraic start
-/// 10-30 % of trials end at one of higher cost far from the axis), so one start is not enough.
+/// points on short arcs (Ehrig et al. 2007 scenario B, independent noise, seed 1: from the algebraic
+/// start the geometric fit ends at one of higher cost, far from the axis, in 63 of 200 trials at
+/// 5 degrees and 22 at 10; the cylinder fit in 12 and 111), so one start is not enough.
 /// Every start's end is recorded in Result::fitStarts; a warning says when the kept line differs
 /// materially from another start's.
 template <bool kPlaneTerm>

@@ -258,13 +258,13 @@ function renderResults() {
           baseline.axis ? { axis: { lab: baseline.axis.reference } } : { centre: { lab: baseline.centre.reference } });
       vs = `<td>${ang}${fx(dist, 1)} mm</td>`;
     } else if (baseline === x) vs = '<td class="muted">baseline</td>';
-    const sv = x.singularValues?.length === 6 ? `<td title="${esc(hingeReading(x.singularValues))}">${fx(x.singularValues[5] / x.singularValues[4], 3)}</td>` : '<td class="muted">–</td>';
+    const sv = x.singularValues?.length === 6 ? `<td title="${esc(hingeReading(x))}">${fx(x.singularValues[5] / x.singularValues[4], 3)}</td>` : '<td class="muted">–</td>';
     const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : '<td class="muted">–</td>';
     const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="10">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
     return `<tr data-method="${x.method}" class="${x.method === ui.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
       `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}</tr>${warnings}`;
   });
-  const saraLike = a.results.find((x) => x.status === 'ok' && x.singularValues?.length === 6);
+  const jointRead = a.results.find((x) => x.jointReading);  // the core's one reading, the same on every result
   const motionNote = a.motion.romDeg < 20 ? `<p class="warn-box">The joint rotated only ${fx(a.motion.romDeg, 0)}° between the segments. The paper (Ehrig et al. 2007) shows errors of several centimetres for most methods below about 20°; SARA and ATT are the most robust, but check the bootstrap cone.</p>` : '';
   $('results').innerHTML = `${stale ? '<p class="warn-box">The segments changed since this estimate; press Estimate to update.</p>' : ''}${motionNote}
     <div class="table-wrap"><table id="results-table">
@@ -273,7 +273,7 @@ function renderResults() {
       <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2">95% bootstrap</th></tr>
       <tr><th>point near the joint</th><th>direction</th></tr></thead>
     <tbody>${rows.join('')}</tbody></table></div>
-    ${saraLike ? `<p class="reading"><b>Hinge or ball?</b> ${esc(hingeReading(saraLike.singularValues))}</p>` : ''}
+    ${jointRead ? `<p class="reading"><b>Hinge or ball?</b> ${esc(hingeReading(jointRead))}</p>` : ''}
     <p class="hint">Points and directions in the segments' own frames do not change with the frame; the lab columns follow the frame shown. Click a row to show its bootstrap cone; untick to hide a method in the view.</p>`;
 }
 

@@ -28,6 +28,7 @@ const vec = (a) => Array.from(a);
 /** One method's result with exactly the fields `jointfit estimate --json` prints (one JSON line). */
 export function jsonResult(file, r) {
   const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: vec(r.warnings) };
+  if (r.jointReading) o.jointReading = { ...r.jointReading };
   if (r.status !== 'ok') { o.message = r.message; return o; }
   if (r.axis) o.axis = {
     lab: { point: vec(r.axis.lab.point), direction: vec(r.axis.lab.direction), frame: r.axis.lab.frame },
@@ -38,6 +39,7 @@ export function jsonResult(file, r) {
   Object.assign(o, { singularValues: vec(r.singularValues), residualRmsMm: r.residualRmsMm, romDeg: r.romDeg,
     secondaryRomDeg: r.secondaryRomDeg, axisMismatchDeg: r.axisMismatchDeg, pairsUsed: r.pairsUsed, iterations: r.iterations });
   if (r.bootstrap) o.bootstrap = { ...r.bootstrap };
+  if (r.fitStarts) o.fitStarts = r.fitStarts.map((f) => ({ ...f }));
   return o;
 }
 
@@ -91,16 +93,15 @@ export function resultDistanceMm(a, b) {
 // ---- words -------------------------------------------------------------------------------------
 
 /**
- * The hinge-versus-ball reading of the SARA/ATT singular values (paper §2.2.1): a hinge leaves
- * one near-zero singular value (σ6), a ball joint three (σ4..σ6, no unique axis).
+ * The hinge-or-ball reading of a result in words: the core's own (result.jointReading, the one
+ * rule behind every method's warnings and the not-a-hinge status; wasm/core/estimators/
+ * joint_reading.h), which compares σ6/σ5 of the SARA system with what a perfect hinge gives with
+ * the trial's own noise and angles. '' when the core gave no reading.
  */
-export function hingeReading(sv) {
-  if (!sv || sv.length !== 6) return '';
-  const r65 = sv[5] / sv[4], r54 = sv[4] / sv[3];
-  const f = (x) => x.toFixed(3);
-  if (r65 < 0.05 && r54 > 0.2) return `σ6/σ5 = ${f(r65)}: one singular value is much smaller than the rest, so the data are well explained by one fixed axis (a hinge).`;
-  if (r65 < 0.2) return `σ6/σ5 = ${f(r65)}: a clear smallest singular value, but not far below σ5; the axis is defined, with some off-axis motion or noise.`;
-  return `σ6/σ5 = ${f(r65)}: σ6 is close to σ5, so no single axis explains the motion well — the joint moved like a ball joint or hardly moved; treat the axis with caution.`;
+export function hingeReading(result) {
+  const j = result?.jointReading;
+  if (!j?.words) return '';
+  return `${j.kind === 'hinge' ? 'Hinge' : j.kind === 'ball' ? 'Ball joint' : 'Unclear'}: ${j.words}.`;
 }
 
 /** printf("%.Ng") for finite numbers, "nan"/"inf" like glibc otherwise. */
