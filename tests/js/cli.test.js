@@ -90,6 +90,44 @@ describe('jointfit CLI', () => {
     for (let i = 0; i < 3; i++) expect(Math.abs(ea.axis.lab.point[i] - eb.axis.lab.point[i])).toBeLessThan(1e-3);
   });
 
+  it('estimate --json carries the hinge reading and the fit starts; --fit-start and --schwartz-origin pass through', () => {
+    const r = run('estimate', KNEE, ...SEG, '--method', 'geometric', '--json');
+    expect(r.status, r.stderr).toBe(0);
+    const o = JSON.parse(r.stdout.trim());
+    expect(o.jointReading).toMatchObject({ kind: 'hinge' });
+    expect(o.jointReading.ratio).toBeLessThan(o.jointReading.expectedHingeRatio * 1.25 + 0.3);
+    expect(o.fitStarts.map((f) => f.from)).toEqual(['algebraic', 'sara']);
+    expect(o.fitStarts.filter((f) => f.kept)).toHaveLength(1);
+    const one = JSON.parse(run('estimate', KNEE, ...SEG, '--method', 'geometric', '--json', '--fit-start', 'algebraic').stdout.trim());
+    expect(one.fitStarts.map((f) => f.from)).toEqual(['algebraic']);
+    const bad = run('estimate', KNEE, ...SEG, '--fit-start', 'random');
+    expect(bad.status).toBe(2);
+    expect(bad.stderr).toMatch(/--fit-start must be one of best, algebraic, sara/);
+    const badOrigin = run('reproduce', '--trials', '1', '--schwartz-origin', 'lab');
+    expect(badOrigin.status).toBe(2);
+    expect(badOrigin.stderr).toMatch(/--schwartz-origin must be one of joint, midpoint, reference-centroid, moving-centroid/);
+  });
+
+  it('reproduce --fit-start algebraic --schwartz-origin moving-centroid matches the native program with the same options', () => {
+    const dir = mkdtempSync(join(tmpdir(), 'jf-'));
+    const opts = ['--trials', '2', '--seed', '3', '--fit-start', 'algebraic', '--schwartz-origin', 'moving-centroid'];
+    const r = run('reproduce', ...opts, '--out', join(dir, 'w.csv'));
+    expect(r.status, r.stderr).toBe(0);
+    const n = spawnSync('build-native/jointfit_reproduce', [...opts, '--out', join(dir, 'n.csv')]);
+    expect(n.status).toBe(0);
+    const d = spawnSync('build-native/jointfit_reproduce', ['--trials', '2', '--seed', '3', '--out', join(dir, 'd.csv')]);
+    expect(d.status).toBe(0);
+    const rows = (f) => readFileSync(join(dir, f), 'utf8').trim().split('\n').map((l) => l.split(','));
+    const w = rows('w.csv'), v = rows('n.csv'), def = rows('d.csv');
+    let differs = 0;
+    for (let i = 1; i < w.length; i++) {
+      if (w[i][3] === 'cylinder') continue;
+      expect(Math.abs(Number(w[i][4]) - Number(v[i][4]))).toBeLessThanOrEqual(1e-5 * Math.abs(Number(v[i][4])));
+      if (w[i][3].startsWith('schwartz') && w[i][4] !== def[i][4]) differs++;
+    }
+    expect(differs).toBeGreaterThan(30);  // the origin reached the grid
+  });
+
   it('reproduce writes the grid CSV with the documented columns, equal to the native program', () => {
     const dir = mkdtempSync(join(tmpdir(), 'jf-'));
     const r = run('reproduce', '--trials', '3', '--seed', '4', '--out', join(dir, 'w.csv'));

@@ -80,11 +80,16 @@ describe('estimate', () => {
       expect(res.message.length).toBeGreaterThan(5);
       expect(res.axis).toBeUndefined();
     }
-    // With skin noise but no joint motion, what looks like motion is noise: SARA refuses an
-    // axis and every other axis method is warned.
+    // With skin noise but no joint motion, what looks like motion is noise: every axis method
+    // gives the same answer (one hinge-or-ball reading for all), and is warned about the RoM.
     const noisy = await jf.estimate((await jf.simulate({ romDeg: 0, seed: 2 })).value.trial, { ...seg(), method: 'axes' });
-    expect(noisy.value.results[0].status).toBe('not-a-hinge');
-    for (const res of noisy.value.results.filter((x) => x.status === 'ok')) expect(res.warnings.join()).toMatch(/ball joint/);
+    const statuses = new Set(noisy.value.results.map((x) => x.status));
+    expect(statuses.size).toBe(1);
+    for (const res of noisy.value.results) {
+      expect(res.jointReading.kind).toBe(noisy.value.results[0].jointReading.kind);
+      if (res.status === 'ok') expect(res.warnings.join()).toMatch(/RoM \d+ deg/);
+      else expect(res.status).toBe('not-a-hinge');
+    }
     const nan = { ...sim.trial, xyz: new Float64Array(sim.trial.xyz.length).fill(NaN) };
     const n = await jf.estimate(nan, seg());
     expect(n.ok).toBe(false);

@@ -129,7 +129,7 @@ EstimateOptions estimateOptions(const val& o) {
   if (has(o, "fitStart") && !fitStartFromName(o["fitStart"].as<std::string>(), e.fitStart))
     throw std::invalid_argument("fitStart must be best, algebraic or sara");
   if (has(o, "schwartzOrigin") && !schwartzOriginFromName(o["schwartzOrigin"].as<std::string>(), e.schwartzOrigin))
-    throw std::invalid_argument("schwartzOrigin must be joint, reference-centroid or moving-centroid");
+    throw std::invalid_argument("schwartzOrigin must be joint, midpoint, reference-centroid or moving-centroid");
   return e;
 }
 

@@ -1,7 +1,7 @@
 // jointfit_reproduce: the paper's virtual-hinge-joint experiment (Ehrig et al. 2007, §2.3).
 //   jointfit_reproduce --trials N --seed S --out results.csv [--threads T] [--angle-law symmetric|one-sided]
 //                      [--layout opposite|angled] [--global-rotation DEG] [--global-translation MM]
-//                      [--fit-start best|algebraic|sara] [--schwartz-origin joint|reference-centroid|moving-centroid]
+//                      [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
 // Writes the CSV and, beside it, the same data as figures 3 and 4 (results.svg).
 #include <chrono>
 #include <cstdio>
@@ -19,7 +19,7 @@ static int usage(const char* msg) {
                "%s\nusage: jointfit_reproduce --trials N --seed S --out results.csv [--threads T]\n"
                "       [--angle-law symmetric|one-sided] [--layout opposite|angled]\n"
                "       [--global-translation MM] [--global-rotation DEG] [--min-pair-angle DEG]\n"
-               "       [--fit-start best|algebraic|sara] [--schwartz-origin joint|reference-centroid|moving-centroid]\n",
+               "       [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]\n",
                msg);
   return 2;
 }
@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
       if (!fitStartFromName(v, o.estimate.fitStart)) return usage("--fit-start must be best, algebraic or sara");
     } else if (a == "--schwartz-origin" && (v = value())) {
       if (!schwartzOriginFromName(v, o.estimate.schwartzOrigin))
-        return usage("--schwartz-origin must be joint, reference-centroid or moving-centroid");
+        return usage("--schwartz-origin must be joint, midpoint, reference-centroid or moving-centroid");
     }
     else return usage(("unknown or incomplete option " + a).c_str());
   }

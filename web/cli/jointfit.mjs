@@ -6,7 +6,7 @@
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
-//            [--schwartz-origin joint|reference-centroid|moving-centroid]
+//            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
 import { readFile, writeFile } from 'node:fs/promises';
 import { basename } from 'node:path';
 import { cpus } from 'node:os';
@@ -35,7 +35,7 @@ const USAGE = `usage:
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
-           [--schwartz-origin joint|reference-centroid|moving-centroid]
+           [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
   (estimate also takes --fit-start and --schwartz-origin)
 methods: ${jf.ALL_METHODS.join(', ')}`;
 
@@ -62,7 +62,7 @@ const intOpt = (opts, k) => {
 };
 
 // --fit-start and --schwartz-origin, checked here so that a typo fails before any work.
-const CHOICES = { 'fit-start': ['best', 'algebraic', 'sara'], 'schwartz-origin': ['joint', 'reference-centroid', 'moving-centroid'] };
+const CHOICES = { 'fit-start': ['best', 'algebraic', 'sara'], 'schwartz-origin': ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] };
 function coreOptions(opts) {
   const o = {};
   for (const [k, allowed] of Object.entries(CHOICES)) {

@@ -20,11 +20,13 @@ enum class FitStart { Best, Algebraic, Sara };
 const char* fitStartName(FitStart f);  ///< "best", "algebraic", "sara"
 bool fitStartFromName(const std::string& name, FitStart& f);
 /// The origin of each pair axis's "point nearest the origin" that the Schwartz averages average
-/// (helical.cpp): the joint-centre estimate (the SARA line's point nearest the cluster midpoint),
-/// the reference cluster's centroid (the reference frame's origin), or the moving cluster's
-/// centroid (its mean position in reference coordinates).
-enum class SchwartzOrigin { Joint, ReferenceCentroid, MovingCentroid };
-const char* schwartzOriginName(SchwartzOrigin s);  ///< "joint", "reference-centroid", "moving-centroid"
+/// (helical.cpp): the joint-centre estimate (the SARA line's point nearest the cluster midpoint,
+/// the least-squares point fixed in both segments, Eq. 1), the cluster midpoint itself
+/// (JointData::jointRef), the reference cluster's centroid (the reference frame's origin, the
+/// choice of earlier versions), or the moving cluster's centroid (its mean position in reference
+/// coordinates).
+enum class SchwartzOrigin { Joint, Midpoint, ReferenceCentroid, MovingCentroid };
+const char* schwartzOriginName(SchwartzOrigin s);  ///< "joint", "midpoint", "reference-centroid", "moving-centroid"
 bool schwartzOriginFromName(const std::string& name, SchwartzOrigin& s);
 
 struct EstimateOptions {

@@ -551,10 +551,12 @@ Result geometricAxisFit(const JointData& data, const std::vector<int>& sel, cons
 /// Minimises Eq. (F10), the squared radial residuals only (no plane term), by the same projected
 /// Levenberg-Marquardt as the geometric fit, from the same starts. Without the plane
 /// term a short arc barely constrains the direction: Ehrig et al. (2007, §3) find this fit far
-/// less accurate than the others, and this implementation reproduces that on purpose: below
-/// ~30 degrees RoM (1 mm noise) its minimum often lies far from the true axis, nearly
-/// perpendicular to it, reached through a flat saddle-like valley (25-35 steps on average,
-/// about 0.1-0.5 % of fits end NotConverged at the default 200 iterations).
+/// less accurate than the others. Below ~30 degrees RoM (1 mm noise) its lowest minimum often lies
+/// far from the true axis, nearly perpendicular to it, reached through a flat saddle-like valley
+/// (25-35 steps on average; about 0.1-0.5 % of fits end NotConverged at the default 200
+/// iterations): on the paper's grid (seed 1, N = 1000) that is scenario A and collective noise
+/// (tens of metres RMS), while in scenario B with independent noise the SARA start reaches the
+/// minimum near the axis (2.4 cm RMS at 5 degrees; from the algebraic start alone 8e7 cm).
 /// residualRmsMm: RMS radial residual sqrt(f_cyl / samples).
 Result cylinderAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
   return iterativeAxisFit<false>(Method::CylinderAxis, data, sel, o);

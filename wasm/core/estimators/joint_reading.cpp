@@ -155,6 +155,10 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel) {
   if (out.ratio <= hingeLimit) {
     out.kind = JointKind::Hinge;
     out.words = observed + "; " + expected + ": the motion is consistent with a hinge";
+    // 2 r_95 > 1: no motion at all could read as a ball joint, so the rotation is too small for
+    // the noise to tell (the RoM warning says how much that costs).
+    if (kBallFactor * out.hingeUpperRatio > 1.0)
+      out.words += " (with this little rotation for the noise, other motion could not be told from it)";
   } else if (out.ratio >= ballLimit) {
     out.kind = JointKind::Ball;
     out.words = observed + ", well above what " + expected +

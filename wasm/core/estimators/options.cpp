@@ -14,11 +14,13 @@ bool fitStartFromName(const std::string& name, FitStart& f) {
 }
 
 const char* schwartzOriginName(SchwartzOrigin s) {
-  return s == SchwartzOrigin::Joint ? "joint" : s == SchwartzOrigin::ReferenceCentroid ? "reference-centroid" : "moving-centroid";
+  return s == SchwartzOrigin::Joint ? "joint" : s == SchwartzOrigin::Midpoint ? "midpoint"
+         : s == SchwartzOrigin::ReferenceCentroid ? "reference-centroid" : "moving-centroid";
 }
 
 bool schwartzOriginFromName(const std::string& name, SchwartzOrigin& s) {
-  for (SchwartzOrigin c : {SchwartzOrigin::Joint, SchwartzOrigin::ReferenceCentroid, SchwartzOrigin::MovingCentroid})
+  for (SchwartzOrigin c : {SchwartzOrigin::Joint, SchwartzOrigin::Midpoint, SchwartzOrigin::ReferenceCentroid,
+                           SchwartzOrigin::MovingCentroid})
     if (name == schwartzOriginName(c)) { s = c; return true; }
   return false;
 }

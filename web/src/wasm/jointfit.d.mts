@@ -22,6 +22,7 @@ export interface RecordingData {
 export interface EstimateOptions {
   minPairAngleDeg?: number; maxPairs?: number; pairSeed?: number; maxIterations?: number;
   stackedSvd?: boolean; warnRomDeg?: number; bootstrap?: number; bootstrapSeed?: number; keepNonRigid?: boolean;
+  fitStart?: 'best' | 'algebraic' | 'sara'; schwartzOrigin?: 'joint' | 'midpoint' | 'reference-centroid' | 'moving-centroid';
 }
 export interface AnalyseRequest {
   reference: number[]; moving: number[]; methods: string[];
@@ -44,10 +45,14 @@ export interface SegmentPosesData {
 export interface MethodResult {
   method: string; kind: 'axis' | 'centre'; status: string; message: string;
   framesUsed: number; romDeg: number; secondaryRomDeg: number; warnings: string[];
+  /** The hinge-or-ball reading (core joint_reading.h), the same on every result of one estimate. */
+  jointReading?: { kind: 'hinge' | 'ball' | 'unclear'; ratio: number; expectedHingeRatio: number; hingeUpperRatio: number; noiseDeg: number; words: string };
   axis?: { lab: Line & { frame: number }; reference: Line; moving: Line };
   centre?: { lab: Float64Array; frame: number; reference: Float64Array; moving: Float64Array };
   singularValues?: Float64Array; residualRmsMm?: number; axisMismatchDeg?: number;
   pairsUsed?: number; iterations?: number;
+  /** Geometric and cylinder fits: every start tried. */
+  fitStarts?: { from: 'algebraic' | 'sara'; cost: number; iterations: number; converged: boolean; kept: boolean }[];
   bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number };
 }
 export interface AnalysisData {
