@@ -49,10 +49,8 @@ TEST(FramePairMethods, StayAccurateWithNoiseAndGaps) {
 
 TEST(MeanHelicalAxis, WeightedOverAllPairsEqualsTheAttToRoundOff) {
   // The paper (§4): with w = sin^2(theta/2) over all frame pairs (no minimum angle) the mean
-  // helical axis and the ATT coincide. The identity is exact: sum_ij sin^2(theta_ij/2) n n^T and
-  // the pairs' weighted points are quadratic forms of the same sum of the relative rotations as
-  // the ATT's normal equations, so on a noisy trial with gaps the two lines agree to round-off,
-  // not merely to first order in the noise. (The method as used skips pairs below 2 degrees,
+  // helical axis and the ATT coincide. The identity is exact: on a noisy trial with gaps
+  // the two lines agree to round-off, not merely to first order in the noise. (The method as used skips pairs below 2 degrees,
   // EstimateOptions::minPairAngleDeg, and then differs from the ATT.)
   SyntheticOptions o;
   o.noiseSdMm = 1.0;
