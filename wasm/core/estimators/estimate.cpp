@@ -101,7 +101,7 @@ Result estimate(Method method, const JointData& data, const EstimateOptions& o) 
                          " deg: the paper shows errors of several cm below " + fmt("%.0f", o.warnRomDeg) + " deg");
   if (reading.valid && r.isAxis && reading.kind == JointKind::Unclear) r.warnings.push_back(reading.words);
   if (reading.valid && !r.isAxis && reading.kind == JointKind::Hinge)
-    r.warnings.push_back(reading.words + ", so the centre is poorly defined along the axis");
+    r.warnings.push_back(reading.words + "; the motion is close to a hinge, so the centre is poorly defined along the axis");
   // An axis (or centre) far from both segments is not a joint's: say so rather than let it pass.
   const double offJoint = r.isAxis ? (r.axisRef.point - data.jointRef).norm() : (r.centreRef - data.jointRef).norm();
   if (offJoint > o.farFromJointMm)
