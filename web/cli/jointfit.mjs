@@ -6,7 +6,8 @@
 //            [--accuracy K] [--json | --csv]
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
-//   jointfit reproduce --trials N --seed S --out results.csv
+//   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
+//            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
 import { readFile, writeFile } from 'node:fs/promises';
 import { basename } from 'node:path';
 import { cpus } from 'node:os';
@@ -30,8 +31,18 @@ const USAGE = `usage:
            [--accuracy K] [--json | --csv]
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
-  jointfit reproduce --trials N --seed S --out results.csv
+  jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
+           [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
+  (estimate also takes --fit-start and --schwartz-origin)
 methods: ${jf.ALL_METHODS.join(', ')}`;
+
+// --fit-start and --schwartz-origin (checked by the option table) as the core's option names.
+function coreOptions(opts) {
+  const o = {};
+  if (opts['fit-start'] != null) o.fitStart = opts['fit-start'];
+  if (opts['schwartz-origin'] != null) o.schwartzOrigin = opts['schwartz-origin'];
+  return o;
+}
 
 async function load(path) {
   let bytes;
@@ -53,6 +64,7 @@ async function estimateFile(path, opts) {
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
     bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,
+    options: coreOptions(opts),
   });
   if (!r.ok) return { ok: false, message: `${path}: ${r.error.message} [${r.error.code}]` };
   const results = r.value.results.map((x) => jsonResult(basename(path), x));
@@ -181,7 +193,7 @@ async function main(argv) {
       const trials = opts.trials ?? 1000, seed = opts.seed ?? 1;
       const { reproduceOnThreads } = await import('./node-worker.mjs');
       const t0 = performance.now();
-      const rows = await reproduceOnThreads({ trials, seed }, (done, total) => {
+      const rows = await reproduceOnThreads({ trials, seed, ...coreOptions(opts) }, (done, total) => {
         const w = 30, k = Math.round((w * done) / total);
         process.stderr.write(`\r[${'#'.repeat(k)}${'.'.repeat(w - k)}] ${done}/${total} cells`);
       });

@@ -26,6 +26,8 @@ export const OPTIONS = {
     { name: 'bootstrap', kind: 'int', min: 0 },
     { name: 'bootstrap-mode', kind: 'enum', values: ['block', 'frames'] },
     { name: 'accuracy', kind: 'int', min: 0 },
+    { name: 'fit-start', kind: 'enum', values: ['best', 'algebraic', 'sara'] },
+    { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
     { name: 'json', kind: 'flag' },
     { name: 'csv', kind: 'flag' },
   ],
@@ -40,6 +42,8 @@ export const OPTIONS = {
     { name: 'trials', kind: 'int', min: 1 },
     { name: 'seed', kind: 'int' },
     { name: 'out', kind: 'string' },
+    { name: 'fit-start', kind: 'enum', values: ['best', 'algebraic', 'sara'] },
+    { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
   ],
 };
 

@@ -17,8 +17,18 @@
 // coincides with the ATT; w = 1 is the unweighted average.
 //
 // Schwartz & Rozumalski (2005, J Biomech 38:107): average the pairs' directions (sign-aligned)
-// and their points nearest the origin, component-wise, by mean, median or mode; normalise the
-// direction and remove the point's component along it.
+// and their points nearest an origin O, component-wise, by mean, median or mode; normalise the
+// direction and remove the point's component along it (relative to O). The point nearest O on a
+// pair axis is s + n (n.O) (s is normal to n). The averages depend on O (EstimateOptions::
+// schwartzOrigin). The default is the joint-centre estimate available on real data without any
+// truth: the SARA line's point nearest the cluster midpoint, the least-squares point fixed in both
+// segments (Eq. 1), on the joint's axis up to SARA's error. Measured on the paper's grid (seed 1,
+// N = 100-1000, RMS of Eq. 3): in scenario B (both segments moving, noisy, as real data) it gives
+// the smallest errors from 10-20 degrees up (B combined 20 deg: mean 0.27 cm, median 0.19, against
+// 0.43 / 0.22 about the reference centroid and 1.1 / 0.49 about the moving centroid, 150 mm from
+// the axis); at 5 degrees, and throughout scenario A (one segment still and noise-free), SARA's own
+// error enters the origin and the reference centroid does better (A independent 5 deg: mean 3.9 cm
+// against 2.4). The moving centroid is the worst origin everywhere.
 //
 // Cost: with ~20 000 pairs per 200-frame trial these averages dominate the reproduction grid, so
 // the sums the mean helical axis needs are gathered once when the pairs are formed, and each
@@ -104,6 +114,7 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
     }
     *pairsConsidered = o.maxPairs;
   }
+  out.schwartzOrigin = schwartzOriginPoint(data, sel, o);
   // Both weightings' sums in one pass (in pair order), in locals the compiler keeps in registers.
   HelicalSums weighted, unweighted;
   for (const HelicalAxis& h : axes) {
@@ -113,6 +124,23 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
   out.weighted = weighted;
   out.unweighted = unweighted;
   return out;
+}
+
+Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
+  switch (o.schwartzOrigin) {
+    case SchwartzOrigin::ReferenceCentroid: return Eigen::Vector3d::Zero();  // the reference frame's origin
+    case SchwartzOrigin::MovingCentroid: {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // the moving frame's origin is at q_i
+      for (int i : sel) sum += data.q(i);
+      return sel.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(sel.size()));
+    }
+    case SchwartzOrigin::Midpoint: return data.jointRef;
+    case SchwartzOrigin::Joint: break;
+  }
+  EstimateOptions plain = o;
+  plain.bootstrap = 0;
+  const Result r = sara(data, sel, plain);
+  return r.ok() ? r.axisRef.point : data.jointRef;
 }
 
 namespace {
@@ -323,7 +351,11 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   const std::size_t n = axes.size();
   // sign[k] = -1 flips pair k's direction (an exact negation; a multiplication, because the
   // flips are as random as the order of the two frames' angles, i.e. unpredictable branches).
-  auto component = [&](const HelicalAxis& h, double sign, int c) { return c < 3 ? sign * h.n[c] : h.s[c - 3]; };
+  // Points: the pair axis's point nearest the origin O, relative to O: s + n (n.O) - O.
+  const Eigen::Vector3d& O = pairs.schwartzOrigin;
+  auto component = [&](const HelicalAxis& h, double sign, int c) {
+    return c < 3 ? sign * h.n[c] : h.s[c - 3] + h.n[c - 3] * h.n.dot(O) - O[c - 3];
+  };
   std::vector<double> sign(n);
   double sum[6], vmin[6], vmax[6];
   sign[0] = axes[0].n.dot(ref) < 0 ? -1.0 : 1.0;
@@ -369,7 +401,7 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     if (!(dir[w].norm() > 1e-12)) { out[w] = failed(m, Status::IllConditioned, "the averaged direction vanishes"); continue; }
     Line axis;
     axis.direction = dir[w].normalized();
-    axis.point = point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point
+    axis.point = O + point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point about O
     out[w] = finishAxis(m, data, sel, axis, static_cast<int>(n));
     ok[w] = out[w].ok() && residuals;
   }

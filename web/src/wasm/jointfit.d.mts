@@ -23,6 +23,7 @@ export interface EstimateOptions {
   minPairAngleDeg?: number; maxPairs?: number; pairSeed?: number; maxIterations?: number;
   stackedSvd?: boolean; warnRomDeg?: number; bootstrap?: number; bootstrapSeed?: number;
   bootstrapMode?: 'block' | 'frames'; bootstrapBlockLength?: number; accuracy?: number; accuracySeed?: number; keepNonRigid?: boolean;
+  fitStart?: 'best' | 'algebraic' | 'sara'; schwartzOrigin?: 'joint' | 'midpoint' | 'reference-centroid' | 'moving-centroid';
 }
 export interface AnalyseRequest {
   reference: number[]; moving: number[]; methods: string[];
@@ -45,6 +46,8 @@ export interface SegmentPosesData {
 export interface MethodResult {
   method: string; kind: 'axis' | 'centre'; status: string; message: string;
   framesUsed: number; romDeg: number; secondaryRomDeg: number; warnings: string[];
+  /** The hinge-or-ball reading (core joint_reading.h), the same on every result of one estimate. */
+  jointReading?: { kind: 'hinge' | 'ball' | 'unclear'; ratio: number; expectedHingeRatio: number; hingeUpperRatio: number; noiseDeg: number; words: string };
   axis?: { lab: Line & { frame: number }; reference: Line; moving: Line };
   centre?: { lab: Float64Array; frame: number; reference: Float64Array; moving: Float64Array };
   singularValues?: Float64Array; residualRmsMm?: number; axisMismatchDeg?: number;
@@ -53,6 +56,8 @@ export interface MethodResult {
   /** simulated accuracy (options.accuracy > 0): eq3Mm and angleDeg for axes, centreMm for centres */
   accuracy?: { trials: number; failed: number; eq3Mm?: Quantiles; angleDeg?: Quantiles; centreMm?: Quantiles;
     noise: { independentSdMm: Float64Array; independentPhi: Float64Array; collectiveSdMm: number; collectivePhi: number; rotationSdDeg?: number; rotationPhi?: number } };
+  /** Geometric and cylinder fits: every start tried. */
+  fitStarts?: { from: 'algebraic' | 'sara'; cost: number; iterations: number; converged: boolean; kept: boolean }[];
 }
 export interface AnalysisData {
   poses: { reference: SegmentPosesData; moving: SegmentPosesData };
