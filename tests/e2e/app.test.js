@@ -221,6 +221,37 @@ function suite(name, target) {
       await shot('minus-z');
     });
 
+    it('names the knee epicondyle markers put in the thigh as not rigid and drops them with one click (Test_func_rknee.c3d)', async () => {
+      await page.setInputFiles('#file', resolve('tests/data/c3d/Test_func_rknee.c3d'));
+      await waitStatus(/^Done/);
+      await page.fill('#reference', 'RTHI,RTHIB,RTHID,RKNE,RKNEM');
+      await page.dispatchEvent('#reference', 'change');
+      await page.fill('#moving', 'RTIB,RTIBF,RTIBD');
+      await page.dispatchEvent('#moving', 'change');
+      await page.selectOption('#method', 'sara');
+      await page.click('#run');
+      await waitStatus(/^Done/);
+      const box = await page.textContent('#non-rigid');
+      expect(box).toMatch(/RKNE is not rigid with the reference segment: it moves \d+\.\d mm RMS relative to RTHI, RTHIB, RTHID/);
+      expect(box).toMatch(/RKNEM is not rigid with the reference segment/);
+      const warnings = await page.textContent('#results-table tr[data-warnings-of="sara"]');
+      expect(warnings).toMatch(/RKNE moves \d+\.\d mm RMS relative to RTHI,RTHIB,RTHID/);
+      expect(warnings).toMatch(/RKNEM moves \d+\.\d mm RMS relative to RTHI,RTHIB,RTHID/);
+      const before = await page.evaluate(() => Array.from(window.jointfit.store.analysis.results[0].axis.lab.direction));
+      await shot('non-rigid');
+      expect(await page.textContent('#drop-non-rigid')).toBe('drop RKNE, RKNEM and re-estimate');
+      await page.click('#drop-non-rigid');
+      await waitStatus(/^Done/);
+      expect(await page.inputValue('#reference')).toBe('RTHI,RTHIB,RTHID');
+      expect(await page.$('#non-rigid')).toBeNull();
+      expect(await page.$('#drop-non-rigid')).toBeNull();
+      expect(await page.textContent('#results')).not.toMatch(/RKNE/);
+      // The new result replaced the old one: asked without the two markers, and a different axis.
+      expect(await page.evaluate(() => window.jointfit.store.asked.reference)).toEqual(['RTHI', 'RTHIB', 'RTHID']);
+      const after = await page.evaluate(() => Array.from(window.jointfit.store.analysis.results[0].axis.lab.direction));
+      expect(Math.abs(before[0] * after[0] + before[1] * after[1] + before[2] * after[2])).toBeLessThan(Math.cos(Math.PI / 180));
+    });
+
     it('made no network request beyond the page itself and logged no error', () => {
       const foreign = requests.filter((u) => !u.startsWith('data:') && !u.startsWith('blob:') && !(target.serve ? u.startsWith(origin) : u.startsWith('file:')));
       expect(foreign).toEqual([]);

@@ -136,6 +136,9 @@ val posesObject(const SegmentPoses& p, bool perFrame) {
   o.set("framesNonRigid", p.framesNonRigid);
   o.set("framesExcluded", p.framesExcluded);
   o.set("rigidityThresholdMm", p.rigidityThresholdMm);
+  o.set("noiseMm", p.noiseMm);
+  o.set("offLineMm", p.offLineMm);
+  o.set("lineRotationSdDeg", p.lineRotationSdDeg);
   std::vector<int> nonRigid;
   for (std::size_t f = 0; f < p.nonRigid.size(); ++f)
     if (p.nonRigid[f]) nonRigid.push_back(static_cast<int>(f));
@@ -207,6 +210,28 @@ val resultObject(const MethodOutput& out, int atFrame) {
 
 std::vector<int> indices(const val& v) { return emscripten::vecFromJSArray<int>(v); }
 
+val markerMotions(const std::vector<NonRigidMarker>& v, const Trial& t) {
+  val a = val::array();
+  for (const NonRigidMarker& n : v) {
+    const MarkerMotion& m = n.motion;
+    val o = val::object();
+    o.set("marker", m.marker);
+    o.set("label", t.labels[static_cast<std::size_t>(m.marker)]);
+    o.set("segment", std::string(n.moving ? "moving" : "reference"));
+    o.set("rmsMm", m.rmsMm);
+    o.set("expectedRmsMm", m.expectedRmsMm);
+    o.set("motionMm", m.motionMm);
+    o.set("angleR2", m.angleR2);
+    o.set("frames", m.frames);
+    o.set("distancesOnly", m.triangle);
+    std::vector<std::string> rel;
+    for (int r : m.relativeTo) rel.push_back(t.labels[static_cast<std::size_t>(r)]);
+    o.set("relativeTo", strings(rel));
+    a.call<void>("push", o);
+  }
+  return a;
+}
+
 // ---- bound calls ---------------------------------------------------------------------------
 
 val methods() {
@@ -268,6 +293,7 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
     q.atFrame = static_cast<int>(num(request, "atFrame", -1));
     q.estimate = estimateOptions(request["options"]);
     q.pose.keepNonRigid = has(request, "options") && flag(request["options"], "keepNonRigid", false);
+    q.dropNonRigid = flag(request, "dropNonRigid", false);
     for (const std::string& name : emscripten::vecFromJSArray<std::string>(request["methods"])) {
       Method m;
       if (!methodFromName(name, m)) return error("invalid-input", "unknown method \"" + name + "\"");
@@ -294,6 +320,9 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
     val results = val::array();
     for (const auto& out : a.outputs) results.call<void>("push", resultObject(out, a.atFrame));
     o.set("results", results);
+    o.set("nonRigidMarkers", markerMotions(a.nonRigidMarkers, t));
+    o.set("droppedMarkers", markerMotions(a.droppedMarkers, t));
+    o.set("segmentWarnings", strings(a.segmentWarnings));
     return okValue(o);
   });
 }

@@ -2,7 +2,7 @@
 // jointfit command line: the same library and WebAssembly module as the page.
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
-//            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--json | --csv]
+//            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--drop-non-rigid] [--json | --csv]
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit reproduce --trials N --seed S --out results.csv
@@ -30,14 +30,14 @@ const { jsonResult, csvRow, CSV_HEADER } = await import('../src/lib/results.js')
 const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
-           [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--json | --csv]
+           [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--drop-non-rigid] [--json | --csv]
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv
 methods: ${jf.ALL_METHODS.join(', ')}`;
 
 // ---- argument parsing -----------------------------------------------------------------------
-const FLAGS = new Set(['--json', '--csv', '--help', '-h']);
+const FLAGS = new Set(['--json', '--csv', '--help', '-h', '--drop-non-rigid']);
 function parseArgs(argv) {
   const files = [], opts = {};
   for (let i = 0; i < argv.length; i++) {
@@ -77,6 +77,7 @@ async function estimateFile(path, opts) {
     reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'sara',
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
+    dropNonRigid: Boolean(opts['drop-non-rigid']),
   });
   if (!r.ok) return { ok: false, message: `${path}: ${r.error.message} [${r.error.code}]` };
   const results = r.value.results.map((x) => jsonResult(basename(path), x));
@@ -85,6 +86,9 @@ async function estimateFile(path, opts) {
     const p = r.value.poses[seg];
     if (p.framesNonRigid > 0) notes.push(`${path}: ${seg} segment not rigid in ${p.framesNonRigid} frames (left out), e.g. frame ${p.nonRigidFrames[0]}`);
   }
+  const names = (list) => list.map((m) => `${m.label} (${m.segment})`).join(', ');
+  if (r.value.droppedMarkers.length && opts['drop-non-rigid']) notes.push(`${path}: dropped ${names(r.value.droppedMarkers)}, not rigid with their segment; estimated without them`);
+  if (r.value.nonRigidMarkers.length && !opts['drop-non-rigid']) notes.push(`${path}: ${names(r.value.nonRigidMarkers)} not rigid with their segment; --drop-non-rigid re-estimates without them`);
   const failed = results.filter((x) => x.status !== 'ok');
   return { ok: failed.length === 0, results, notes, message: failed.map((x) => `${path}: ${x.method}: ${x.message} [${x.status}]`).join('\n') };
 }

@@ -1,6 +1,9 @@
 #include "analysis/analysis.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
 
 namespace jointfit {
 
@@ -35,12 +38,75 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
                                             " has no pose of both segments, so no lab result can be given there");
     a.atIndex = static_cast<int>(it - a.data.frames.begin());
   }
+  // Per-marker rigidity against the joint angle, and the segments' near-collinearity.
+  {
+    std::vector<double> angle(static_cast<std::size_t>(trial.frames), std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < a.motion.angleDeg.size() && k < a.data.frames.size(); ++k)
+      angle[static_cast<std::size_t>(a.data.frames[k])] = a.motion.angleDeg[k];
+    MarkerRigidityOptions ro = q.rigidity;
+    ro.pose = q.pose;
+    a.referenceRigidity = assessMarkerRigidity(trial, q.reference, first, last, &angle, ro);
+    a.movingRigidity = assessMarkerRigidity(trial, q.moving, first, last, &angle, ro);
+    for (int s = 0; s < 2; ++s) {
+      const ClusterRigidity& cr = s ? a.movingRigidity : a.referenceRigidity;
+      for (const MarkerMotion& m : cr.markers)
+        if (!m.rigid) {
+          a.nonRigidMarkers.push_back({s == 1, m});
+          a.segmentWarnings.push_back(nonRigidWarning(trial, m));
+        }
+    }
+    for (int s = 0; s < 2; ++s) {
+      const SegmentPoses& p = s ? a.moving : a.reference;
+      if (!(p.lineRotationSdDeg > q.pose.warnLineRotationSdDeg)) continue;
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "the %s segment is nearly collinear for its noise (markers %.1f mm RMS off their common line, "
+                    "%.2f mm noise): its rotation about that line is uncertain by +-%.1f deg per frame, which tilts "
+                    "the estimate; add a marker away from that line",
+                    s ? "moving" : "reference", p.offLineMm, p.noiseMm, p.lineRotationSdDeg);
+      a.segmentWarnings.push_back(buf);
+    }
+  }
+  if (q.dropNonRigid && !a.nonRigidMarkers.empty()) {
+    AnalysisRequest again = q;
+    again.dropNonRigid = false;
+    std::vector<NonRigidMarker> dropped;
+    std::vector<std::string> kept;
+    for (int s = 0; s < 2; ++s) {
+      std::vector<int>& seg = s ? again.moving : again.reference;
+      std::vector<int> reduced;
+      for (int m : seg) {
+        const bool bad = std::any_of(a.nonRigidMarkers.begin(), a.nonRigidMarkers.end(),
+                                     [&](const NonRigidMarker& n) { return n.moving == (s == 1) && n.motion.marker == m; });
+        if (!bad) reduced.push_back(m);
+      }
+      if (reduced.size() == seg.size()) continue;
+      if (reduced.size() >= 3) {
+        for (const NonRigidMarker& n : a.nonRigidMarkers) if (n.moving == (s == 1)) dropped.push_back(n);
+        seg = reduced;
+      } else {
+        kept.push_back(std::string("not dropped: the ") + (s ? "moving" : "reference") + " segment would keep only " +
+                       std::to_string(reduced.size()) + " of its " + std::to_string(seg.size()) +
+                       " markers (a segment needs 3); add markers that are rigid with it");
+      }
+    }
+    if (!dropped.empty()) {
+      Analysis b = analyse(trial, again);
+      if (b.status != Status::Ok) return fail(b.status, "after dropping the non-rigid markers: " + b.message);
+      b.droppedMarkers = dropped;
+      b.segmentWarnings.insert(b.segmentWarnings.end(), kept.begin(), kept.end());
+      for (MethodOutput& o : b.outputs) o.result.warnings.insert(o.result.warnings.end(), kept.begin(), kept.end());
+      return b;
+    }
+    a.segmentWarnings.insert(a.segmentWarnings.end(), kept.begin(), kept.end());
+  }
   a.atFrame = a.data.frames[a.atIndex];
   const int i = a.atIndex;
   const Eigen::Vector3d midpoint = 0.5 * (a.data.t[i] + a.data.d[i]);
   for (Method m : q.methods) {
     MethodOutput out;
     out.result = estimate(m, a.data, q.estimate);
+    out.result.warnings.insert(out.result.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
     if (out.result.ok()) {
       if (out.result.isAxis) out.labAxis = labAxisAt(out.result, a.data, i, midpoint);
       else out.labCentre = labCentreAt(out.result, a.data, i);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "estimators/estimators.h"
+#include "pose/marker_rigidity.h"
 #include "pose/pose.h"
 
 namespace jointfit {
@@ -16,6 +17,16 @@ struct AnalysisRequest {
   int atFrame = -1;                    ///< trial frame for the lab results; -1: the first frame used
   EstimateOptions estimate;
   PoseOptions pose;
+  /// Re-run with the markers that are not rigid with their segment (pose/marker_rigidity.h)
+  /// left out of it, where >= 3 markers remain.
+  bool dropNonRigid = false;
+  MarkerRigidityOptions rigidity;
+};
+
+/// A marker that is not rigid with its segment (see pose/marker_rigidity.h).
+struct NonRigidMarker {
+  bool moving = false;  ///< in the moving segment (else the reference)
+  MarkerMotion motion;
 };
 
 struct MethodOutput {
@@ -33,6 +44,13 @@ struct Analysis {
   int atFrame = -1;      ///< trial frame index of the lab results
   int atIndex = -1;      ///< its index into data.frames
   std::vector<MethodOutput> outputs;
+  /// Per-marker rigidity of each segment, measured against the joint angle (motion.angleDeg).
+  ClusterRigidity referenceRigidity, movingRigidity;
+  std::vector<NonRigidMarker> nonRigidMarkers;
+  std::vector<NonRigidMarker> droppedMarkers;  ///< dropNonRigid: what was left out (figures from the first run)
+  /// Said of the segments, not of a method (non-rigid markers, near-collinearity); every
+  /// output's warnings start with these.
+  std::vector<std::string> segmentWarnings;
 };
 
 Analysis analyse(const Trial& trial, const AnalysisRequest& request);

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "pose/rigid_fit.h"
@@ -24,6 +25,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMaxCachedMarkers = 16;  // visibility masks cached up to 2^16
+constexpr double kDegPerRad = 57.295779513082323;
 
 // Second singular value of the centred columns, divided by sqrt(n): how far the points are
 // from lying on one line (mm).
@@ -263,6 +265,34 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   }
   out.framesExcluded = F - (last - first + 1);
   if (out.framesWithPose == 0) return fail(Status::TooFewFrames, "no frame has a usable pose of the segment");
+  // ---- near-collinearity relative to the noise ----------------------------------------------
+  // With isotropic noise sigma per coordinate, the least-squares pose's rotation error has
+  // covariance sigma^2 J^-1, J = sum_k (|a_k|^2 I - a_k a_k^T) the shape's inertia; about the
+  // principal line (largest scatter eigenvalue lambda1) J = lambda2 + lambda3, so the rotation
+  // about the line is known to sigma / sqrt(lambda2 + lambda3) rad per frame. An absolute
+  // spread test (collinearToleranceMm) cannot see this: 5 mm off a 150 mm line is fine at
+  // 0.1 mm noise and several degrees per frame at 1 mm.
+  {
+    double ss = 0, dof = 0;
+    for (int f = first; f <= last; ++f)
+      if (out.issue[f] == FrameIssue::None && out.visibleCount[f] == K) {
+        ss += K * out.rmsResidualMm[f] * out.rmsResidualMm[f];
+        dof += 3.0 * K - 6.0;
+      }
+    out.noiseMm = dof > 0 ? std::sqrt(ss / dof) : 0.0;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(shape * shape.transpose(), Eigen::EigenvaluesOnly);
+    const double perp = std::max(0.0, es.eigenvalues()[0] + es.eigenvalues()[1]);
+    out.offLineMm = std::sqrt(perp / K);
+    out.lineRotationSdDeg = perp > 0 ? out.noiseMm / std::sqrt(perp) * kDegPerRad : 180.0;
+    if (out.lineRotationSdDeg > options.maxLineRotationSdDeg) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "the segment's markers are nearly collinear for their noise: %.1f mm RMS off their common line "
+                    "with %.2f mm noise, so its rotation about that line is known only to +-%.0f deg per frame",
+                    out.offLineMm, out.noiseMm, out.lineRotationSdDeg);
+      return fail(Status::Collinear, buf);
+    }
+  }
   return out;
 }
 

@@ -36,6 +36,12 @@ struct PoseOptions {
   /// A visible subset is collinear when the second singular value of its centred coordinates,
   /// divided by sqrt(n), is below this (mm).
   double collinearToleranceMm = 2.0;
+  /// Near-collinearity relative to the noise: the rotation about the markers' principal line
+  /// is determined per frame to about noise / sqrt(lambda2 + lambda3) rad (lambda: eigenvalues
+  /// of the reference shape's scatter; first-order error of the least-squares pose). Above
+  /// this the segment is Collinear (hopeless); above warnLineRotationSdDeg analyse() warns.
+  double maxLineRotationSdDeg = 20.0;
+  double warnLineRotationSdDeg = 2.0;
   /// A frame is non-rigid when a marker's fit residual exceeds
   /// max(rigidityFloorMm, median + rigidityMadFactor * 1.4826 * MAD) of the per-frame maxima.
   double rigidityFloorMm = 8.0;
@@ -53,6 +59,9 @@ struct SegmentPoses {
   Eigen::Matrix3Xd shapeLocal;     ///< reference shape, one column per marker (mm, local frame)
   int shapeFrames = 0;             ///< frames that built the reference shape
   double rigidityThresholdMm = 0;  ///< the threshold in force (see PoseOptions)
+  double noiseMm = 0;              ///< per-coordinate noise SD from the fit residuals, sqrt(sum r^2 / sum (3n - 6))
+  double offLineMm = 0;            ///< RMS distance of the reference shape's markers from their principal line
+  double lineRotationSdDeg = 0;    ///< per-frame SD of the rotation about that line, noise / sqrt(lambda2 + lambda3)
 
   // Per trial frame (size = trial.frames). Frames without a pose have issue != None and an
   // identity pose; their residuals are NaN.

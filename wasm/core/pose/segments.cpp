@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "estimators/joint_data.h"
+#include "pose/marker_rigidity.h"
 #include "pose/pose.h"
 
 namespace jointfit {
@@ -21,6 +22,7 @@ constexpr double kMaxCentroidDistanceMm = 700.0;
 constexpr double kMinRelativeRomDeg = 5.0;
 constexpr double kRomTieDeg = 0.5;
 constexpr double kJointPrior = 1e-2;
+constexpr int kMaxRigidityMarkers = 16;   // clusters up to this size get the per-marker test
 constexpr double kPairFrameBudget = 3e7;  // pair x frame distance evaluations (200 markers x 600 frames: 1.2e7)
 
 std::string fmt(double v, int decimals = 1) {
@@ -299,6 +301,17 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     Work w;
     w.local = members[g];
     std::sort(w.local.begin(), w.local.end());
+    // Per-marker rigidity (pose/marker_rigidity.h) without a joint angle (none is known yet):
+    // markers far less rigid than their cluster's noise leave it; the chosen pair is tested
+    // again against its joint angle below.
+    if (w.local.size() <= static_cast<std::size_t>(kMaxRigidityMarkers)) {
+      const ClusterRigidity cr = assessMarkerRigidity(sub, w.local, 0, S - 1);
+      if (cr.assessed && !cr.nonRigid.empty()) {
+        if (cr.core.size() < 3) continue;
+        w.local = cr.core;
+        std::sort(w.local.begin(), w.local.end());
+      }
+    }
     // Poses (and the collinearity test) on at most 64 markers: the most visible ones.
     std::vector<int> poseMarkers = w.local;
     if (static_cast<int>(poseMarkers.size()) > kMaxPoseMarkers) {
@@ -379,6 +392,30 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   if (!(bestRom > kMinRelativeRomDeg))
     return fail("no pair of rigid clusters rotates more than " + fmt(kMinRelativeRomDeg, 0) +
                 " deg relative to each other (largest " + fmt(bestRom) + " deg)");
+  // The chosen pair against its own joint angle: markers that slide with it leave their
+  // cluster (when >= 3 markers remain).
+  if (pairPoses(work[bestRef].poses, work[bestMov].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm) {
+    const MotionRange mr = motionRange(jd);
+    std::vector<double> angle(static_cast<std::size_t>(S), std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < mr.angleDeg.size() && k < jd.frames.size(); ++k)
+      angle[static_cast<std::size_t>(jd.frames[k])] = mr.angleDeg[k];
+    for (int w : {bestRef, bestMov}) {
+      if (work[w].local.size() > static_cast<std::size_t>(kMaxRigidityMarkers)) continue;
+      const ClusterRigidity cr = assessMarkerRigidity(sub, work[w].local, 0, S - 1, &angle);
+      if (!cr.assessed || cr.nonRigid.empty() || cr.core.size() < 3) continue;
+      std::vector<int> keep = cr.core;
+      std::sort(keep.begin(), keep.end());
+      work[w].local = keep;
+      Cluster& cl = out.clusters[static_cast<std::size_t>(w)];
+      cl.markers.clear();
+      for (int c : keep) cl.markers.push_back(cand[c]);
+      cl.rigidityMm = 0;
+      for (std::size_t x = 0; x < keep.size(); ++x)
+        for (std::size_t y = x + 1; y < keep.size(); ++y)
+          cl.rigidityMm = std::max(cl.rigidityMm, D[static_cast<std::size_t>(keep[x]) * C + keep[y]]);
+      work[w].cluster = cl;
+    }
+  }
   out.ok = true;
   out.reference = bestRef;
   out.moving = bestMov;

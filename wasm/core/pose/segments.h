@@ -16,6 +16,12 @@
 //     different) are never merged. Clusters of < 3 markers are dropped, and so are clusters
 //     that are (nearly) collinear (estimatePoses returns Status::Collinear on the sampled
 //     frames; a cluster of more than 64 markers is posed on its 64 most visible ones).
+//     Per-marker rigidity (pose/marker_rigidity.h, clusters of <= 16 markers): a marker that
+//     moves more relative to the rigid fit of the others than the cluster's own noise explains
+//     leaves the cluster (the cluster stays if >= 3 markers remain). Here no joint angle is
+//     known, so only the strong rule applies; once the pair is chosen (3.), its two clusters are
+//     tested again against their relative rotation angle, and markers that slide with it leave.
+//     The suggestion never includes a marker that is not rigid with its cluster.
 //     rigidityMm is the cluster's worst pair SD; visibleFraction the fraction of
 //     sampled frames with >= 3 of its markers visible; subject the common prefix ("" if none).
 //     Clusters are sorted by size (largest first), then by the first marker index.

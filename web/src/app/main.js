@@ -264,9 +264,18 @@ function renderResults() {
     return `<tr data-method="${x.method}" class="${x.method === ui.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
       `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}</tr>${warnings}`;
   });
+  // Markers not rigid with their segment (core: pose/marker_rigidity.h): named, with a button
+  // that drops them and re-estimates when each segment keeps >= 3 markers.
+  const nonRigid = a.nonRigidMarkers ?? [];
+  const keeps = (m) => (store.asked[m.segment]?.length ?? 0) - nonRigid.filter((n) => n.segment === m.segment).length >= 3;
+  const droppable = nonRigid.filter(keeps).map((m) => m.label);
+  const nonRigidBox = !nonRigid.length || stale ? '' : `<p class="warn-box" id="non-rigid">⚠ ${nonRigid.map((m) =>
+    `${esc(m.label)} is not rigid with the ${m.segment} segment: it moves ${fx(m.rmsMm, 1)} mm RMS relative to ${esc(m.relativeTo.join(', '))}`).join('; ')}. ` +
+    (droppable.length ? `<button type="button" id="drop-non-rigid" data-labels="${esc(JSON.stringify(droppable))}">drop ${esc(droppable.join(', '))} and re-estimate</button>`
+      : 'Dropping them would leave a segment with fewer than 3 markers: add markers that are rigid with it.') + '</p>';
   const saraLike = a.results.find((x) => x.status === 'ok' && x.singularValues?.length === 6);
   const motionNote = a.motion.romDeg < 20 ? `<p class="warn-box">The joint rotated only ${fx(a.motion.romDeg, 0)}° between the segments. The paper (Ehrig et al. 2007) shows errors of several centimetres for most methods below about 20°; SARA and ATT are the most robust, but check the bootstrap cone.</p>` : '';
-  $('results').innerHTML = `${stale ? '<p class="warn-box">The segments changed since this estimate; press Estimate to update.</p>' : ''}${motionNote}
+  $('results').innerHTML = `${stale ? '<p class="warn-box">The segments changed since this estimate; press Estimate to update.</p>' : ''}${nonRigidBox}${motionNote}
     <div class="table-wrap"><table id="results-table">
     <thead><tr><th rowspan="2">method</th><th colspan="2">lab, at frame <span id="results-frame">${fileFrame}</span> (mm)</th><th rowspan="2">in the reference segment</th><th rowspan="2">in the moving segment</th>
       <th rowspan="2">vs ${baseline ? esc(METHOD_NAMES[baseline.method] ?? baseline.method) : '–'}</th><th rowspan="2">RoM</th><th rowspan="2">frames</th><th rowspan="2">residual (mm)</th>
@@ -493,6 +502,14 @@ function init() {
     seg[b.dataset.role] = labels;
     seg[other] = seg[other].filter((l) => !labels.includes(l));
     store.setSegments(seg.reference, seg.moving);
+  });
+  $('results').addEventListener('click', (e) => {
+    const b = e.target.closest('#drop-non-rigid');
+    if (!b) return;
+    const labels = JSON.parse(b.dataset.labels);
+    store.setSegments(store.segments.reference.filter((l) => !labels.includes(l)), store.segments.moving.filter((l) => !labels.includes(l)));
+    status(`Dropped ${labels.join(', ')} from the segments; re-estimating…`);
+    estimate();
   });
   $('results').addEventListener('change', (e) => {
     const m = e.target.dataset?.show;

@@ -105,7 +105,8 @@ function parseFrames(trial, frames) {
  * @param request  { reference, moving (labels or indices), method ('sara' | ... | 'all' | [..]),
  *                   frames ('F-L' | [F, L] | {first, last}, file frame numbers), atFrame (file frame),
  *                   bootstrap (resamples), options (see EstimateOptions in the core),
- *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer) }
+ *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer),
+ *                   dropNonRigid (re-estimate without the markers that are not rigid with their segment) }
  */
 export async function estimate(trial, request = {}) {
   if (!trial || !(trial.xyz instanceof Float64Array)) return fail('invalid-input', 'estimate needs a trial with Float64Array xyz');
@@ -133,7 +134,7 @@ export async function estimate(trial, request = {}) {
     if (typeof v === 'number' && !Number.isFinite(v)) return fail('invalid-input', `option ${k} is not a finite number`);
   const r = await call((M) => M.analyse(trial.xyz, trial.frames, trial.markers, trial.labels,
     { reference: ref.indices, moving: mov.indices, first: range.first, last: range.last, atFrame, methods, options,
-      perFrame: Boolean(request.perFrame) }));
+      perFrame: Boolean(request.perFrame), dropNonRigid: Boolean(request.dropNonRigid) }));
   if (!r.ok) return r;
   // Trial indices -> the file's frame numbers.
   const v = r.value;
@@ -141,6 +142,8 @@ export async function estimate(trial, request = {}) {
   v.atFrame += off;
   if (v.frames) v.frames = Int32Array.from(v.frames, (f) => f + off);
   for (const res of v.results) {
+    res.nonRigidMarkers = v.nonRigidMarkers;
+    if (request.dropNonRigid) res.droppedMarkers = v.droppedMarkers;
     if (res.axis) res.axis.lab.frame += off;
     if (res.centre) res.centre.frame += off;
   }

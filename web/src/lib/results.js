@@ -28,6 +28,11 @@ const vec = (a) => Array.from(a);
 /** One method's result with exactly the fields `jointfit estimate --json` prints (one JSON line). */
 export function jsonResult(file, r) {
   const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: vec(r.warnings) };
+  // Markers not rigid with their segment (core: pose/marker_rigidity.h); null angleR2 = no angle.
+  const motion = (m) => ({ label: m.label, segment: m.segment, rmsMm: m.rmsMm, expectedRmsMm: m.expectedRmsMm,
+    motionMm: m.motionMm, angleR2: Number.isFinite(m.angleR2) ? m.angleR2 : null, relativeTo: vec(m.relativeTo) });
+  o.nonRigidMarkers = (r.nonRigidMarkers ?? []).map(motion);
+  if (r.droppedMarkers) o.droppedMarkers = r.droppedMarkers.map(motion);
   if (r.status !== 'ok') { o.message = r.message; return o; }
   if (r.axis) o.axis = {
     lab: { point: vec(r.axis.lab.point), direction: vec(r.axis.lab.direction), frame: r.axis.lab.frame },

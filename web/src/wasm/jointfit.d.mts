@@ -30,11 +30,15 @@ export interface AnalyseRequest {
   options?: EstimateOptions;
   /** include per-frame transforms, residuals, issues and relative angles */
   perFrame?: boolean;
+  /** re-run without the markers that are not rigid with their segment (where >= 3 remain) */
+  dropNonRigid?: boolean;
 }
 export interface Line { point: Float64Array; direction: Float64Array }
 export interface SegmentPosesData {
   markers: Int32Array; shape: Float64Array; framesWithPose: number; framesTooFewMarkers: number;
   framesCollinear: number; framesNonRigid: number; framesExcluded: number; rigidityThresholdMm: number;
+  /** noise SD from the fit residuals; RMS distance from the markers' line; per-frame SD of the rotation about it */
+  noiseMm: number; offLineMm: number; lineRotationSdDeg: number;
   nonRigidFrames: Int32Array;
   /** perFrame only: 12 per frame (R row-major, then t), NaN where the frame has no pose */
   transforms?: Float64Array; rmsResidualMm?: Float64Array;
@@ -56,6 +60,19 @@ export interface AnalysisData {
   motion: { romDeg: number; secondaryRomDeg: number; angleDeg?: Float64Array };
   atFrame: number; jointReference: Float64Array; jointMoving: Float64Array;
   results: MethodResult[];
+  /** markers not rigid with their segment (core: pose/marker_rigidity.h) */
+  nonRigidMarkers: MarkerMotion[];
+  /** dropNonRigid: the markers left out (figures from the run that named them) */
+  droppedMarkers: MarkerMotion[];
+  /** warnings about the segments; every result's warnings start with these */
+  segmentWarnings: string[];
+}
+export interface MarkerMotion {
+  marker: number; label: string; segment: 'reference' | 'moving';
+  /** RMS displacement relative to the rigid fit of `relativeTo`; what a rigid marker would show; the noise-corrected motion */
+  rmsMm: number; expectedRmsMm: number; motionMm: number;
+  /** fraction of the displacement explained by a cubic in the joint angle (NaN: no angle) */
+  angleR2: number; frames: number; distancesOnly: boolean; relativeTo: string[];
 }
 export interface SimulationOptions {
   scenario?: 'A' | 'B'; noise?: 'independent' | 'collective' | 'combined'; romDeg?: number; frames?: number;

@@ -1,0 +1,433 @@
+// Per-marker rigidity (pose/marker_rigidity.h), its use in analyse() and suggestSegments(), and
+// the near-collinearity check relative to the noise (pose/pose.h).
+#include "pose/marker_rigidity.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "analysis/analysis.h"
+#include "estimators/geometry.h"
+#include "joint_test_support.h"
+#include "pose/segments.h"
+#include "readers/recording.h"
+#include "test_data.h"
+#include "util/rng.h"
+
+using namespace jointfit;
+
+namespace {
+
+constexpr double kPiT = 3.14159265358979323846;
+
+// A knee: thigh (reference) markers T1..T4 rigid, plus T5 at the lateral epicondyle sliding
+// along the thigh's long axis by slideMm * (flexion / RoM); shank (moving) S1..S4. Flexion
+// follows a sinusoid over [0, romDeg]; the thigh moves globally; independent noise on every
+// coordinate. Marker indices: T1..T5 = 0..4, S1..S4 = 5..8.
+struct SlidingKnee {
+  Trial trial;
+  std::vector<int> thigh{0, 1, 2, 3, 4}, shank{5, 6, 7, 8};
+  double slideRmsMm = 0;  // RMS of the simulated slide about its mean
+};
+
+SlidingKnee makeSlidingKnee(double slideMm, double noiseMm, std::uint64_t seed, int frames = 300,
+                            double romDeg = 60.0) {
+  using Eigen::Vector3d;
+  Rng rng(seed);
+  SlidingKnee k;
+  // Joint frame: axis z through the origin; the thigh is +y, the shank -y.
+  const std::vector<Vector3d> thigh = {{35, 180, 40}, {-30, 200, 45}, {10, 260, -35}, {-20, 150, -40},
+                                       {0, 40, 55}};  // T5 near the joint, lateral
+  const std::vector<Vector3d> shank = {{30, -150, 35}, {-35, -140, 25}, {-5, -200, -30}, {15, -120, -35}};
+  k.trial.frames = frames;
+  k.trial.markers = 9;
+  k.trial.labels = {"T1", "T2", "T3", "T4", "T5", "S1", "S2", "S3", "S4"};
+  k.trial.rateHz = 100;
+  k.trial.xyz.resize(static_cast<std::size_t>(frames) * 27);
+  const Vector3d c0(100, -50, 800);
+  std::vector<double> slide(frames);
+  double mean = 0;
+  for (int f = 0; f < frames; ++f) {
+    const double u = 0.5 - 0.5 * std::cos(2 * kPiT * 2.5 * f / (frames - 1));  // 0..1, 2.5 cycles
+    const double flex = romDeg * u;
+    slide[f] = slideMm * u;
+    mean += slide[f];
+    const Eigen::Matrix3d G = (Eigen::AngleAxisd(0.3 * std::sin(0.01 * f), Vector3d(0.2, 0.1, 1).normalized()) *
+                               Eigen::AngleAxisd(0.2 * std::cos(0.013 * f), Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    const Vector3d g(100 * std::sin(0.02 * f), 50 * std::cos(0.017 * f), 20 * std::sin(0.03 * f));
+    const Eigen::Matrix3d Rk = Eigen::AngleAxisd(-flex * kPiT / 180, Vector3d::UnitZ()).toRotationMatrix();
+    auto put = [&](int m, const Vector3d& xj) {
+      const Vector3d x = G * xj + c0 + g;
+      for (int c = 0; c < 3; ++c)
+        k.trial.xyz[(static_cast<std::size_t>(f) * 9 + m) * 3 + c] = x[c] + noiseMm * rng.normal();
+    };
+    for (int m = 0; m < 5; ++m) put(m, thigh[m] + (m == 4 ? Vector3d(0, slide[f], 0) : Vector3d::Zero()));
+    for (int m = 0; m < 4; ++m) put(5 + m, Rk * shank[m]);
+  }
+  mean /= frames;
+  double ss = 0;
+  for (double s : slide) ss += (s - mean) * (s - mean);
+  k.slideRmsMm = std::sqrt(ss / frames);
+  return k;
+}
+
+AnalysisRequest kneeRequest(const SlidingKnee& k) {
+  AnalysisRequest q;
+  q.reference = k.thigh;
+  q.moving = k.shank;
+  q.methods = {Method::Sara};
+  return q;
+}
+
+std::vector<std::string> namesOf(const Trial& t, const Analysis& a) {
+  std::vector<std::string> v;
+  for (const auto& n : a.nonRigidMarkers) v.push_back(t.labels[n.motion.marker]);
+  return v;
+}
+
+bool readTrial(const std::string& path, Trial& out) {
+  const auto bytes = jointfit_test::loadBytes(path);
+  if (bytes.empty()) return false;
+  const ReadOutcome r = readAny(bytes.data(), bytes.size(), path);
+  if (!r.ok) return false;
+  out = r.recording.trial;
+  return true;
+}
+
+std::vector<int> indicesOf(const Trial& t, const std::vector<std::string>& labels) {
+  std::vector<int> v;
+  for (const auto& l : labels) {
+    const int i = t.find(l);
+    EXPECT_GE(i, 0) << l;
+    if (i >= 0) v.push_back(i);
+  }
+  return v;
+}
+
+}  // namespace
+
+// A thigh marker that slides 10 mm with flexion is named, with a motion close to the simulated
+// one, and the four rigid thigh markers and the shank are not.
+TEST(MarkerRigidity, NamesASlidingMarkerWithItsSimulatedRms) {
+  for (double noise : {0.5, 1.0}) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      const SlidingKnee k = makeSlidingKnee(10.0, noise, seed);
+      const Analysis a = analyse(k.trial, kneeRequest(k));
+      ASSERT_EQ(a.status, Status::Ok) << a.message;
+      ASSERT_EQ(a.nonRigidMarkers.size(), 1u) << "noise " << noise << " seed " << seed;
+      const NonRigidMarker& n = a.nonRigidMarkers[0];
+      EXPECT_EQ(k.trial.labels[n.motion.marker], "T5");
+      EXPECT_FALSE(n.moving);
+      EXPECT_EQ(n.motion.relativeTo, (std::vector<int>{0, 1, 2, 3}));
+      // The noise-corrected motion is the slide's RMS (3.54 mm); the raw RMS adds the noise.
+      EXPECT_NEAR(n.motion.motionMm, k.slideRmsMm, 0.1 * k.slideRmsMm) << "noise " << noise;
+      EXPECT_NEAR(n.motion.rmsMm, std::hypot(k.slideRmsMm, n.motion.expectedRmsMm), 0.1 * k.slideRmsMm);
+      EXPECT_GT(n.motion.angleR2, 0.5);
+      // The expected RMS comes from the cluster's noise: sigma * sqrt(3 + 3/4 + lever), the lever
+      // large for T5 (150 mm from the core's centroid): about 2.8 sigma.
+      EXPECT_NEAR(a.referenceRigidity.noiseMm, noise, 0.15 * noise);
+      EXPECT_GT(n.motion.expectedRmsMm, 2.4 * noise);
+      EXPECT_LT(n.motion.expectedRmsMm, 3.2 * noise);
+      // One warning per marker, first in every result's warnings.
+      ASSERT_FALSE(a.outputs.empty());
+      ASSERT_FALSE(a.outputs[0].result.warnings.empty());
+      EXPECT_EQ(a.outputs[0].result.warnings[0].rfind("T5 moves ", 0), 0u) << a.outputs[0].result.warnings[0];
+      EXPECT_NE(a.outputs[0].result.warnings[0].find("relative to T1,T2,T3,T4"), std::string::npos);
+      if (seed == 1)
+        std::printf("sliding marker, noise %.1f mm: simulated %.2f mm RMS, reported %.2f mm RMS (motion %.2f, "
+                    "expected %.2f, angle R2 %.2f)\n", noise, k.slideRmsMm, n.motion.rmsMm, n.motion.motionMm,
+                    n.motion.expectedRmsMm, n.motion.angleR2);
+    }
+  }
+}
+
+// No false positives: rigid clusters at 0.2-2 mm noise name no marker, in either segment.
+TEST(MarkerRigidity, NamesNoMarkerOfRigidClustersAtAnyNoiseLevel) {
+  for (double noise : {0.2, 0.5, 1.0, 2.0})
+    for (std::uint64_t seed : {11u, 12u, 13u, 14u}) {
+      const SlidingKnee k = makeSlidingKnee(0.0, noise, seed);
+      const Analysis a = analyse(k.trial, kneeRequest(k));
+      ASSERT_EQ(a.status, Status::Ok) << a.message;
+      EXPECT_TRUE(a.nonRigidMarkers.empty()) << "noise " << noise << " seed " << seed << ": "
+                                             << (a.nonRigidMarkers.empty() ? "" : nonRigidWarning(k.trial, a.nonRigidMarkers[0].motion));
+      for (const MarkerMotion& m : a.referenceRigidity.markers) EXPECT_LT(m.rmsMm / m.expectedRmsMm, 1.3);
+    }
+}
+
+// The three-marker case: a slider changes both of its distances while the third stays
+// constant; it is named (distances only), and a rigid triangle is not. A triangle needs
+// rms >= 5 x expected (its noise comes from one distance): at 0.2 mm noise the 3.5 mm slide is
+// 10x; at 0.5 mm (about 2x) it is not named, which the test also pins down.
+TEST(MarkerRigidity, ThreeMarkerClusterNamesTheMarkerOppositeTheSteadyDistance) {
+  {
+    const SlidingKnee k = makeSlidingKnee(10.0, 0.5, 5);
+    const ClusterRigidity r = assessMarkerRigidity(k.trial, {0, 2, 4}, 0, k.trial.frames - 1);
+    ASSERT_TRUE(r.assessed);
+    EXPECT_TRUE(r.nonRigid.empty());
+    EXPECT_GT(r.markers[2].rmsMm / r.markers[2].expectedRmsMm, 1.5);
+    EXPECT_LT(r.markers[2].rmsMm / r.markers[2].expectedRmsMm, 5.0);
+  }
+  const SlidingKnee k = makeSlidingKnee(10.0, 0.2, 5);
+  const ClusterRigidity slid = [&] {
+    const Analysis a = analyse(k.trial, kneeRequest(k));
+    std::vector<double> angle(static_cast<std::size_t>(k.trial.frames), NAN);
+    for (std::size_t i = 0; i < a.data.frames.size(); ++i) angle[a.data.frames[i]] = a.motion.angleDeg[i];
+    return assessMarkerRigidity(k.trial, {0, 2, 4}, 0, k.trial.frames - 1, &angle);
+  }();
+  ASSERT_TRUE(slid.assessed) << slid.message;
+  ASSERT_EQ(slid.nonRigid, std::vector<int>{4});
+  const MarkerMotion& m = slid.markers[2];
+  EXPECT_TRUE(m.triangle);
+  std::printf("three markers, 0.2 mm noise: simulated %.2f mm RMS, reported %.2f mm (motion %.2f, expected %.2f)\n",
+              k.slideRmsMm, m.rmsMm, m.motionMm, m.expectedRmsMm);
+  // Identifiable: the slide is along +y, which lies in the plane through T1, T3 and T5, so
+  // nearly all of it is seen.
+  EXPECT_GT(m.motionMm, 0.8 * k.slideRmsMm);
+  EXPECT_LT(m.motionMm, 1.15 * k.slideRmsMm);
+  const ClusterRigidity rigid = assessMarkerRigidity(k.trial, {0, 1, 2}, 0, k.trial.frames - 1);
+  ASSERT_TRUE(rigid.assessed);
+  EXPECT_TRUE(rigid.nonRigid.empty());
+}
+
+// suggestSegments never includes the sliding marker: neither at the default 3 mm linkage nor
+// when the linkage is loose enough to let it into the thigh cluster.
+TEST(MarkerRigidity, SegmentSuggestionExcludesTheSlidingMarker) {
+  const SlidingKnee k = makeSlidingKnee(10.0, 0.5, 21);
+  for (double linkage : {3.0, 8.0}) {
+    SegmentOptions o;
+    o.maxDistanceSdMm = linkage;
+    const SegmentSuggestion s = suggestSegments(k.trial, o);
+    ASSERT_TRUE(s.ok) << s.message;
+    for (const Cluster& c : s.clusters)
+      EXPECT_EQ(std::count(c.markers.begin(), c.markers.end(), 4), 0) << "linkage " << linkage;
+    const auto& ref = s.clusters[static_cast<std::size_t>(s.reference)].markers;
+    const auto& mov = s.clusters[static_cast<std::size_t>(s.moving)].markers;
+    const std::vector<int> thigh{0, 1, 2, 3}, shank{5, 6, 7, 8};
+    EXPECT_TRUE((ref == thigh && mov == shank) || (ref == shank && mov == thigh)) << "linkage " << linkage;
+  }
+  // The loose linkage does put T5 in the thigh cluster before the per-marker test: the test
+  // is what removes it (its distance SDs to the thigh markers are 2-4 mm).
+  double worst = 0;
+  for (int m : {0, 1, 2, 3}) {
+    double s = 0, s2 = 0;
+    for (int f = 0; f < k.trial.frames; ++f) {
+      const double d = (k.trial.at(f, 4) - k.trial.at(f, m)).norm();
+      s += d;
+      s2 += d * d;
+    }
+    const double n = k.trial.frames;
+    worst = std::max(worst, std::sqrt(s2 / n - (s / n) * (s / n)));
+  }
+  EXPECT_LT(worst, 8.0);
+}
+
+// --drop-non-rigid: analyse re-runs without the slider, says what it dropped, and the SARA
+// axis comes back to the truth.
+TEST(MarkerRigidity, DropNonRigidReRunsWithoutTheSlider) {
+  const SlidingKnee k = makeSlidingKnee(10.0, 0.5, 31);
+  AnalysisRequest q = kneeRequest(k);
+  q.dropNonRigid = true;
+  const Analysis a = analyse(k.trial, q);
+  ASSERT_EQ(a.status, Status::Ok) << a.message;
+  ASSERT_EQ(a.droppedMarkers.size(), 1u);
+  EXPECT_EQ(a.droppedMarkers[0].motion.marker, 4);
+  EXPECT_EQ(a.reference.markers, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_TRUE(a.nonRigidMarkers.empty());
+  ASSERT_TRUE(a.outputs[0].result.ok());
+  // A segment that would keep < 3 markers is not reduced, and the result says so (0.2 mm
+  // noise, so that the three-marker test names T5).
+  const SlidingKnee k2 = makeSlidingKnee(10.0, 0.2, 31);
+  AnalysisRequest small = kneeRequest(k2);
+  small.dropNonRigid = true;
+  small.reference = {0, 2, 4};
+  const Analysis b = analyse(k2.trial, small);
+  ASSERT_EQ(b.status, Status::Ok) << b.message;
+  ASSERT_EQ(b.nonRigidMarkers.size(), 1u);
+  EXPECT_TRUE(b.droppedMarkers.empty());
+  EXPECT_EQ(b.reference.markers, (std::vector<int>{0, 2, 4}));
+  bool said = false;
+  for (const auto& w : b.outputs[0].result.warnings) said |= w.find("not dropped") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
+// ---- real files: knee epicondyle markers in the thigh cluster ------------------------------
+
+namespace {
+
+struct RealCase {
+  const char* file;
+  std::vector<std::string> thigh, epicondyles, shank;
+};
+
+void checkEpicondylesNamed(const RealCase& c) {
+  const std::string path = jointfit_test::dataPath(std::string("c3d/") + c.file);
+  ASSERT_FALSE(path.empty()) << c.file << " is bundled in tests/data";
+  Trial t;
+  ASSERT_TRUE(readTrial(path, t)) << path;
+  AnalysisRequest q;
+  std::vector<std::string> ref = c.thigh;
+  ref.insert(ref.end(), c.epicondyles.begin(), c.epicondyles.end());
+  q.reference = indicesOf(t, ref);
+  q.moving = indicesOf(t, c.shank);
+  ASSERT_EQ(q.reference.size(), 5u);
+  ASSERT_EQ(q.moving.size(), c.shank.size());
+  q.methods = {Method::Sara};
+  const Analysis a = analyse(t, q);
+  ASSERT_EQ(a.status, Status::Ok) << a.message;
+  std::vector<std::string> named = namesOf(t, a);
+  std::sort(named.begin(), named.end());
+  EXPECT_EQ(named, c.epicondyles);
+  for (const auto& n : a.nonRigidMarkers) {
+    EXPECT_EQ(n.motion.relativeTo, indicesOf(t, c.thigh));
+    std::printf("%s: %s\n", c.file, nonRigidWarning(t, n.motion).c_str());
+  }
+  // Dropping them gives the thigh-only axis, and the axis moves.
+  AnalysisRequest drop = q;
+  drop.dropNonRigid = true;
+  const Analysis b = analyse(t, drop);
+  ASSERT_EQ(b.status, Status::Ok) << b.message;
+  EXPECT_EQ(b.reference.markers, indicesOf(t, c.thigh));
+  EXPECT_EQ(b.droppedMarkers.size(), 2u);
+  ASSERT_TRUE(a.outputs[0].result.ok() && b.outputs[0].result.ok());
+  const Line& la = a.outputs[0].labAxis;
+  const Line& lb = b.outputs[0].labAxis;
+  const double angle = lineAngleDeg(la.direction, lb.direction);
+  // Distance between the two lab axes at the joint: the point of b nearest the joint midpoint
+  // to line a.
+  const Eigen::Vector3d p = lb.point;
+  const Eigen::Vector3d d = la.direction.normalized();
+  const double dist = ((p - la.point) - d * d.dot(p - la.point)).norm();
+  std::printf("%s: SARA axis with vs without %s,%s: %.2f deg, %.1f mm\n", c.file, c.epicondyles[0].c_str(),
+              c.epicondyles[1].c_str(), angle, dist);
+  EXPECT_GT(angle, 1.0);
+  // The suggestion excludes them. (The 3 mm complete linkage already does: each epicondyle's
+  // distance to some thigh marker varies by more than 3 mm SD; the per-marker test would too.)
+  for (const auto& e : c.epicondyles) {
+    double worst = 0;
+    for (int m : indicesOf(t, c.thigh)) {
+      double s1 = 0, s2 = 0;
+      int n = 0;
+      for (int f = 0; f < t.frames; ++f) {
+        if (!t.visible(f, m) || !t.visible(f, t.find(e))) continue;
+        const double d = (t.at(f, m) - t.at(f, t.find(e))).norm();
+        s1 += d; s2 += d * d; ++n;
+      }
+      worst = std::max(worst, std::sqrt(std::max(0.0, s2 / n - (s1 / n) * (s1 / n))));
+    }
+    std::printf("%s: %s's largest distance SD to the thigh markers %.1f mm\n", c.file, e.c_str(), worst);
+    EXPECT_GT(worst, 3.0);
+  }
+  const SegmentSuggestion s = suggestSegments(t);
+  ASSERT_TRUE(s.ok) << s.message;
+  for (const Cluster& cl : s.clusters) {
+    std::string labels;
+    for (int m : cl.markers) labels += t.labels[m] + " ";
+    std::printf("%s: suggested cluster %s\n", c.file, labels.c_str());
+    for (const auto& e : c.epicondyles) EXPECT_EQ(std::count(cl.markers.begin(), cl.markers.end(), t.find(e)), 0) << e;
+  }
+}
+
+}  // namespace
+
+TEST(MarkerRigidity, TestFuncRkneeNamesRkneAndRknem) {
+  checkEpicondylesNamed({"Test_func_rknee.c3d", {"RTHI", "RTHIB", "RTHID"}, {"RKNE", "RKNEM"}, {"RTIB", "RTIBF", "RTIBD"}});
+}
+
+TEST(MarkerRigidity, TestFuncLkneeNamesLkneAndLknem) {
+  checkEpicondylesNamed({"Test_func_lknee.c3d", {"LTHI", "LTHIB", "LTHID"}, {"LKNE", "LKNEM"}, {"LTIB", "LTIBF", "LTIBD"}});
+}
+
+// ---- near-collinearity relative to the noise -----------------------------------------------
+
+namespace {
+
+// A hinge whose reference segment is three markers on a 150 mm line with the middle one
+// `offMm` off it (lying in the plane of the hinge axis), moving segment a well-spread four.
+Trial nearlyCollinearHinge(double offMm, double noiseMm, std::uint64_t seed, int frames = 300) {
+  using Eigen::Vector3d;
+  Rng rng(seed);
+  const std::vector<Vector3d> ref = {{0, 80, 0}, {offMm, 155, 0}, {0, 230, 0}};
+  const std::vector<Vector3d> mov = {{30, -150, 35}, {-35, -140, 25}, {-5, -200, -30}, {15, -120, -35}};
+  Trial t;
+  t.frames = frames;
+  t.markers = 7;
+  t.labels = {"A", "B", "C", "S1", "S2", "S3", "S4"};
+  t.xyz.resize(static_cast<std::size_t>(frames) * 21);
+  for (int f = 0; f < frames; ++f) {
+    const double flex = 60.0 * (0.5 - 0.5 * std::cos(2 * kPiT * 2.5 * f / (frames - 1)));
+    const Eigen::Matrix3d G = Eigen::AngleAxisd(0.3 * std::sin(0.011 * f), Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+    const Vector3d g(80 * std::sin(0.02 * f), 40 * std::cos(0.017 * f), 900);
+    const Eigen::Matrix3d Rk = Eigen::AngleAxisd(flex * kPiT / 180, Vector3d::UnitZ()).toRotationMatrix();
+    auto put = [&](int m, const Vector3d& xj) {
+      const Vector3d x = G * xj + g;
+      for (int c = 0; c < 3; ++c) t.xyz[(static_cast<std::size_t>(f) * 7 + m) * 3 + c] = x[c] + noiseMm * rng.normal();
+    };
+    for (int m = 0; m < 3; ++m) put(m, ref[m]);
+    for (int m = 0; m < 4; ++m) put(3 + m, Rk * mov[m]);
+  }
+  return t;
+}
+
+}  // namespace
+
+// 5 mm off a 150 mm line passes the absolute 2 mm floor; at 1 mm noise the rotation about the
+// line is known only to noise / sqrt(lambda2 + lambda3) = 1 / sqrt(16.7) rad = 14 deg per frame.
+// The result says so and blames the segment; at 0.1 mm noise the same cluster is fine; at 4 mm
+// noise it is hopeless (Status::Collinear); an exactly collinear one is Collinear at any noise.
+TEST(Collinearity, IsJudgedRelativeToTheClusterNoise) {
+  const double predictedPerMm = 180 / kPiT / std::sqrt(2 * (5.0 / 3) * (5.0 / 3) + (10.0 / 3) * (10.0 / 3));  // 14.0 deg per mm noise
+  {
+    const Trial t = nearlyCollinearHinge(5.0, 1.0, 3);
+    AnalysisRequest q;
+    q.reference = {0, 1, 2};
+    q.moving = {3, 4, 5, 6};
+    q.methods = {Method::Sara};
+    const Analysis a = analyse(t, q);
+    ASSERT_EQ(a.status, Status::Ok) << a.message;
+    EXPECT_NEAR(a.reference.lineRotationSdDeg, predictedPerMm * 1.0, 0.15 * predictedPerMm);
+    EXPECT_NEAR(a.reference.offLineMm, std::sqrt(50.0 / 9), 0.1);  // the reference shape carries the noise
+    EXPECT_LT(a.moving.lineRotationSdDeg, 1.0);
+    ASSERT_TRUE(a.outputs[0].result.ok()) << a.outputs[0].result.message;
+    bool blamesSegment = false;
+    for (const auto& w : a.outputs[0].result.warnings)
+      blamesSegment |= w.rfind("the reference segment is nearly collinear", 0) == 0;
+    EXPECT_TRUE(blamesSegment);
+    // ... and the warning is deserved: the SARA axis is off by a degree or more (truth: z).
+    Eigen::Vector3d dir = a.outputs[0].result.axisRef.direction;
+    // The local frame has the lab axes at the first full frame; map z through that frame's G.
+    const Eigen::Matrix3d G0 = Eigen::AngleAxisd(0.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const double err = lineAngleDeg(G0 * dir, Eigen::Vector3d::UnitZ());
+    std::printf("near-collinear reference (5 mm off 150 mm, 1 mm noise): line rotation +-%.1f deg per frame "
+                "(predicted %.1f), SARA error %.2f deg\n", a.reference.lineRotationSdDeg, predictedPerMm, err);
+    EXPECT_GT(err, 0.5);
+  }
+  {
+    const Trial t = nearlyCollinearHinge(5.0, 0.1, 3);
+    const SegmentPoses p = estimatePoses(t, {0, 1, 2});
+    ASSERT_EQ(p.status, Status::Ok) << p.message;
+    EXPECT_NEAR(p.lineRotationSdDeg, 0.1 * predictedPerMm, 0.02 * predictedPerMm);
+    AnalysisRequest q;
+    q.reference = {0, 1, 2};
+    q.moving = {3, 4, 5, 6};
+    q.methods = {Method::Sara};
+    const Analysis a = analyse(t, q);
+    ASSERT_EQ(a.status, Status::Ok);
+    for (const auto& w : a.outputs[0].result.warnings) EXPECT_EQ(w.find("collinear"), std::string::npos) << w;
+  }
+  {
+    const Trial t = nearlyCollinearHinge(5.0, 4.0, 3);
+    const SegmentPoses p = estimatePoses(t, {0, 1, 2});
+    EXPECT_EQ(p.status, Status::Collinear);
+    EXPECT_NE(p.message.find("nearly collinear for their noise"), std::string::npos) << p.message;
+  }
+  {
+    const Trial t = nearlyCollinearHinge(0.0, 0.0, 3);
+    EXPECT_EQ(estimatePoses(t, {0, 1, 2}).status, Status::Collinear);
+  }
+}
