@@ -162,8 +162,9 @@ TEST(MarkerRigidity, NamesNoMarkerOfRigidClustersAtAnyNoiseLevel) {
 
 // The three-marker case: a slider changes both of its distances while the third stays
 // constant; it is named (distances only), and a rigid triangle is not. A triangle needs
-// rms >= 5 x expected (its noise comes from one distance): at 0.2 mm noise the 3.5 mm slide is
-// 10x; at 0.5 mm (about 2x) it is not named, which the test also pins down.
+// rms >= 8 x expected (its noise comes from one distance, the steadiest, biased low): at
+// 0.1 mm noise the 3.5 mm slide is about 10x and named; at 0.5 mm (about 2x) it is not, which
+// the test also pins down.
 TEST(MarkerRigidity, ThreeMarkerClusterNamesTheMarkerOppositeTheSteadyDistance) {
   {
     const SlidingKnee k = makeSlidingKnee(10.0, 0.5, 5);
@@ -171,9 +172,9 @@ TEST(MarkerRigidity, ThreeMarkerClusterNamesTheMarkerOppositeTheSteadyDistance) 
     ASSERT_TRUE(r.assessed);
     EXPECT_TRUE(r.nonRigid.empty());
     EXPECT_GT(r.markers[2].rmsMm / r.markers[2].expectedRmsMm, 1.5);
-    EXPECT_LT(r.markers[2].rmsMm / r.markers[2].expectedRmsMm, 5.0);
+    EXPECT_LT(r.markers[2].rmsMm / r.markers[2].expectedRmsMm, 8.0);
   }
-  const SlidingKnee k = makeSlidingKnee(10.0, 0.2, 5);
+  const SlidingKnee k = makeSlidingKnee(10.0, 0.1, 5);
   const ClusterRigidity slid = [&] {
     const Analysis a = analyse(k.trial, kneeRequest(k));
     std::vector<double> angle(static_cast<std::size_t>(k.trial.frames), NAN);
@@ -184,7 +185,7 @@ TEST(MarkerRigidity, ThreeMarkerClusterNamesTheMarkerOppositeTheSteadyDistance) 
   ASSERT_EQ(slid.nonRigid, std::vector<int>{4});
   const MarkerMotion& m = slid.markers[2];
   EXPECT_TRUE(m.triangle);
-  std::printf("three markers, 0.2 mm noise: simulated %.2f mm RMS, reported %.2f mm (motion %.2f, expected %.2f)\n",
+  std::printf("three markers, 0.1 mm noise: simulated %.2f mm RMS, reported %.2f mm (motion %.2f, expected %.2f)\n",
               k.slideRmsMm, m.rmsMm, m.motionMm, m.expectedRmsMm);
   // Identifiable: the slide is along +y, which lies in the plane through T1, T3 and T5, so
   // nearly all of it is seen.
@@ -240,9 +241,9 @@ TEST(MarkerRigidity, DropNonRigidReRunsWithoutTheSlider) {
   EXPECT_EQ(a.reference.markers, (std::vector<int>{0, 1, 2, 3}));
   EXPECT_TRUE(a.nonRigidMarkers.empty());
   ASSERT_TRUE(a.outputs[0].result.ok());
-  // A segment that would keep < 3 markers is not reduced, and the result says so (0.2 mm
+  // A segment that would keep < 3 markers is not reduced, and the result says so (0.1 mm
   // noise, so that the three-marker test names T5).
-  const SlidingKnee k2 = makeSlidingKnee(10.0, 0.2, 31);
+  const SlidingKnee k2 = makeSlidingKnee(10.0, 0.1, 31);
   AnalysisRequest small = kneeRequest(k2);
   small.dropNonRigid = true;
   small.reference = {0, 2, 4};

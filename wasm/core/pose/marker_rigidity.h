@@ -66,7 +66,7 @@ struct MarkerRigidityOptions {
   double ratio = 1.5;        ///< rms / expected when the motion follows the joint angle
   double minAngleR2 = 0.5;   ///< ... and at least this fraction of it is explained by the angle
   double strongRatio = 3.0;  ///< rms / expected that is flagged whatever drives it
-  double triangleRatio = 5.0; ///< three-marker clusters: rms / expected (noise from one distance)
+  double triangleRatio = 8.0; ///< three-marker clusters: rms / expected (noise from one distance)
   PoseOptions pose;          ///< for the core poses
 };
 

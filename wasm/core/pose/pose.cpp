@@ -284,7 +284,9 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     const double perp = std::max(0.0, es.eigenvalues()[0] + es.eigenvalues()[1]);
     out.offLineMm = std::sqrt(perp / K);
     out.lineRotationSdDeg = perp > 0 ? out.noiseMm / std::sqrt(perp) * kDegPerRad : 180.0;
-    if (out.lineRotationSdDeg > options.maxLineRotationSdDeg) {
+    const double best = std::max(0.0, es.eigenvalues()[2] + es.eigenvalues()[1]);
+    out.lineRotationRatio = perp > 0 ? std::sqrt(best / perp) : 1e9;
+    if (out.lineRotationSdDeg > options.maxLineRotationSdDeg && out.lineRotationRatio >= options.minLineRotationRatio) {
       char buf[200];
       std::snprintf(buf, sizeof buf,
                     "the segment's markers are nearly collinear for their noise: %.1f mm RMS off their common line "

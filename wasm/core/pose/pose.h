@@ -40,8 +40,12 @@ struct PoseOptions {
   /// is determined per frame to about noise / sqrt(lambda2 + lambda3) rad (lambda: eigenvalues
   /// of the reference shape's scatter; first-order error of the least-squares pose). Above
   /// this the segment is Collinear (hopeless); above warnLineRotationSdDeg analyse() warns.
+  /// Both only when the cluster is elongated: that rotation is >= minLineRotationRatio times
+  /// worse than the best-determined one (sqrt((lambda1 + lambda2) / (lambda2 + lambda3))), so
+  /// that a compact cluster with large noise is not called collinear.
   double maxLineRotationSdDeg = 20.0;
   double warnLineRotationSdDeg = 2.0;
+  double minLineRotationRatio = 3.0;
   /// A frame is non-rigid when a marker's fit residual exceeds
   /// max(rigidityFloorMm, median + rigidityMadFactor * 1.4826 * MAD) of the per-frame maxima.
   double rigidityFloorMm = 8.0;
@@ -62,6 +66,7 @@ struct SegmentPoses {
   double noiseMm = 0;              ///< per-coordinate noise SD from the fit residuals, sqrt(sum r^2 / sum (3n - 6))
   double offLineMm = 0;            ///< RMS distance of the reference shape's markers from their principal line
   double lineRotationSdDeg = 0;    ///< per-frame SD of the rotation about that line, noise / sqrt(lambda2 + lambda3)
+  double lineRotationRatio = 1;    ///< sqrt((lambda1 + lambda2) / (lambda2 + lambda3)): how much worse than the best axis
 
   // Per trial frame (size = trial.frames). Frames without a pose have issue != None and an
   // identity pose; their residuals are NaN.
