@@ -4,6 +4,7 @@ import { spawnSync } from 'node:child_process';
 import { mkdtempSync, writeFileSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
+import { bundledFile } from './support/data.js';
 
 const DATA = '../shared/data';
 const KNEE = `${DATA}/c3d/right_knee.c3d`;
@@ -60,6 +61,36 @@ describe('jointfit CLI', () => {
     const missing = run('info', join(dir, 'nope.c3d'));
     expect(missing.status).toBe(1);
     expect(missing.stderr).toMatch(/no such file/);
+  });
+
+  it('names the knee epicondyle markers in the thigh as not rigid, and --drop-non-rigid re-estimates without them (Test_func_rknee)', () => {
+    const file = bundledFile('c3d/Test_func_rknee.c3d');
+    const seg = ['--reference', 'RTHI,RTHIB,RTHID,RKNE,RKNEM', '--moving', 'RTIB,RTIBF,RTIBD', '--method', 'sara'];
+    const a = run('estimate', file, ...seg, '--json');
+    expect(a.status, a.stderr).toBe(0);
+    const o = JSON.parse(a.stdout.trim());
+    expect(o.nonRigidMarkers.map((m) => m.label).sort()).toEqual(['RKNE', 'RKNEM']);
+    for (const m of o.nonRigidMarkers) {
+      expect(m.segment).toBe('reference');
+      expect(m.relativeTo).toEqual(['RTHI', 'RTHIB', 'RTHID']);
+      expect(m.rmsMm).toBeGreaterThan(3 * m.expectedRmsMm / 2);
+    }
+    expect(o.warnings.filter((w) => /^RKNEM? moves \d+\.\d mm RMS relative to RTHI,RTHIB,RTHID/.test(w))).toHaveLength(2);
+    expect(a.stderr).toMatch(/RKNE \(reference\), RKNEM \(reference\) not rigid with their segment; --drop-non-rigid/);
+    const text = run('estimate', file, ...seg);
+    expect(text.stdout).toMatch(/warning: RKNE moves/);
+    const b = run('estimate', file, ...seg, '--json', '--drop-non-rigid');
+    expect(b.status, b.stderr).toBe(0);
+    const d = JSON.parse(b.stdout.trim());
+    expect(d.droppedMarkers.map((m) => m.label).sort()).toEqual(['RKNE', 'RKNEM']);
+    expect(d.nonRigidMarkers).toEqual([]);
+    expect(d.warnings.join()).not.toMatch(/RKNE/);
+    expect(b.stderr).toMatch(/dropped RKNE \(reference\), RKNEM \(reference\)/);
+    // The axis moves by several degrees (7.2 deg natively).
+    const u = o.axis.lab.direction, v = d.axis.lab.direction;
+    const deg = (Math.acos(Math.min(1, Math.abs(u[0] * v[0] + u[1] * v[1] + u[2] * v[2]))) * 180) / Math.PI;
+    expect(deg).toBeGreaterThan(5);
+    expect(deg).toBeLessThan(10);
   });
 
   it('names an unknown marker and suggests near matches', () => {
