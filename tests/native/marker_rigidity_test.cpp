@@ -288,6 +288,8 @@ void checkEpicondylesNamed(const RealCase& c) {
     EXPECT_EQ(n.motion.relativeTo, indicesOf(t, c.thigh));
     std::printf("%s: %s\n", c.file, nonRigidWarning(t, n.motion).c_str());
   }
+  // The sliders, not collinearity, are blamed (their motion inflates the segment's noise).
+  for (const auto& w : a.outputs[0].result.warnings) EXPECT_EQ(w.find("nearly collinear"), std::string::npos) << w;
   // Dropping them gives the thigh-only axis, and the axis moves.
   AnalysisRequest drop = q;
   drop.dropNonRigid = true;

@@ -58,6 +58,9 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     for (int s = 0; s < 2; ++s) {
       const SegmentPoses& p = s ? a.moving : a.reference;
       if (!(p.lineRotationSdDeg > q.pose.warnLineRotationSdDeg) || p.lineRotationRatio < q.pose.minLineRotationRatio) continue;
+      // A segment with a non-rigid marker: its noise is that marker's motion, and the warning
+      // above already says what to do.
+      if (!(s ? a.movingRigidity : a.referenceRigidity).nonRigid.empty()) continue;
       char buf[400];
       std::snprintf(buf, sizeof buf,
                     "the %s segment is nearly collinear for its noise (markers %.1f mm RMS off their common line, "
