@@ -3,7 +3,7 @@
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-//            [--accuracy K] [--json | --csv]
+//            [--accuracy K] [--drop-non-rigid] [--json | --csv]
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
@@ -28,7 +28,7 @@ const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-           [--accuracy K] [--json | --csv]
+           [--accuracy K] [--drop-non-rigid] [--json | --csv]
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
@@ -65,6 +65,7 @@ async function estimateFile(path, opts) {
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
     bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,
     options: coreOptions(opts),
+    dropNonRigid: Boolean(opts['drop-non-rigid']),
   });
   if (!r.ok) return { ok: false, message: `${path}: ${r.error.message} [${r.error.code}]` };
   const results = r.value.results.map((x) => jsonResult(basename(path), x));
@@ -73,6 +74,9 @@ async function estimateFile(path, opts) {
     const p = r.value.poses[seg];
     if (p.framesNonRigid > 0) notes.push(`${path}: ${seg} segment not rigid in ${p.framesNonRigid} frames (left out), e.g. frame ${p.nonRigidFrames[0]}`);
   }
+  const names = (list) => list.map((m) => `${m.label} (${m.segment})`).join(', ');
+  if (r.value.droppedMarkers.length && opts['drop-non-rigid']) notes.push(`${path}: dropped ${names(r.value.droppedMarkers)}, not rigid with their segment; estimated without them`);
+  if (r.value.nonRigidMarkers.length && !opts['drop-non-rigid']) notes.push(`${path}: ${names(r.value.nonRigidMarkers)} not rigid with their segment; --drop-non-rigid re-estimates without them`);
   const failed = results.filter((x) => x.status !== 'ok');
   return { ok: failed.length === 0, results, notes, message: failed.map((x) => `${path}: ${x.method}: ${x.message} [${x.status}]`).join('\n') };
 }

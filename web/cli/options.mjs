@@ -26,6 +26,7 @@ export const OPTIONS = {
     { name: 'bootstrap', kind: 'int', min: 0 },
     { name: 'bootstrap-mode', kind: 'enum', values: ['block', 'frames'] },
     { name: 'accuracy', kind: 'int', min: 0 },
+    { name: 'drop-non-rigid', kind: 'flag' },
     { name: 'fit-start', kind: 'enum', values: ['best', 'algebraic', 'sara'] },
     { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
     { name: 'json', kind: 'flag' },
