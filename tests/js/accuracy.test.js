@@ -26,8 +26,8 @@ describe('block bootstrap and expected error', () => {
     expect(block.bootstrap.coneHalfAngleDeg).toBeGreaterThan(2 * frames.bootstrap.coneHalfAngleDeg);
     expect(block.bootstrap.pointSpreadMm).toBeGreaterThan(2 * frames.bootstrap.pointSpreadMm);
     const bad = run('estimate', KNEE, ...SEG, '--bootstrap', '10', '--bootstrap-mode', 'blocks');
-    expect(bad.status).not.toBe(0);
-    expect(bad.stderr).toMatch(/bootstrap mode "blocks" is not one of block, frames/);
+    expect(bad.status).toBe(2);
+    expect(bad.stderr).toMatch(/--bootstrap-mode must be one of block\|frames, got "blocks"/);
   });
 
   it('estimate --accuracy K adds the expected error to --json and to the text line, larger than the bootstrap cone', () => {

@@ -133,10 +133,10 @@ describe('jointfit CLI', () => {
     expect(one.fitStarts.map((f) => f.from)).toEqual(['algebraic']);
     const bad = run('estimate', KNEE, ...SEG, '--fit-start', 'random');
     expect(bad.status).toBe(2);
-    expect(bad.stderr).toMatch(/--fit-start must be one of best, algebraic, sara/);
+    expect(bad.stderr).toMatch(/--fit-start must be one of best\|algebraic\|sara, got "random"/);
     const badOrigin = run('reproduce', '--trials', '1', '--schwartz-origin', 'lab');
     expect(badOrigin.status).toBe(2);
-    expect(badOrigin.stderr).toMatch(/--schwartz-origin must be one of joint, midpoint, reference-centroid, moving-centroid/);
+    expect(badOrigin.stderr).toMatch(/--schwartz-origin must be one of joint\|midpoint\|reference-centroid\|moving-centroid/);
   });
 
   it('reproduce --fit-start algebraic --schwartz-origin moving-centroid matches the native program with the same options', () => {
@@ -201,7 +201,7 @@ describe('jointfit CLI option checking', () => {
     ['segments', [KNEE, '--jason'], /unknown option --jason for segments; did you mean --json\?/],
     ['convert', [KNEE, '--too', 'csv'], /unknown option --too for convert; did you mean --to\?/],
     ['reproduce', ['--trails', '3'], /unknown option --trails for reproduce; did you mean --trials\?/],
-    ['reproduce', ['--seed', '4', '--json'], /unknown option --json for reproduce; options of reproduce: --trials --seed --out --help/],
+    ['reproduce', ['--seed', '4', '--json'], /unknown option --json for reproduce; options of reproduce: --trials --seed --out --fit-start --schwartz-origin --help/],
     ['estimate', [KNEE, ...SEG, '-x'], /unknown option -x for estimate; options of estimate: /],
     ['estimate', [KNEE, ...SEG, '--at-fame', '600'], /unknown option --at-fame for estimate; did you mean --at-frame\?/],
   ])('%s refuses an unknown or misspelt option: %j', (cmd, args, pattern) => refused(run(cmd, ...args), pattern));
