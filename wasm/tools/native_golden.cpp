@@ -16,15 +16,22 @@ int main() {
   const Case cases[] = {{Scenario::A, Noise::Independent, 20, 1, false}, {Scenario::B, Noise::Combined, 45, 2, false},
                         {Scenario::B, Noise::Collective, 10, 3, false}, {Scenario::A, Noise::Combined, 90, 4, false},
                         {Scenario::B, Noise::Independent, 40, 5, true}};
-  std::printf("{\"cases\":[");
-  bool firstCase = true;
-  for (const Case& c : cases) {
+  auto simulateCase = [](const Case& c) {
     SimulationOptions so;
     so.scenario = c.s; so.noise = c.n; so.romDeg = c.rom; so.seed = static_cast<std::uint64_t>(c.seed); so.ball = c.ball;
-    const SimulatedTrial sim = simulateHinge(so);
+    return simulateHinge(so);
+  };
+  auto requestFor = [](const SimulatedTrial& sim) {
     AnalysisRequest q;
     q.reference = sim.reference;
     q.moving = sim.moving;
+    return q;
+  };
+  std::printf("{\"cases\":[");
+  bool firstCase = true;
+  for (const Case& c : cases) {
+    const SimulatedTrial sim = simulateCase(c);
+    AnalysisRequest q = requestFor(sim);
     for (int k = 0; k < kMethodCount; ++k) q.methods.push_back(static_cast<Method>(k));
     q.estimate.bootstrap = 20;
     const Analysis a = analyse(sim.trial, q);
@@ -67,12 +74,8 @@ int main() {
   std::printf("],\"accuracy\":[");
   bool firstAccuracy = true;
   for (const Case& c : {cases[1], cases[4]}) {
-    SimulationOptions so;
-    so.scenario = c.s; so.noise = c.n; so.romDeg = c.rom; so.seed = static_cast<std::uint64_t>(c.seed); so.ball = c.ball;
-    const SimulatedTrial sim = simulateHinge(so);
-    AnalysisRequest q;
-    q.reference = sim.reference;
-    q.moving = sim.moving;
+    const SimulatedTrial sim = simulateCase(c);
+    AnalysisRequest q = requestFor(sim);
     q.methods = {c.ball ? Method::Score : Method::Sara};
     q.estimate.accuracy = 10;
     const AccuracySummary& acc = analyse(sim.trial, q).outputs[0].result.accuracy;
