@@ -112,6 +112,65 @@ describe.skipIf(!existsSync(HTML))('teaching mode from file://', () => {
     await page.locator('#teach-grid').screenshot({ path: `${SHOTS}/teach-grid.png` });
   });
 
+  it('takes the open choices in the live trial, draws the bias toward the noisy cluster, and explains the two presets', async () => {
+    const seq0 = Number(await page.getAttribute('#teach-live', 'data-seq'));
+    await page.evaluate(() => {
+      const set = (id, v) => { const e = document.getElementById(id); e.value = v; e.dispatchEvent(new Event('change', { bubbles: true })); };
+      document.getElementById('teach-scenario-A').checked = true;
+      set('teach-noise', 'independent');
+      set('teach-rom', '5');
+      set('teach-layout', 'angled');
+      set('teach-angle-law', 'one-sided');
+      set('teach-planes', '80');
+      set('teach-fit-start', 'sara');
+    });
+    await page.waitForFunction((s) => Number(document.getElementById('teach-live').dataset.seq) > s
+      && /clusters at 90°, angles in \[0, RoM\], Eq\. 3 planes ±80 mm, fits from the SARA start/.test(document.getElementById('teach-live-status').textContent)
+      && document.getElementById('teach-live').dataset.state === 'ready', seq0, { timeout: 30000 });
+    expect(await page.textContent('#teach-live-status')).toMatch(/angles in \[0, 5°\]/);
+    // Scenario A, 5°, independent noise: the mean SARA axis of further trials lies centimetres toward the shank.
+    const bias = await page.textContent('#teach-bias-status');
+    const m = /Mean SARA axis of (\d+) more trials: (-?[\d.]+) (mm|cm) toward the shank/.exec(bias);
+    expect(m, bias).not.toBeNull();
+    expect(Number(m[1])).toBeGreaterThanOrEqual(10);
+    expect(Number(m[2]) * (m[3] === 'cm' ? 10 : 1)).toBeGreaterThan(5);
+    // The presets set every choice and say why.
+    await page.click('button[data-preset="4"]');
+    await page.waitForFunction(() => /Scenario B, independent noise.*clusters at 90°, angles in ±RoM, Eq\. 3 planes ±10 mm, fits from two starts/.test(document.getElementById('teach-live-status').textContent)
+      && document.getElementById('teach-live').dataset.state === 'ready', null, { timeout: 30000 });
+    expect(await page.textContent('#teach-notice-text')).toMatch(/errors in variables.*opposite sides.*partly cancel/);
+    expect(await page.inputValue('#teach-layout')).toBe('angled');
+    await page.click('button[data-preset="5"]');
+    await page.waitForFunction(() => /Eq\. 3 planes ±80 mm/.test(document.getElementById('teach-live-status').textContent)
+      && document.getElementById('teach-live').dataset.state === 'ready', null, { timeout: 30000 });
+    expect(await page.textContent('#teach-notice-text')).toMatch(/far less accurate throughout.*depends on where the planes are/);
+    expect(await page.inputValue('#teach-layout')).toBe('opposite');
+    await page.locator('#teach-live').screenshot({ path: `${SHOTS}/teach-live-planes.png` });
+  });
+
+  it('runs the grid for a chosen variant, with the CLI\'s CSV for the same options and the verdicts recomputed', async () => {
+    await page.fill('#teach-trials', '2');
+    await page.fill('#teach-grid-seed', String(SEED));
+    await page.selectOption('#teach-grid-layout', 'angled');
+    await page.fill('#teach-grid-planes', '80');
+    await page.click('#teach-run');
+    await page.waitForSelector('#teach-grid[data-state="done"]', { timeout: 120000 });
+    expect(await page.getAttribute('#teach-grid', 'data-variant')).toBe('angled/symmetric/best/80');
+    expect(await page.textContent('#teach-grid-status')).toMatch(/clusters at 90°.*±80 mm/);
+    const cli = spawnSync('node', ['web/cli/jointfit.mjs', 'reproduce', '--trials', '2', '--seed', String(SEED), '--layout', 'angled', '--planes-mm', '80'], { encoding: 'utf8' });
+    expect(cli.status, cli.stderr).toBe(0);
+    expect(await page.inputValue('#teach-csv')).toBe(cli.stdout);
+    // The verdicts under the plots are the checks of annotations.js on these rows.
+    const { indexRows, PANEL_NOTES } = await import('../../web/src/teach/annotations.js');
+    const lines = cli.stdout.trim().split('\n').slice(1).map((l) => l.split(','));
+    const ix = indexRows(lines.map((c) => ({ scenario: c[0], noise: c[1], romDeg: Number(c[2]), method: c[3], rmsCm: c[4] === 'nan' ? NaN : c[4] === 'inf' ? Infinity : Number(c[4]) })));
+    const expected = Object.values(PANEL_NOTES).flat().map((n) => n.check(ix).state);
+    const shown = await page.$$eval('#teach-figs .teach-note', (lis) => lis.map((li) => li.dataset.state));
+    expect(shown).toEqual(expected);
+    await page.selectOption('#teach-grid-layout', 'opposite');
+    await page.fill('#teach-grid-planes', '10');
+  });
+
   it('cancels a running grid at once', async () => {
     await page.fill('#teach-trials', '1000');
     await page.click('#teach-run');

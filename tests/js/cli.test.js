@@ -164,7 +164,7 @@ describe('jointfit CLI', () => {
     const r = run('reproduce', '--trials', '3', '--seed', '4', '--out', join(dir, 'w.csv'));
     expect(r.status, r.stderr).toBe(0);
     const csv = readFileSync(join(dir, 'w.csv'), 'utf8').trim().split('\n');
-    expect(csv[0]).toBe('scenario,noise,rom_deg,method,rms_cm,n_trials,failures');
+    expect(csv[0]).toBe('scenario,noise,rom_deg,method,rms_cm,n_trials,failures,rms_all_cm,median_cm');
     expect(csv).toHaveLength(1 + 36 * 10);
     const n = spawnSync('build-native/jointfit_reproduce', ['--trials', '3', '--seed', '4', '--out', join(dir, 'n.csv')]);
     expect(n.status).toBe(0);

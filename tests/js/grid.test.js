@@ -9,7 +9,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { CoreWorker } from '../../web/src/worker/client.js';
 import { GridRunner, planChunks, defaultChunk } from '../../web/src/worker/grid-runner.js';
-import { applyRigid } from '../../web/src/teach/geometry.js';
+import { applyRigid } from '../../web/src/lib/design-frame.js';
 import { reproductionCsv, AXIS_METHODS } from '../../web/src/lib/results.js';
 import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
 import * as jf from '../../web/src/lib/jointfit.js';

@@ -84,7 +84,7 @@ TEST(Reproduction, GridHasThePapersThirtySixCellsAndCsvColumns) {
   ASSERT_EQ(d.size(), 20u);
   const auto rows = summariseCell(reproductionGrid()[0], d, 2);
   const std::string csv = reproductionCsv(rows);
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "scenario,noise,rom_deg,method,rms_cm,n_trials,failures");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "scenario,noise,rom_deg,method,rms_cm,n_trials,failures,rms_all_cm,median_cm");
   EXPECT_NE(csv.find("\nA,independent,5,sara,"), std::string::npos);
   // Trials are seeded individually: a sub-range gives the same distances.
   const auto tail = cellDistances(o, 0, 1, 2);

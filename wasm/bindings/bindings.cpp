@@ -381,6 +381,14 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
   });
 }
 
+// The virtual joint's open choices, parsed strictly (an unknown name is invalid input).
+void simulationChoices(const val& o, AngleLaw& angleLaw, Layout& layout) {
+  if (has(o, "angleLaw") && !angleLawFromName(o["angleLaw"].as<std::string>(), angleLaw))
+    throw std::invalid_argument("angleLaw must be symmetric or one-sided");
+  if (has(o, "layout") && !layoutFromName(o["layout"].as<std::string>(), layout))
+    throw std::invalid_argument("layout must be opposite or angled");
+}
+
 SimulationOptions simulationOptions(const val& o) {
   SimulationOptions s;
   if (o.isUndefined() || o.isNull()) return s;
@@ -392,8 +400,7 @@ SimulationOptions simulationOptions(const val& o) {
   s.romDeg = num(o, "romDeg", s.romDeg);
   s.frames = static_cast<int>(num(o, "frames", s.frames));
   s.noiseSdMm = num(o, "noiseSdMm", s.noiseSdMm);
-  if (has(o, "angleLaw")) s.angleLaw = o["angleLaw"].as<std::string>() == "one-sided" ? AngleLaw::OneSided : AngleLaw::Symmetric;
-  if (has(o, "layout")) s.layout = o["layout"].as<std::string>() == "angled" ? Layout::Angled : Layout::Opposite;
+  simulationChoices(o, s.angleLaw, s.layout);
   s.globalTranslationMm = num(o, "globalTranslationMm", s.globalTranslationMm);
   s.globalRotationDeg = num(o, "globalRotationDeg", s.globalRotationDeg);
   s.ball = flag(o, "ball", false);
@@ -433,53 +440,45 @@ ReproductionOptions reproductionOptions(const val& o) {
   r.seed = static_cast<std::uint64_t>(num(o, "seed", static_cast<double>(r.seed)));
   r.frames = static_cast<int>(num(o, "frames", r.frames));
   r.noiseSdMm = num(o, "noiseSdMm", r.noiseSdMm);
-  if (has(o, "angleLaw")) r.angleLaw = o["angleLaw"].as<std::string>() == "one-sided" ? AngleLaw::OneSided : AngleLaw::Symmetric;
-  if (has(o, "layout")) r.layout = o["layout"].as<std::string>() == "angled" ? Layout::Angled : Layout::Opposite;
+  simulationChoices(o, r.angleLaw, r.layout);
   r.globalTranslationMm = num(o, "globalTranslationMm", r.globalTranslationMm);
   r.globalRotationDeg = num(o, "globalRotationDeg", r.globalRotationDeg);
+  r.planeOffsetMm = num(o, "planeOffsetMm", r.planeOffsetMm);
   r.estimate = estimateOptions(o);
   return r;
 }
 
-// One virtual-joint trial scored as the grid scores it (simulation/reproduction.cpp): the
-// reference segment's local frame mapped onto the design frame by the least-squares fit of its
-// shape onto the design markers, then each axis (given in that local frame) scored by Eq. 3
-// against the exact axis (design z through the origin). Teaching mode's live trial uses it.
-val scoreInDesign(val shapeLocal, val referenceDesign, val axes) {
+// One virtual-joint trial scored as the grid scores it (simulation/reproduction.h,
+// scoreInDesign). Teaching mode's live trial uses it.
+val scoreInDesign(val shapeLocal, val referenceDesign, val axes, double planeOffsetMm) {
   return guarded([&] {
     const std::vector<double> a = emscripten::convertJSArrayToNumberVector<double>(shapeLocal);
     const std::vector<double> b = emscripten::convertJSArrayToNumberVector<double>(referenceDesign);
     if (a.size() != b.size() || a.size() < 9 || a.size() % 3 != 0)
       return error("invalid-input", "the shape and the design markers need the same number (>= 3) of points");
+    if (!(planeOffsetMm > 0 && planeOffsetMm <= 1000)) return error("invalid-input", "planeOffsetMm must be in (0, 1000]");
     const Eigen::Map<const Eigen::Matrix3Xd> local(a.data(), 3, static_cast<Eigen::Index>(a.size() / 3));
     const Eigen::Map<const Eigen::Matrix3Xd> design(b.data(), 3, static_cast<Eigen::Index>(b.size() / 3));
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    umeyamaRotation(local, design, R, t);
-    Line exact;
-    exact.point = Eigen::Vector3d::Zero();
-    exact.direction = Eigen::Vector3d::UnitZ();
     const int n = axes["length"].as<int>();
-    val mapped = val::array();
-    std::vector<double> distances;
+    std::vector<Line> lines;
     for (int i = 0; i < n; i++) {
       const std::vector<double> p = emscripten::convertJSArrayToNumberVector<double>(axes[i]["point"]);
       const std::vector<double> d = emscripten::convertJSArrayToNumberVector<double>(axes[i]["direction"]);
       if (p.size() != 3 || d.size() != 3) return error("invalid-input", "an axis needs a 3-vector point and direction");
       Line l;
-      l.point = R * Eigen::Vector3d(p[0], p[1], p[2]) + t;
-      l.direction = R * Eigen::Vector3d(d[0], d[1], d[2]);
-      double dist = std::numeric_limits<double>::infinity();
-      if (!axisDistanceEq3(l, exact, Eigen::Vector3d::Zero(), dist)) dist = std::numeric_limits<double>::infinity();
-      distances.push_back(dist);
-      mapped.call<void>("push", line(l));
+      l.point = Eigen::Vector3d(p[0], p[1], p[2]);
+      l.direction = Eigen::Vector3d(d[0], d[1], d[2]);
+      lines.push_back(l);
     }
-    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rr = R;
+    const DesignScore score = jointfit::scoreInDesign(local, design, lines, planeOffsetMm);
+    val mapped = val::array();
+    for (const Line& l : score.axes) mapped.call<void>("push", line(l));
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rr = score.R;
     val o = val::object();
     o.set("R", f64(Rr.data(), 9));
-    o.set("t", vec3(t));
+    o.set("t", vec3(score.t));
     o.set("axes", mapped);
-    o.set("distances", f64(distances.data(), distances.size()));
+    o.set("distances", f64(score.distancesMm.data(), score.distancesMm.size()));
     return okValue(o);
   });
 }
@@ -526,6 +525,8 @@ val summarise(int cell, val distances, int trials) {
       o.set("romDeg", s.cell.romDeg);
       o.set("method", std::string(methodName(s.method)));
       o.set("rmsCm", s.rmsCm);
+      o.set("rmsAllCm", s.rmsAllCm);
+      o.set("medianCm", s.medianCm);
       o.set("trials", s.trials);
       o.set("failures", s.failures);
       rows.call<void>("push", o);

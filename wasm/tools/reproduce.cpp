@@ -2,7 +2,10 @@
 //   jointfit_reproduce --trials N --seed S --out results.csv [--threads T] [--angle-law symmetric|one-sided]
 //                      [--layout opposite|angled] [--global-rotation DEG] [--global-translation MM]
 //                      [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
-// Writes the CSV and, beside it, the same data as figures 3 and 4 (results.svg).
+//                      [--planes-mm MM] [--bias]
+// Writes the CSV and, beside it, the same data as figures 3 and 4 (results.svg). --bias prints,
+// instead, the mean shift of the SARA axis toward each cluster per scenario-A/B cell
+// (simulation/axis_shift.h), the errors-in-variables bias behind the layout's effect.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +14,7 @@
 #include <string>
 
 #include "parallel_grid.h"
+#include "simulation/axis_shift.h"
 
 using namespace jointfit;
 
@@ -19,7 +23,10 @@ static int usage(const char* msg) {
                "%s\nusage: jointfit_reproduce --trials N --seed S --out results.csv [--threads T]\n"
                "       [--angle-law symmetric|one-sided] [--layout opposite|angled]\n"
                "       [--global-translation MM] [--global-rotation DEG] [--min-pair-angle DEG]\n"
-               "       [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]\n",
+               "       [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]\n"
+               "       [--planes-mm MM (Eq. 3 planes, default 10)] [--bias]\n"
+               "defaults: --angle-law symmetric --layout opposite --global-translation 100 --global-rotation 0\n"
+               "          --min-pair-angle 2 --fit-start best --schwartz-origin joint --planes-mm 10\n",
                msg);
   return 2;
 }
@@ -28,6 +35,7 @@ int main(int argc, char** argv) {
   ReproductionOptions o;
   std::string out = "results.csv";
   int threads = 0;
+  bool bias = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
@@ -37,15 +45,16 @@ int main(int argc, char** argv) {
     else if (a == "--out" && (v = value())) out = v;
     else if (a == "--threads" && (v = value())) threads = std::atoi(v);
     else if (a == "--angle-law" && (v = value())) {
-      if (!std::strcmp(v, "symmetric")) o.angleLaw = AngleLaw::Symmetric;
-      else if (!std::strcmp(v, "one-sided")) o.angleLaw = AngleLaw::OneSided;
-      else return usage("--angle-law must be symmetric or one-sided");
+      if (!angleLawFromName(v, o.angleLaw)) return usage("--angle-law must be symmetric or one-sided");
     } else if (a == "--layout" && (v = value())) {
-      if (!std::strcmp(v, "opposite")) o.layout = Layout::Opposite;
-      else if (!std::strcmp(v, "angled")) o.layout = Layout::Angled;
-      else return usage("--layout must be opposite or angled");
+      if (!layoutFromName(v, o.layout)) return usage("--layout must be opposite or angled");
     } else if (a == "--global-translation" && (v = value())) o.globalTranslationMm = std::atof(v);
     else if (a == "--global-rotation" && (v = value())) o.globalRotationDeg = std::atof(v);
+    else if (a == "--planes-mm" && (v = value())) {
+      char* end = nullptr;
+      o.planeOffsetMm = std::strtod(v, &end);
+      if (end == v || *end || !(o.planeOffsetMm > 0 && o.planeOffsetMm <= 1000)) return usage("--planes-mm must be a number in (0, 1000]");
+    } else if (a == "--bias") bias = true;
     else if (a == "--min-pair-angle" && (v = value())) o.estimate.minPairAngleDeg = std::atof(v);
     else if (a == "--fit-start" && (v = value())) {
       if (!fitStartFromName(v, o.estimate.fitStart)) return usage("--fit-start must be best, algebraic or sara");
@@ -56,6 +65,20 @@ int main(int argc, char** argv) {
     else return usage(("unknown or incomplete option " + a).c_str());
   }
   if (o.trials < 1 || o.trials > 1000000) return usage("--trials must be between 1 and 1000000");
+  if (o.globalTranslationMm < 0 || o.globalRotationDeg < 0) return usage("global motion must be non-negative");
+  if (bias) {
+    // One line per cell: SARA's mean shift (mm, SD over trials) toward each cluster at the joint.
+    std::printf("scenario,noise,rom_deg,layout,angle_law,method,trials,failures,toward_moving_mean_mm,toward_moving_sd_mm,"
+                "toward_reference_mean_mm,toward_reference_sd_mm,rms_in_plane_mm\n");
+    for (int c = 0; c < static_cast<int>(reproductionGrid().size()); ++c) {
+      const GridCell& g = reproductionGrid()[static_cast<std::size_t>(c)];
+      const AxisShiftSummary s = axisShift(o, c, Method::Sara, o.trials);
+      std::printf("%s,%s,%g,%s,%s,sara,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g\n", scenarioName(g.scenario), noiseName(g.noise), g.romDeg,
+                  layoutName(o.layout), angleLawName(o.angleLaw), s.trials, s.failures, s.meanTowardMovingMm, s.sdTowardMovingMm,
+                  s.meanTowardReferenceMm, s.sdTowardReferenceMm, s.rmsInPlaneMm);
+    }
+    return 0;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   int lastPct = -1;
   const auto rows = reproduceParallel(o, threads, [&](int done, int total) {

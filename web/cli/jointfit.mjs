@@ -8,6 +8,8 @@
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
 //            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
+//            [--layout opposite|angled] [--angle-law symmetric|one-sided] [--planes-mm MM]
+//            [--global-rotation DEG] [--global-translation MM] [--sensitivity]
 import { readFile, writeFile } from 'node:fs/promises';
 import { basename } from 'node:path';
 import { cpus } from 'node:os';
@@ -33,6 +35,12 @@ const USAGE = `usage:
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
+           [--layout opposite|angled] [--angle-law symmetric|one-sided] [--planes-mm MM]
+           [--global-rotation DEG] [--global-translation MM] [--sensitivity]
+           defaults: --trials 1000 --seed 1 --fit-start best --schwartz-origin joint --layout opposite
+           --angle-law symmetric --planes-mm 10 --global-rotation 0 --global-translation 100;
+           --sensitivity varies layout x angle law x fit start x planes (10, 80 mm), except those
+           given, and writes the table of the paper's statements (markdown) to --out
   (estimate also takes --fit-start and --schwartz-origin)
 methods: ${jf.ALL_METHODS.join(', ')}`;
 
@@ -41,6 +49,17 @@ function coreOptions(opts) {
   const o = {};
   if (opts['fit-start'] != null) o.fitStart = opts['fit-start'];
   if (opts['schwartz-origin'] != null) o.schwartzOrigin = opts['schwartz-origin'];
+  return o;
+}
+
+// reproduce's open choices of the virtual joint and of Eq. 3 (checked by the option table) as the core's names.
+function simulationChoices(opts) {
+  const o = {};
+  if (opts.layout != null) o.layout = opts.layout;
+  if (opts['angle-law'] != null) o.angleLaw = opts['angle-law'];
+  if (opts['planes-mm'] != null) o.planeOffsetMm = opts['planes-mm'];
+  if (opts['global-rotation'] != null) o.globalRotationDeg = opts['global-rotation'];
+  if (opts['global-translation'] != null) o.globalTranslationMm = opts['global-translation'];
   return o;
 }
 
@@ -195,9 +214,13 @@ async function main(argv) {
     }
     case 'reproduce': {
       const trials = opts.trials ?? 1000, seed = opts.seed ?? 1;
+      if (opts.sensitivity) {
+        const { runSensitivity } = await import('./sensitivity.mjs');
+        return runSensitivity(opts, { trials, seed, base: { ...coreOptions(opts), ...simulationChoices(opts) } });
+      }
       const { reproduceOnThreads } = await import('./node-worker.mjs');
       const t0 = performance.now();
-      const rows = await reproduceOnThreads({ trials, seed, ...coreOptions(opts) }, (done, total) => {
+      const rows = await reproduceOnThreads({ trials, seed, ...coreOptions(opts), ...simulationChoices(opts) }, (done, total) => {
         const w = 30, k = Math.round((w * done) / total);
         process.stderr.write(`\r[${'#'.repeat(k)}${'.'.repeat(w - k)}] ${done}/${total} cells`);
       });

@@ -45,6 +45,12 @@ export const OPTIONS = {
     { name: 'out', kind: 'string' },
     { name: 'fit-start', kind: 'enum', values: ['best', 'algebraic', 'sara'] },
     { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
+    { name: 'layout', kind: 'enum', values: ['opposite', 'angled'] },
+    { name: 'angle-law', kind: 'enum', values: ['symmetric', 'one-sided'] },
+    { name: 'planes-mm', kind: 'number', min: 0.001 },
+    { name: 'global-rotation', kind: 'number', min: 0 },
+    { name: 'global-translation', kind: 'number', min: 0 },
+    { name: 'sensitivity', kind: 'flag' },
   ],
 };
 

@@ -28,60 +28,99 @@ const std::vector<GridCell>& reproductionGrid() {
   return grid;
 }
 
-std::vector<double> cellDistances(const ReproductionOptions& o, int cell, int begin, int end) {
-  const GridCell& c = reproductionGrid().at(static_cast<std::size_t>(cell));
+DesignScore scoreInDesign(const Eigen::Matrix3Xd& shapeLocal, const Eigen::Matrix3Xd& referenceDesign,
+                          const std::vector<Line>& axesLocal, double planeOffsetMm) {
+  DesignScore out;
+  umeyamaRotation(shapeLocal, referenceDesign, out.R, out.t);  // design <- local
+  Line exact;
+  exact.point = Eigen::Vector3d::Zero();
+  exact.direction = Eigen::Vector3d::UnitZ();
+  for (const Line& l : axesLocal) {
+    Line design;
+    design.point = out.R * l.point + out.t;
+    design.direction = out.R * l.direction;
+    double d = std::numeric_limits<double>::infinity();
+    if (!axisDistanceEq3(design, exact, Eigen::Vector3d::Zero(), d, planeOffsetMm)) d = std::numeric_limits<double>::infinity();
+    out.axes.push_back(design);
+    out.distancesMm.push_back(d);
+  }
+  return out;
+}
+
+namespace {
+
+// One trial of one cell through the pipeline real data takes; each axis method's result in
+// axisMethods() order, its axis mapped into the design frame (NaN when the method failed).
+std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell& c, int cell, int trial) {
   const std::vector<Method>& methods = axisMethods();
-  const std::size_t M = methods.size();
-  std::vector<double> out;
-  out.reserve(static_cast<std::size_t>(std::max(0, end - begin)) * M);
-  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Line failed;
+  failed.point = Eigen::Vector3d::Constant(nan);
+  failed.direction = Eigen::Vector3d::Constant(nan);
+  SimulationOptions so;
+  so.scenario = c.scenario;
+  so.noise = c.noise;
+  so.romDeg = c.romDeg;
+  so.frames = o.frames;
+  so.noiseSdMm = o.noiseSdMm;
+  so.angleLaw = o.angleLaw;
+  so.layout = o.layout;
+  so.globalTranslationMm = o.globalTranslationMm;
+  so.globalRotationDeg = o.globalRotationDeg;
+  so.seed = mixSeed(o.seed, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
+  const SimulatedTrial sim = simulateHinge(so);
+  const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
+  const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);
+  if (ref.status != Status::Ok || mov.status != Status::Ok) return std::vector<Line>(methods.size(), failed);
+  const JointData data = makeJointData(sim.trial, ref, mov);
+  const std::vector<int> sel = allFrames(data);
+  const HelicalPairs pairs = helicalPairs(data, sel, o.estimate);  // shared by five methods
+  // The grid scores the axes only: the Schwartz residuals (a pass over the pairs each) are skipped.
+  const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, /*residuals=*/false);
+  std::vector<Line> local;
+  std::vector<bool> ok;
+  for (Method m : methods) {
+    Result r;
+    switch (m) {
+      case Method::Mha: r = meanHelicalAxis(data, sel, pairs, true); break;
+      case Method::MhaUnweighted: r = meanHelicalAxis(data, sel, pairs, false); break;
+      case Method::SchwartzMean: r = sz[0]; break;
+      case Method::SchwartzMedian: r = sz[1]; break;
+      case Method::SchwartzMode: r = sz[2]; break;
+      default: r = runMethod(m, data, sel, o.estimate);
+    }
+    ok.push_back(r.ok());
+    local.push_back(r.ok() ? r.axisRef : failed);
+  }
+  // Local reference frame -> design frame.
+  std::vector<Line> design = scoreInDesign(ref.shapeLocal, sim.referenceDesign, local, o.planeOffsetMm).axes;
+  for (std::size_t k = 0; k < design.size(); ++k)
+    if (!ok[k]) design[k] = failed;
+  return design;
+}
+
+}  // namespace
+
+std::vector<Line> cellAxes(const ReproductionOptions& o, int cell, int begin, int end) {
+  const GridCell& c = reproductionGrid().at(static_cast<std::size_t>(cell));
+  std::vector<Line> out;
+  out.reserve(static_cast<std::size_t>(std::max(0, end - begin)) * axisMethods().size());
   for (int trial = begin; trial < end; ++trial) {
-    SimulationOptions so;
-    so.scenario = c.scenario;
-    so.noise = c.noise;
-    so.romDeg = c.romDeg;
-    so.frames = o.frames;
-    so.noiseSdMm = o.noiseSdMm;
-    so.angleLaw = o.angleLaw;
-    so.layout = o.layout;
-    so.globalTranslationMm = o.globalTranslationMm;
-    so.globalRotationDeg = o.globalRotationDeg;
-    so.seed = mixSeed(o.seed, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
-    const SimulatedTrial sim = simulateHinge(so);
-    const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
-    const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);
-    if (ref.status != Status::Ok || mov.status != Status::Ok) {
-      out.insert(out.end(), M, inf);
-      continue;
-    }
-    const JointData data = makeJointData(sim.trial, ref, mov);
-    // Local reference frame -> design frame.
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    umeyamaRotation(ref.shapeLocal, sim.referenceDesign, R, t);
-    const std::vector<int> sel = allFrames(data);
-    const HelicalPairs pairs = helicalPairs(data, sel, o.estimate);  // shared by five methods
-    // The grid scores the axes only: the Schwartz residuals (a pass over the pairs each) are skipped.
-    const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, /*residuals=*/false);
-    for (Method m : methods) {
-      Result r;
-      switch (m) {
-        case Method::Mha: r = meanHelicalAxis(data, sel, pairs, true); break;
-        case Method::MhaUnweighted: r = meanHelicalAxis(data, sel, pairs, false); break;
-        case Method::SchwartzMean: r = sz[0]; break;
-        case Method::SchwartzMedian: r = sz[1]; break;
-        case Method::SchwartzMode: r = sz[2]; break;
-        default: r = runMethod(m, data, sel, o.estimate);
-      }
-      double d = inf;
-      if (r.ok()) {
-        Line design;
-        design.point = R * r.axisRef.point + t;
-        design.direction = R * r.axisRef.direction;
-        if (!axisDistanceEq3(design, sim.axisDesign, Eigen::Vector3d::Zero(), d)) d = inf;
-      }
-      out.push_back(d);
-    }
+    const std::vector<Line> axes = trialAxesInDesign(o, c, cell, trial);
+    out.insert(out.end(), axes.begin(), axes.end());
+  }
+  return out;
+}
+
+std::vector<double> cellDistances(const ReproductionOptions& o, int cell, int begin, int end) {
+  const std::vector<Line> axes = cellAxes(o, cell, begin, end);
+  std::vector<double> out;
+  out.reserve(axes.size());
+  const Line exact;  // design z through the origin
+  for (const Line& design : axes) {
+    double d = std::numeric_limits<double>::infinity();
+    if (!axisDistanceEq3(design, exact, Eigen::Vector3d::Zero(), d, o.planeOffsetMm)) d = std::numeric_limits<double>::infinity();
+    out.push_back(d);
   }
   return out;
 }
@@ -92,8 +131,10 @@ std::vector<CellSummary> summariseCell(const GridCell& cell, const std::vector<d
   for (std::size_t m = 0; m < methods.size(); ++m) {
     double ss = 0.0;
     int ok = 0, failures = 0;
+    std::vector<double> all;
     for (int trial = 0; trial < trials; ++trial) {
       const double d = distances[static_cast<std::size_t>(trial) * methods.size() + m];
+      all.push_back(std::isfinite(d) ? d : std::numeric_limits<double>::infinity());
       if (std::isfinite(d)) { ss += d * d; ++ok; } else { ++failures; }
     }
     CellSummary row;
@@ -102,17 +143,29 @@ std::vector<CellSummary> summariseCell(const GridCell& cell, const std::vector<d
     row.trials = trials;
     row.failures = failures;
     row.rmsCm = ok > 0 ? std::sqrt(ss / ok) / 10.0 : std::numeric_limits<double>::quiet_NaN();  // Eq. (4), mm -> cm
+    // Eq. (4) as the paper writes it, over all n_t trials: a failure has no finite distance, so
+    // one failure makes the RMS infinite (written "inf").
+    row.rmsAllCm = trials == 0 ? std::numeric_limits<double>::quiet_NaN()
+                   : failures > 0 ? std::numeric_limits<double>::infinity()
+                                  : row.rmsCm;
+    row.medianCm = std::numeric_limits<double>::quiet_NaN();
+    if (!all.empty()) {
+      std::sort(all.begin(), all.end());
+      const std::size_t n = all.size();
+      const double med = n % 2 ? all[n / 2] : 0.5 * (all[n / 2 - 1] + all[n / 2]);
+      row.medianCm = med / 10.0;
+    }
     rows.push_back(row);
   }
   return rows;
 }
 
 std::string reproductionCsv(const std::vector<CellSummary>& rows) {
-  std::string s = "scenario,noise,rom_deg,method,rms_cm,n_trials,failures\n";
-  char buf[160];
+  std::string s = "scenario,noise,rom_deg,method,rms_cm,n_trials,failures,rms_all_cm,median_cm\n";
+  char buf[200];
   for (const auto& r : rows) {
-    std::snprintf(buf, sizeof buf, "%s,%s,%g,%s,%.6g,%d,%d\n", scenarioName(r.cell.scenario), noiseName(r.cell.noise),
-                  r.cell.romDeg, methodName(r.method), r.rmsCm, r.trials, r.failures);
+    std::snprintf(buf, sizeof buf, "%s,%s,%g,%s,%.6g,%d,%d,%.6g,%.6g\n", scenarioName(r.cell.scenario), noiseName(r.cell.noise),
+                  r.cell.romDeg, methodName(r.method), r.rmsCm, r.trials, r.failures, r.rmsAllCm, r.medianCm);
     s += buf;
   }
   return s;

@@ -10,6 +10,7 @@
 // mixSeed(seed, cell, trial), so results do not depend on how trials are split among threads
 // or web workers.
 #pragma once
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -28,8 +29,22 @@ struct ReproductionOptions {
   Layout layout = Layout::Opposite;
   double globalTranslationMm = 100.0;
   double globalRotationDeg = 0.0;
+  double planeOffsetMm = 10.0;  ///< Eq. 3's planes at +-this from the joint centre (the paper's 1 cm)
   EstimateOptions estimate;
 };
+
+/// One virtual-joint trial's axes scored as the grid scores them: the reference segment's local
+/// frame mapped onto the design frame by the least-squares fit (rigid, no scale) of its shape
+/// onto the design markers, then each axis, given in that local frame, scored by Eq. 3 against
+/// the exact axis (design z through the origin) with planes at +-planeOffsetMm.
+struct DesignScore {
+  Eigen::Matrix3d R;                 ///< design <- reference local
+  Eigen::Vector3d t;
+  std::vector<Line> axes;            ///< the axes in the design frame
+  std::vector<double> distancesMm;   ///< Eq. 3; +infinity for an axis perpendicular to the exact one
+};
+DesignScore scoreInDesign(const Eigen::Matrix3Xd& shapeLocal, const Eigen::Matrix3Xd& referenceDesign,
+                          const std::vector<Line>& axesLocal, double planeOffsetMm = 10.0);
 
 struct GridCell {
   Scenario scenario;
@@ -45,17 +60,24 @@ const std::vector<double>& reproductionRoms();
 /// than Ok, or an estimate perpendicular to the exact axis).
 std::vector<double> cellDistances(const ReproductionOptions& o, int cell, int begin, int end);
 
+/// The grid's axes themselves, for the bias study: for trials [begin, end) of one cell, each
+/// method's axis in the design frame, laid out [trial][method] in axisMethods() order; a failed
+/// estimate has a NaN point and direction.
+std::vector<Line> cellAxes(const ReproductionOptions& o, int cell, int begin, int end);
+
 struct CellSummary {
   GridCell cell;
   Method method;
-  double rmsCm;   ///< Eq. 4 over the trials that did not fail (NaN if all failed)
+  double rmsCm;     ///< Eq. 4 over the trials that did not fail (NaN if all failed)
+  double rmsAllCm;  ///< Eq. 4 over all trials, a failure counting as an infinite distance (so inf if any failed)
+  double medianCm;  ///< median over all trials, failures as infinite distances
   int trials;
   int failures;
 };
 /// Aggregates the distances of all trials of a cell (size trials x methods) into one row per method.
 std::vector<CellSummary> summariseCell(const GridCell& cell, const std::vector<double>& distances, int trials);
 
-/// CSV with the header scenario,noise,rom_deg,method,rms_cm,n_trials,failures.
+/// CSV with the header scenario,noise,rom_deg,method,rms_cm,n_trials,failures,rms_all_cm,median_cm.
 std::string reproductionCsv(const std::vector<CellSummary>& rows);
 /// Figures 3 and 4 as one SVG: rows scenario A / B, columns by noise, log RMS vs RoM.
 std::string reproductionSvg(const std::vector<CellSummary>& rows, const ReproductionOptions& o);

@@ -18,6 +18,23 @@ const char* noiseName(Noise n) {
   }
   return "?";
 }
+const char* angleLawName(AngleLaw a) { return a == AngleLaw::Symmetric ? "symmetric" : "one-sided"; }
+const char* layoutName(Layout l) { return l == Layout::Opposite ? "opposite" : "angled"; }
+
+bool angleLawFromName(const std::string& name, AngleLaw& out) {
+  for (AngleLaw a : {AngleLaw::Symmetric, AngleLaw::OneSided})
+    if (name == angleLawName(a)) { out = a; return true; }
+  return false;
+}
+bool layoutFromName(const std::string& name, Layout& out) {
+  for (Layout l : {Layout::Opposite, Layout::Angled})
+    if (name == layoutName(l)) { out = l; return true; }
+  return false;
+}
+
+Eigen::Vector3d movingDirectionAtZero(Layout l) {
+  return l == Layout::Opposite ? Eigen::Vector3d(0, -1, 0) : Eigen::Vector3d(1, 0, 0);
+}
 
 namespace {
 
@@ -25,7 +42,6 @@ namespace {
 // has a symmetry that would make its pose ambiguous; each spans about 60 mm in all directions.
 const double kReferenceMarkers[4][3] = {{30, 105, 25}, {-25, 95, 30}, {5, 120, -30}, {-5, 80, -25}};
 const double kMovingOffsets[4][3] = {{25, -5, 30}, {-30, 5, 20}, {-5, -20, -25}, {10, 20, -30}};
-constexpr double kMovingDistanceMm = 150.0;
 
 // Three draws in a fixed order (function arguments are evaluated in an unspecified order,
 // and g++ and clang differ, which would break cross-platform reproducibility).

@@ -17,6 +17,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "estimators/result.h"
@@ -31,6 +32,21 @@ enum class Layout { Opposite, Angled };
 
 const char* scenarioName(Scenario s);  ///< "A", "B"
 const char* noiseName(Noise n);        ///< "independent", "collective", "combined"
+const char* angleLawName(AngleLaw a);  ///< "symmetric", "one-sided"
+const char* layoutName(Layout l);      ///< "opposite", "angled"
+/// Strict inverses of the names above: false (and `out` untouched) for any other string.
+bool angleLawFromName(const std::string& name, AngleLaw& out);
+bool layoutFromName(const std::string& name, Layout& out);
+
+/// The clusters' geometry (mm, design frame), as README §"The paper's experiment" states it.
+/// Reference: centred about kReferenceDistanceMm from the axis on +y. Moving: centred
+/// kMovingDistanceMm from the axis, on -y (Opposite) or +x (Angled). Each cluster's markers
+/// lie within kClusterHalfSpreadMm of its centre along every design axis.
+constexpr double kReferenceDistanceMm = 100.0;
+constexpr double kMovingDistanceMm = 150.0;
+constexpr double kClusterHalfSpreadMm = 30.0;
+/// Unit vector from the axis toward the moving cluster's centre at angle 0 (design frame).
+Eigen::Vector3d movingDirectionAtZero(Layout l);
 
 struct SimulationOptions {
   Scenario scenario = Scenario::A;

@@ -189,11 +189,11 @@ export function simulate(options = {}) {
  * Scores axes found on a simulated trial as the reproduction grid does: the reference segment's
  * shape (local frame, from estimate()'s poses) is fitted onto the design markers, each axis
  * ({point, direction} in the local frame) is mapped into the design frame and scored by Eq. 3
- * against the exact axis. Returns { R (row-major), t, axes (design frame), distances (mm;
- * Infinity = perpendicular, a failure) }.
+ * against the exact axis, its planes at ±planeOffsetMm (default 10, the paper's). Returns { R
+ * (row-major), t, axes (design frame), distances (mm; Infinity = perpendicular, a failure) }.
  */
-export function scoreInDesign(shapeLocal, referenceDesign, axes) {
-  return call((M) => M.scoreInDesign(shapeLocal, referenceDesign, axes));
+export function scoreInDesign(shapeLocal, referenceDesign, axes, planeOffsetMm = 10) {
+  return call((M) => M.scoreInDesign(shapeLocal, referenceDesign, axes, planeOffsetMm));
 }
 
 /** The reproduction grid: 36 cells and the ten axis methods. */

@@ -148,8 +148,8 @@ export function formatG(x, precision = 6) {
 /** The reproduction CSV, byte for byte as the native program writes it. */
 export function reproductionCsv(rows) {
   const g = (x) => formatG(x, 6);
-  return 'scenario,noise,rom_deg,method,rms_cm,n_trials,failures\n' +
-    rows.map((r) => `${r.scenario},${r.noise},${formatG(r.romDeg, 6)},${r.method},${g(r.rmsCm)},${r.trials},${r.failures}\n`).join('');
+  return 'scenario,noise,rom_deg,method,rms_cm,n_trials,failures,rms_all_cm,median_cm\n' +
+    rows.map((r) => `${r.scenario},${r.noise},${formatG(r.romDeg, 6)},${r.method},${g(r.rmsCm)},${r.trials},${r.failures},${g(r.rmsAllCm)},${g(r.medianCm)}\n`).join('');
 }
 
 /** A plain summary of a recording, as `jointfit info` prints it. */

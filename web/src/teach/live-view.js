@@ -1,21 +1,22 @@
 // The virtual hinge joint of paper §2.1 in its own small three.js scene: the reference segment
 // (thigh) and the moving segment (shank), four markers each — every frame's marker positions as a
 // faint cloud and one frame at a time as spheres, swept through the trial's angles — the true axis
-// (black), the two Eq. 3 planes 10 mm either side of the joint centre, and each method's estimated
-// axis in its colour, with the points where it pierces the planes.
+// (black), the two Eq. 3 planes (10 mm either side of the joint centre, or where setPlanes() puts
+// them), each method's estimated axis in its colour, with the points where it pierces the planes,
+// and the bias: the mean SARA axis over further trials, with an arrow from the true axis to it.
 //
 // Everything is drawn in the design frame (mm): the true axis is z through the origin, the thigh
-// cluster sits 100 mm along +y and the shank's 150 mm along −y. Scenario B's random translation
+// cluster sits 100 mm along +y and the shank's 150 mm along −y (or +x, layout "angled"). Scenario B's random translation
 // of the whole joint is removed (the worker maps the markers through the thigh's pose), which is
 // how the transformation methods see the data too.
 //
 // Knows nothing of the page: setTrial(), setEstimates(), setExaggeration(), setVisible(); renders
 // on demand and during the sweep, and only while it is on screen. dispose() frees the GPU side.
 import * as THREE from 'three';
-import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { Stage } from '../viewer/stage.js';
 import { CSS2DRenderer, CSS2DObject } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
 import { METHODS } from './methods.js';
-import { crossingAtZ, EQ3_PLANE_OFFSET_MM } from './geometry.js';
+import { crossingAtZ, EQ3_PLANE_OFFSET_MM } from '../lib/design-frame.js';
 
 const AXIS_HALF_MM = 150;      // drawn length of every axis either side of the joint centre
 const VIEW_RADIUS_MM = 420;    // axes are clipped to this sphere; beyond it they are "off the view"
@@ -64,71 +65,52 @@ function disposeTree(obj) {
 export class LiveView {
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
-    this.renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
-    this.renderer.setClearColor(0xfbfcfd);
-    container.append(this.renderer.domElement);
     this.labels = new CSS2DRenderer();
     this.labels.domElement.className = 'teach-3d-labels';
+    this.stage = new Stage(container, { clearColor: 0xfbfcfd, fov: 36, near: 5, far: 8000,
+      onResize: (w, h) => this.labels.setSize(w, h), afterRender: () => this.labels.render(this.scene, this.camera) });
     container.append(this.labels.domElement);
-
-    this.scene = new THREE.Scene();
-    this.camera = new THREE.PerspectiveCamera(36, 1, 5, 8000);
+    ({ renderer: this.renderer, scene: this.scene, camera: this.camera, controls: this.controls } = this.stage);
     this.camera.position.set(...HOME_CAMERA);
-    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.target.set(...HOME_TARGET);
-    this.controls.addEventListener('change', () => this.requestRender());
     this.controls.update();
-    this.scene.add(new THREE.AmbientLight(0xffffff, 1.6));
     const sun = new THREE.DirectionalLight(0xffffff, 2.2);
     sun.position.set(300, 500, 400);
-    this.scene.add(sun);
+    this.stage.addLights(new THREE.AmbientLight(0xffffff, 1.6), sun);
 
     this.exaggeration = 1;
     this.hidden = new Set();
     this.estimates = null;
+    this.bias = null;
     this.trial = null;
     this.order = null;
     this.sweep = 0;
     this.animate = true;
-    this.dirty = true;
 
     this.buildStatic();
     this.trialGroup = new THREE.Group();
     this.axesGroup = new THREE.Group();
-    this.scene.add(this.trialGroup, this.axesGroup);
+    this.biasGroup = new THREE.Group();
+    this.scene.add(this.trialGroup, this.axesGroup, this.biasGroup);
 
+    // The sweep runs only while the view is on screen; everything else renders on demand.
     this.visible = true;
     this.io = new IntersectionObserver((entries) => { this.visible = entries.some((e) => e.isIntersecting); if (this.visible) this.requestRender(); });
     this.io.observe(container);
-    this.ro = new ResizeObserver(() => this.resize());
-    this.ro.observe(container);
-    this.resize();
+    this.stage.resize();
     this.last = performance.now();
     const loop = (now) => {
       this.raf = requestAnimationFrame(loop);
       const dt = Math.min(0.1, (now - this.last) / 1000);
       this.last = now;
-      if (!this.visible) return;
-      if (this.animate && this.trial) { this.sweep = (this.sweep + dt / SWEEP_SECONDS) % 2; this.showFrame(); }
-      if (this.dirty) { this.dirty = false; this.renderer.render(this.scene, this.camera); this.labels.render(this.scene, this.camera); }
+      if (this.visible && this.animate && this.trial) { this.sweep = (this.sweep + dt / SWEEP_SECONDS) % 2; this.showFrame(); }
     };
     this.raf = requestAnimationFrame(loop);
   }
 
-  requestRender() { this.dirty = true; }
+  requestRender() { this.stage.requestRender(); }
 
-  resize() {
-    const w = this.container.clientWidth, h = this.container.clientHeight;
-    if (!w || !h) return;
-    this.renderer.setSize(w, h, false);
-    this.renderer.domElement.style.width = `${w}px`;
-    this.renderer.domElement.style.height = `${h}px`;
-    this.labels.setSize(w, h);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this.requestRender();
-  }
+  resize() { this.stage.resize(); }
 
   buildStatic() {
     const g = new THREE.Group();
@@ -137,20 +119,12 @@ export class LiveView {
     const axisLabel = label('true axis', 'true');
     axisLabel.position.set(0, 0, AXIS_HALF_MM + 32);
     g.add(axisLabel);
-    // The Eq. 3 planes (paper Fig. 2): normal to the true axis, 1 cm either side of the centre.
-    const planeMat = new THREE.MeshBasicMaterial({ color: 0x8ea0b8, transparent: true, opacity: 0.22, side: THREE.DoubleSide, depthWrite: false });
-    const ringMat = new THREE.LineBasicMaterial({ color: 0x8ea0b8 });
-    for (const h of [-EQ3_PLANE_OFFSET_MM, EQ3_PLANE_OFFSET_MM]) {
-      const disc = new THREE.Mesh(new THREE.CircleGeometry(40, 48), planeMat);
-      disc.position.z = h;
-      g.add(disc);
-      const ring = new THREE.LineLoop(new THREE.BufferGeometry().setFromPoints(
-        Array.from({ length: 48 }, (_, i) => new THREE.Vector3(40 * Math.cos((i / 48) * 2 * Math.PI), 40 * Math.sin((i / 48) * 2 * Math.PI), h))), ringMat);
-      g.add(ring);
-    }
-    const planeLabel = label('Eq. 3 planes, ±10 mm', 'plane');
-    planeLabel.position.set(0, -46, EQ3_PLANE_OFFSET_MM);
-    g.add(planeLabel);
+    // The Eq. 3 planes (paper Fig. 2): normal to the true axis, 1 cm either side of the centre
+    // unless setPlanes() moves them.
+    this.planesGroup = new THREE.Group();
+    g.add(this.planesGroup);
+    this.planesMm = null;
+    this.setPlanes(EQ3_PLANE_OFFSET_MM);
     // Bones: the thigh up (+y), the shank down (−y), turned by the frame's angle in showFrame().
     const bone = new THREE.MeshStandardMaterial({ color: BONE_COLOUR, roughness: 0.9, transparent: true, opacity: 0.55 });
     g.add(rod(new THREE.Vector3(0, 18, 0), new THREE.Vector3(0, 200, 0), 11, bone));
@@ -167,11 +141,89 @@ export class LiveView {
     this.staticGroup = g;
   }
 
+  /** Draws the Eq. 3 planes at ±mm from the joint centre (and the axes' crossings there). */
+  setPlanes(mm) {
+    if (mm === this.planesMm) return;
+    this.planesMm = mm;
+    disposeTree(this.planesGroup);
+    this.planesGroup.clear();
+    const planeMat = new THREE.MeshBasicMaterial({ color: 0x8ea0b8, transparent: true, opacity: 0.22, side: THREE.DoubleSide, depthWrite: false });
+    const ringMat = new THREE.LineBasicMaterial({ color: 0x8ea0b8 });
+    for (const h of [-mm, mm]) {
+      const disc = new THREE.Mesh(new THREE.CircleGeometry(40, 48), planeMat);
+      disc.position.z = h;
+      this.planesGroup.add(disc);
+      const ring = new THREE.LineLoop(new THREE.BufferGeometry().setFromPoints(
+        Array.from({ length: 48 }, (_, i) => new THREE.Vector3(40 * Math.cos((i / 48) * 2 * Math.PI), 40 * Math.sin((i / 48) * 2 * Math.PI), h))), ringMat);
+      this.planesGroup.add(ring);
+    }
+    const planeLabel = label(`Eq. 3 planes, ±${mm} mm`, 'plane');
+    planeLabel.position.set(0, -46, mm);
+    this.planesGroup.add(planeLabel);
+    if (this.estimates) this.drawAxes();
+    this.requestRender();
+  }
+
+  /**
+   * The bias from the liveTrial request (null: none): each further trial's SARA axis crossing the
+   * joint's plane (small dots), their mean (a ring, with the mean axis through it parallel to the
+   * true one) and an arrow from the true axis to the mean — the systematic shift toward the noisy
+   * cluster. Offsets are drawn at the view's exaggeration.
+   */
+  setBias(bias) {
+    this.bias = bias;
+    this.drawBias();
+  }
+
+  drawBias() {
+    disposeTree(this.biasGroup);
+    this.biasGroup.clear();
+    const b = this.bias;
+    if (!b || !b.crossings.length || this.hidden.has('sara')) { this.requestRender(); return; }
+    const k = this.exaggeration;
+    const sara = METHODS.find((m) => m.id === 'sara');
+    const dotMat = new THREE.MeshBasicMaterial({ color: sara.colour, transparent: true, opacity: 0.55 });
+    const dot = new THREE.SphereGeometry(1.3, 8, 6);
+    for (const [x, y] of b.crossings) {
+      const p = new THREE.Vector3(k * x, k * y, 0);
+      if (p.length() > VIEW_RADIUS_MM) continue;
+      const d = new THREE.Mesh(dot, dotMat);
+      d.position.copy(p);
+      this.biasGroup.add(d);
+    }
+    const mean = new THREE.Vector3(k * b.meanCrossing[0], k * b.meanCrossing[1], 0);
+    if (mean.length() < VIEW_RADIUS_MM) {
+      const black = new THREE.MeshBasicMaterial({ color: 0x111111 });
+      const len = mean.length();
+      if (len > 3) {
+        const dir = mean.clone().divideScalar(len);
+        const shaft = mean.clone().addScaledVector(dir, -6);
+        this.biasGroup.add(rod(new THREE.Vector3(0, 0, 0), shaft, 0.8, black));
+        const head = new THREE.Mesh(new THREE.ConeGeometry(2.6, 7, 12), black);
+        head.position.copy(shaft).addScaledVector(dir, 3.5);
+        head.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), dir);
+        this.biasGroup.add(head);
+      }
+      const ring = new THREE.Mesh(new THREE.TorusGeometry(3.2, 0.6, 8, 24), black);
+      ring.position.copy(mean);
+      this.biasGroup.add(ring);
+      const meanAxis = new THREE.MeshBasicMaterial({ color: sara.colour, transparent: true, opacity: 0.5 });
+      this.biasGroup.add(rod(mean.clone().setZ(-AXIS_HALF_MM), mean.clone().setZ(AXIS_HALF_MM), 0.7, meanAxis));
+      const tag = label(`mean SARA axis (${b.crossings.length} trials)`, 'bias');
+      tag.position.copy(mean).setZ(AXIS_HALF_MM + 14);
+      this.biasGroup.add(tag);
+    }
+    this.requestRender();
+  }
+
   /** The trial from the liveTrial request (markers in the design frame, angles per frame). */
   setTrial(v) {
     disposeTree(this.trialGroup);
     this.trialGroup.clear();
     this.trial = v;
+    // The shank's bone points from the axis toward its cluster: −y, or +x when the layout is angled.
+    this.shankBase = v.options?.layout === 'angled' ? Math.PI / 2 : 0;
+    this.shownFrame = -1;
     const F = v.frames, M = v.markers, xyz = v.markersDesign;
     const ref = [], mov = [];
     for (let f = 0; f < F; f++)
@@ -214,7 +266,7 @@ export class LiveView {
       mesh.visible = Number.isFinite(xyz[i]);
       if (mesh.visible) mesh.position.set(xyz[i], xyz[i + 1], xyz[i + 2]);
     }
-    this.shank.rotation.z = (v.angleDeg[f] * Math.PI) / 180;
+    this.shank.rotation.z = this.shankBase + (v.angleDeg[f] * Math.PI) / 180;
     this.requestRender();
   }
 
@@ -228,11 +280,13 @@ export class LiveView {
   setExaggeration(k) {
     this.exaggeration = k;
     this.drawAxes();
+    this.drawBias();
   }
 
   setVisible(methodId, visible) {
     if (visible) this.hidden.delete(methodId); else this.hidden.add(methodId);
     this.drawAxes();
+    this.drawBias();
   }
 
   setAnimate(on) {
@@ -260,7 +314,7 @@ export class LiveView {
       if (!clipped) { this.off.add(est.method); continue; }
       const mat = new THREE.MeshStandardMaterial({ color: style.colour, roughness: 0.5 });
       this.axesGroup.add(rod(clipped[0], clipped[1], est.method === 'sara' ? 1.3 : 0.95, mat));
-      for (const h of [-EQ3_PLANE_OFFSET_MM, EQ3_PLANE_OFFSET_MM]) {
+      for (const h of [-this.planesMm, this.planesMm]) {
         const p = scaled(h);
         if (p && p.length() < VIEW_RADIUS_MM) {
           const d = new THREE.Mesh(dot, mat);
@@ -283,11 +337,8 @@ export class LiveView {
   dispose() {
     cancelAnimationFrame(this.raf);
     this.io.disconnect();
-    this.ro.disconnect();
-    this.controls.dispose();
     disposeTree(this.scene);
-    this.renderer.dispose();
-    this.renderer.domElement.remove();
+    this.stage.dispose();
     this.labels.domElement.remove();
   }
 }

@@ -20,6 +20,7 @@ import { indexRows, HEADLINE, STATE_WORDS } from './annotations.js';
 import './teach.css';
 
 const DEBOUNCE_MS = 150;
+const BIAS_TRIALS = 16;  // further trials for the live view's mean SARA axis
 const PAPER = 'Ehrig et al. 2007, J Biomech 40:2150–2157';
 
 function el(tag, attrs = {}, ...children) {
@@ -43,6 +44,18 @@ export function formatMm(mm) {
 }
 const formatS = (s) => (s < 60 ? `${s.toFixed(1)} s` : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`);
 
+/** The open choices at `jointfit reproduce`'s defaults (README §"The paper's experiment"). */
+export const DEFAULT_CHOICES = { layout: 'opposite', angleLaw: 'symmetric', planeOffsetMm: 10, fitStart: 'best' };
+const CHOICE_WORDS = {
+  layout: { opposite: 'clusters on opposite sides', angled: 'clusters at 90°' },
+  angleLaw: { symmetric: 'angles in ±RoM', 'one-sided': 'angles in [0, RoM]' },
+  fitStart: { best: 'fits from two starts', algebraic: 'fits from the algebraic start', sara: 'fits from the SARA start' },
+};
+/** "clusters at 90°, angles in [0, RoM], Eq. 3 planes ±80 mm, fits from two starts" */
+export function describeChoices(c) {
+  return `${CHOICE_WORDS.layout[c.layout]}, ${CHOICE_WORDS.angleLaw[c.angleLaw]}, Eq. 3 planes ±${c.planeOffsetMm} mm, ${CHOICE_WORDS.fitStart[c.fitStart]}`;
+}
+
 const PRESETS = [
   { label: 'Skin artefact, small RoM', hint: 'A, collective noise, 5°', set: { scenario: 'A', noise: 'collective', romDeg: 5, noiseSdMm: 1 },
     notice: 'SARA, ATT and the mean helical axis stay within about 2 mm of the true axis; the cylinder and algebraic fits miss it by centimetres or more.' },
@@ -52,7 +65,12 @@ const PRESETS = [
     notice: 'With noise on both segments the fits break down (errors of metres), SARA and ATT stay within a centimetre or so: they use both segments’ poses at once.' },
   { label: 'Large RoM', hint: 'A, independent noise, 90°', set: { scenario: 'A', noise: 'independent', romDeg: 90, noiseSdMm: 1 },
     notice: 'With 90° of motion nearly every method lands within 1 mm of the true axis (paper: “within an RMS error of 0.1 cm”).' },
+  { label: 'Where the clusters sit (B)', hint: 'B, independent noise, 5°, clusters at 90°', set: { scenario: 'B', noise: 'independent', romDeg: 5, noiseSdMm: 1, layout: 'angled' },
+    notice: 'The black arrow is the bias: the mean SARA axis over further trials is pulled toward each noisy cluster (errors in variables). In scenario A only the shank is noisy and the axis shifts toward it. In B the thigh’s noise pulls it toward the thigh too. With the clusters on opposite sides (the default, like a knee) the two pulls point opposite ways and partly cancel, so B looks easier than A; with the clusters at 90° they do not cancel and B is as hard as A. Switch the layout and scenario and watch the arrow.' },
+  { label: 'Where the Eq. 3 planes are', hint: 'A, independent noise, 45°, planes ±80 mm', set: { scenario: 'A', noise: 'independent', romDeg: 45, noiseSdMm: 1, planeOffsetMm: 80 },
+    notice: 'Eq. 3 measures the axis where it pierces two planes; the further apart they are, the more a tilted axis counts. The cylinder fit’s axis is placed well but tilted more than the geometric fit’s. With the paper’s planes ±1 cm from the joint the two fits score alike from 30° up; with planes ±8 cm away (what the paper’s remark “6 cm ≈ 37°” implies) the cylinder fit scores several times worse — so the paper’s verdict “far less accurate throughout” depends on where the planes are.' },
 ];
+for (const p of PRESETS) p.set = { ...DEFAULT_CHOICES, ...p.set };
 
 /** What the student should look for with these settings (the trial is random: "typically"). */
 export function noticeFor(o) {
@@ -64,6 +82,25 @@ export function noticeFor(o) {
   if (o.noise === 'collective') return `Collective (skin) noise at ±${o.romDeg}°: SARA, ATT and the mean helical axis typically stay within a few millimetres; the fitting methods, the cylinder and algebraic fits above all, are centimetres or more off.`;
   if (o.scenario === 'B') return 'Both segments noisy at a small RoM: the fitting methods typically break down (errors of many centimetres or metres); SARA and ATT, which use both segments’ poses, hold up best.';
   return 'Marker noise at a small RoM: every method errs by millimetres to centimetres; a new draw shows how much one trial varies. The geometric fit is typically the best here.';
+}
+
+/** The open choices as form controls, ids prefix-layout, prefix-angle-law, prefix-planes, prefix-fit-start. */
+function buildChoices(prefix, help) {
+  const select = (id, options, value) => el('select', { id }, ...options.map(([v, t]) => el('option', { value: v, text: t, selected: v === value })));
+  return el('fieldset', { class: 'teach-choices' }, el('legend', { text: 'Choices the paper leaves open' }),
+    el('label', {}, 'clusters ', select(`${prefix}-layout`, [['opposite', 'opposite sides (knee)'], ['angled', 'at 90°']], DEFAULT_CHOICES.layout)),
+    el('label', {}, 'angles ', select(`${prefix}-angle-law`, [['symmetric', '±RoM'], ['one-sided', '0 to RoM']], DEFAULT_CHOICES.angleLaw)),
+    el('label', {}, 'Eq. 3 planes ±', el('input', { id: `${prefix}-planes`, type: 'number', min: '1', max: '200', step: '1', value: String(DEFAULT_CHOICES.planeOffsetMm) }), ' mm'),
+    el('label', {}, 'fit start ', select(`${prefix}-fit-start`, [['best', 'best of two'], ['algebraic', 'algebraic'], ['sara', 'SARA']], DEFAULT_CHOICES.fitStart)),
+    help);
+}
+
+/** Reads the choices built by buildChoices(prefix): { choices } or { error }. */
+function readChoices(root, prefix) {
+  const $ = (id) => root.querySelector(`#${prefix}-${id}`);
+  const planes = Number($('planes').value);
+  if (!Number.isFinite(planes) || planes < 1 || planes > 200) return { error: 'the Eq. 3 planes must be 1 to 200 mm from the joint' };
+  return { choices: { layout: $('layout').value, angleLaw: $('angle-law').value, planeOffsetMm: planes, fitStart: $('fit-start').value } };
 }
 
 function buildLive(root) {
@@ -90,6 +127,10 @@ function buildLive(root) {
       el('label', {}, 'seed ', num('teach-seed', { min: '0', step: '1', value: '1' })), ' ',
       el('button', { type: 'button', id: 'teach-reseed', title: 'a new random trial with the same settings', text: 'new draw' }),
       help('The same seed gives the same trial on every computer. A new draw shows how much one trial varies; the experiment below averages 1000 of them.')),
+    buildChoices('teach', help('Clusters: where the shank’s markers sit relative to the thigh’s (150 mm and 100 mm from the axis). Angles: drawn in ±RoM or in [0, RoM] — the second spans half the arc. Planes: where Eq. 3 measures the axis. Fit start: where the geometric and cylinder fits begin.')),
+    el('fieldset', {}, el('legend', { text: 'Bias' }),
+      el('label', {}, el('input', { type: 'checkbox', id: 'teach-bias', checked: true }), ' draw the mean SARA axis of ', el('output', { text: String(BIAS_TRIALS) }), ' more trials'),
+      help('One trial scatters; the mean over many shows the systematic shift of the axis toward the noisy cluster(s) — the black arrow at the joint.')),
   );
   const view = el('div', { class: 'teach-view-col' },
     el('div', { class: 'teach-view-tools' },
@@ -106,7 +147,8 @@ function buildLive(root) {
     el('tbody'));
   const side = el('div', { class: 'teach-side' }, table,
     el('p', { class: 'teach-help', text: 'Eq. 3 error: where each estimated axis pierces the two planes 1 cm either side of the joint centre, the RMS distance from the true axis there (paper Fig. 2). Tilt: its angle to the true axis. Untick a method to hide it.' }),
-    el('p', { id: 'teach-live-status', class: 'teach-status', role: 'status', text: 'Simulating…' }));
+    el('p', { id: 'teach-live-status', class: 'teach-status', role: 'status', text: 'Simulating…' }),
+    el('p', { id: 'teach-bias-status', class: 'teach-help' }));
   const presets = el('div', { class: 'teach-presets' }, el('strong', { text: 'Try: ' }),
     ...PRESETS.map((p, i) => el('button', { type: 'button', 'data-preset': String(i), title: p.hint, text: p.label })));
   const notice = el('div', { class: 'teach-notice' },
@@ -131,6 +173,7 @@ function buildGrid(root) {
       el('label', {}, 'trials per cell ', el('input', { id: 'teach-trials', type: 'number', min: '1', max: '5000', step: '1', value: '100', list: 'teach-trial-choices' })),
       el('datalist', { id: 'teach-trial-choices' }, ...[10, 100, 1000].map((v) => el('option', { value: String(v) }))),
       el('label', {}, 'seed ', el('input', { id: 'teach-grid-seed', type: 'number', min: '0', step: '1', value: '1' })),
+      buildChoices('teach-grid', null),
       el('button', { type: 'button', id: 'teach-run', class: 'primary', text: 'Run the experiment' }),
       el('button', { type: 'button', id: 'teach-cancel', disabled: true, text: 'Cancel' }),
       el('button', { type: 'button', id: 'teach-export', disabled: true, text: 'Export CSV' }),
@@ -142,7 +185,7 @@ function buildGrid(root) {
       el('q', { text: HEADLINE.quote }), ' ', el('span', { class: 'teach-cite', text: `(${HEADLINE.where})` }), ' ',
       el('span', { class: 'teach-verdict waiting', text: STATE_WORDS.waiting }), ' ', el('span', { class: 'teach-measured' })),
     el('div', { id: 'teach-figs', class: 'teach-figs' }),
-    el('details', { class: 'teach-table' }, el('summary', { text: 'The table (CSV: scenario, noise, rom_deg, method, rms_cm, n_trials, failures)' }),
+    el('details', { class: 'teach-table' }, el('summary', { text: 'The table (CSV: scenario, noise, rom_deg, method, rms_cm, n_trials, failures, rms_all_cm, median_cm)' }),
       el('textarea', { id: 'teach-csv', readonly: true, rows: '12', spellcheck: 'false', placeholder: 'Run the experiment to fill the table.' })));
   root.append(section);
   return section;
@@ -198,6 +241,9 @@ export function mountTeaching(root, { core } = {}) {
       noiseSdMm: Number($('teach-sd').value),
       frames, seed,
     };
+    const c = readChoices(root, 'teach');
+    if (c.error) return { error: c.error };
+    Object.assign(o, c.choices, { biasTrials: $('teach-bias').checked ? BIAS_TRIALS : 0 });
     if (!Number.isInteger(frames) || frames < 10 || frames > 20000) return { error: 'frames must be a whole number from 10 to 20000' };
     if (!Number.isInteger(seed) || seed < 0) return { error: 'the seed must be a whole number ≥ 0' };
     return { options: o };
@@ -215,7 +261,9 @@ export function mountTeaching(root, { core } = {}) {
   function draw(v) {
     lastLive = v;
     view.setTrial(v);
+    view.setPlanes(v.options.planeOffsetMm);
     view.setEstimates(v.methods);
+    view.setBias(v.bias);
     const off = view.offView();
     const finite = v.methods.filter((m) => Number.isFinite(m.eq3Mm)).map((m) => m.eq3Mm);
     const bestMm = finite.length ? Math.min(...finite) : NaN;
@@ -235,7 +283,11 @@ export function mountTeaching(root, { core } = {}) {
     const o = v.options;
     $('teach-notice-text').textContent = noticeFor(o);
     root.querySelectorAll('[data-preset]').forEach((b) => b.classList.toggle('active', PRESETS[Number(b.dataset.preset)].notice === noticeFor(o)));
-    setLive('ready', `Scenario ${o.scenario}, ${o.noise} noise ${o.noiseSdMm.toFixed(1)} mm, angles in ±${o.romDeg}° (measured range ${v.romDeg.toFixed(1)}°), ${v.frames} frames, seed ${o.seed} — computed in ${Math.round(v.elapsedMs)} ms.`);
+    const span = o.angleLaw === 'one-sided' ? `[0, ${o.romDeg}°]` : `±${o.romDeg}°`;
+    const b = v.bias;
+    const biasText = b ? ` Mean SARA axis of ${b.trials - b.failed} more trials: ${formatMm(b.towardMovingMm)} toward the shank (SD ${formatMm(b.towardMovingSdMm)}), ${formatMm(b.towardReferenceMm)} toward the thigh.` : '';
+    setLive('ready', `Scenario ${o.scenario}, ${o.noise} noise ${o.noiseSdMm.toFixed(1)} mm, angles in ${span} (measured range ${v.romDeg.toFixed(1)}°), ${v.frames} frames, seed ${o.seed}; ${describeChoices(o)} — computed in ${Math.round(v.elapsedMs)} ms.${biasText}`);
+    $('teach-bias-status').textContent = biasText.trim();
     drawn++;
     live.dataset.seq = String(drawn);
   }
@@ -272,6 +324,10 @@ export function mountTeaching(root, { core } = {}) {
     $('teach-noise').value = p.set.noise;
     $('teach-rom').value = String(p.set.romDeg);
     $('teach-sd').value = String(p.set.noiseSdMm);
+    $('teach-layout').value = p.set.layout;
+    $('teach-angle-law').value = p.set.angleLaw;
+    $('teach-planes').value = String(p.set.planeOffsetMm);
+    $('teach-fit-start').value = p.set.fitStart;
     schedule();
   }));
   showOutputs();
@@ -304,6 +360,9 @@ export function mountTeaching(root, { core } = {}) {
     const trials = Number($('teach-trials').value), seed = Number($('teach-grid-seed').value);
     if (!Number.isInteger(trials) || trials < 1 || trials > 5000) { setGrid('error', 'Trials per cell must be a whole number from 1 to 5000.'); return; }
     if (!Number.isInteger(seed) || seed < 0) { setGrid('error', 'The seed must be a whole number ≥ 0.'); return; }
+    const chosen = readChoices(root, 'teach-grid');
+    if (chosen.error) { setGrid('error', `Not run: ${chosen.error}.`); return; }
+    const choices = chosen.choices;
     runner = runner ?? new GridRunner({ spawn: spawnCoreWorker });
     plots.reset();
     csv = ''; csvBox.value = '';
@@ -317,7 +376,9 @@ export function mountTeaching(root, { core } = {}) {
     setGrid('running', `Starting ${runner.size} workers…`);
     // The 3D sweep pauses meanwhile, so every core goes to the experiment.
     view.setAnimate(false);
-    const r = await runner.run({ trials, seed }, {
+    // The verdicts under each plot are the checks of annotations.js on this run's rows, so they
+    // are recomputed for whichever variant was chosen.
+    const r = await runner.run({ trials, seed, ...choices }, {
       onCell: (c, cellRows) => {
         all.push(...cellRows);
         plots.addCell(cellRows);
@@ -339,14 +400,17 @@ export function mountTeaching(root, { core } = {}) {
     if (disposed) return;
     if (r.ok) {
       csv = reproductionCsv(r.value);
-      csvName = `reproduction-n${trials}-seed${seed}.csv`;
+      const variant = Object.entries(DEFAULT_CHOICES).every(([k, d]) => choices[k] === d) ? ''
+        : `-${choices.layout}-${choices.angleLaw}-${choices.fitStart}-planes${choices.planeOffsetMm}`;
+      csvName = `reproduction-n${trials}-seed${seed}${variant}.csv`;
       csvBox.value = csv;
       $('teach-export').disabled = false;
       progress.value = 1;
       grid.dataset.elapsedMs = String(Math.round(elapsed));
       grid.dataset.trials = String(trials);
       grid.dataset.seed = String(seed);
-      setGrid('done', `Done: 36 cells × ${trials.toLocaleString('en')} trials in ${formatS(elapsed / 1000)} on ${runner.size} workers (seed ${seed}).`);
+      grid.dataset.variant = `${choices.layout}/${choices.angleLaw}/${choices.fitStart}/${choices.planeOffsetMm}`;
+      setGrid('done', `Done: 36 cells × ${trials.toLocaleString('en')} trials in ${formatS(elapsed / 1000)} on ${runner.size} workers (seed ${seed}; ${describeChoices(choices)}).`);
     } else if (r.error.code === 'cancelled') {
       setGrid('cancelled', `Cancelled after ${formatS(elapsed / 1000)}; the plots keep the cells that finished. Export needs a complete run.`);
     } else {

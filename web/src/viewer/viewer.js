@@ -6,7 +6,7 @@
 // Data arrive in the file's lab frame, mm. They live in `data`, a group rotated so that the
 // file's up axis (Y or Z) is the screen's up; camera framing uses the data's bounding box.
 import * as THREE from 'three';
-import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { Stage } from './stage.js';
 
 const ROLE_COLOURS = { reference: 0x2f6fd6, moving: 0xe07b00, none: 0x8a8f98 };
 const AXIS_HALF_LENGTH_MM = 100;
@@ -64,20 +64,14 @@ function setPose(matrix, T, i) {
 export class Viewer {
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
-    this.renderer.setClearColor(0xf7f8fa);
-    container.prepend(this.renderer.domElement);
-    this.scene = new THREE.Scene();
-    this.camera = new THREE.PerspectiveCamera(40, 1, 1, 1e5);
-    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.stage = new Stage(container, { clearColor: 0xf7f8fa, fov: 40, near: 1, far: 1e5, preserveDrawingBuffer: true, prepend: true,
+      afterRender: () => this.placeLabels() });
+    ({ renderer: this.renderer, scene: this.scene, camera: this.camera, controls: this.controls } = this.stage);
     this.controls.enableDamping = false;
     this.controls.screenSpacePanning = true;
-    this.controls.addEventListener('change', () => this.requestRender());
-    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x888899, 2.2));
     const sun = new THREE.DirectionalLight(0xffffff, 1.2);
     sun.position.set(1, 2, 1.5);
-    this.scene.add(sun);
+    this.stage.addLights(new THREE.HemisphereLight(0xffffff, 0x888899, 2.2), sun);
     this.data = new THREE.Group();
     this.scene.add(this.data);
     this.grid = null;
@@ -95,10 +89,7 @@ export class Viewer {
     this.pointer = new THREE.Vector2();
     this.onMarkerClick = () => {};
     this.onMarkerHover = () => {};
-    this.pending = false;
     this.bindPointer();
-    this.resizeObserver = new ResizeObserver(() => this.resize());
-    this.resizeObserver.observe(container);
     this.resize();
   }
 
@@ -374,24 +365,11 @@ export class Viewer {
     this.requestRender();
   }
 
-  resize() {
-    const w = this.container.clientWidth || 1, h = this.container.clientHeight || 1;
-    this.renderer.setSize(w, h, true);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this.requestRender();
-  }
+  resize() { this.stage.resize(); }
 
-  requestRender() {
-    if (this.pending) return;
-    this.pending = true;
-    requestAnimationFrame(() => { this.pending = false; this.render(); });
-  }
+  requestRender() { this.stage.requestRender(); }
 
-  render() {
-    this.renderer.render(this.scene, this.camera);
-    this.placeLabels();
-  }
+  render() { this.stage.render(); }
 
   placeLabels() {
     if (!this.trial) return;
@@ -467,9 +445,6 @@ export class Viewer {
 
   dispose() {
     this.clearTrial();
-    this.resizeObserver.disconnect();
-    this.controls.dispose();
-    this.renderer.dispose();
-    this.renderer.domElement.remove();
+    this.stage.dispose();
   }
 }

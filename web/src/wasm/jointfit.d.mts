@@ -95,9 +95,13 @@ export interface SimulationData {
 export interface ReproductionOptions extends EstimateOptions {
   trials?: number; seed?: number; frames?: number; noiseSdMm?: number; angleLaw?: 'symmetric' | 'one-sided';
   layout?: 'opposite' | 'angled'; globalTranslationMm?: number; globalRotationDeg?: number;
+  /** Eq. 3 planes at ±this from the joint centre (mm; default 10) */
+  planeOffsetMm?: number;
 }
 export interface GridCell { scenario: 'A' | 'B'; noise: string; romDeg: number }
-export interface CellRow { scenario: string; noise: string; romDeg: number; method: string; rmsCm: number; trials: number; failures: number }
+export interface CellRow { scenario: string; noise: string; romDeg: number; method: string; rmsCm: number;
+  /** Eq. 4 over all trials, failures as infinite distances (Infinity if any failed) */ rmsAllCm: number;
+  /** median over all trials, failures as infinite distances */ medianCm: number; trials: number; failures: number }
 export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string }
 export interface SegmentSuggestionData {
   ok: boolean; message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
@@ -109,7 +113,7 @@ export interface JointfitModule {
   analyse(xyz: Float64Array, frames: number, markers: number, labels: string[], request: AnalyseRequest): Outcome<AnalysisData>;
   simulate(options: SimulationOptions): Outcome<SimulationData>;
   /** local -> design fit of the reference shape, axes mapped into the design frame, Eq. 3 (mm; Infinity = failure) */
-  scoreInDesign(shapeLocal: Float64Array, referenceDesign: Float64Array, axes: { point: ArrayLike<number>; direction: ArrayLike<number> }[]):
+  scoreInDesign(shapeLocal: Float64Array, referenceDesign: Float64Array, axes: { point: ArrayLike<number>; direction: ArrayLike<number> }[], planeOffsetMm: number):
     Outcome<{ R: Float64Array; t: Float64Array; axes: Line[]; distances: Float64Array }>;
   reproductionGrid(): Outcome<{ cells: GridCell[]; methods: string[] }>;
   /** Eq. 3 distances (mm), [trial][method]; Infinity = failure */

@@ -4,7 +4,7 @@
 // which never throws for bad input; anything that does throw here is reported, not lost.
 import * as jf from '../lib/jointfit.js';
 import { buffersOf } from './transfer.js';
-import { liveTrial } from '../teach/live-trial.js';
+import { liveTrial } from './live-trial.js';
 
 // Estimating one method at a time lets the page show progress over "all methods"; the results
 // are the same as one call with every method (each method sees the same poses).
@@ -42,7 +42,7 @@ const simple = {
   reproduceCell: ({ options, cell, begin, end }) => jf.reproduceCell(options, cell, begin, end),
   summariseCell: ({ cell, distances, trials }) => jf.summariseCell(cell, distances, trials),
   convert: ({ trial, format }) => jf.convert(trial, format),
-  // Teaching mode (web/src/teach/live-trial.js): one virtual-joint trial, every axis method, each
+  // Teaching mode (web/src/worker/live-trial.js): one virtual-joint trial, every axis method, each
   // scored by Eq. 3 in the design frame, in one round trip.
   liveTrial: ({ options }) => liveTrial(jf, options),
   ping: async () => { await jf.loadModule(); return { ok: true, value: 'ready' }; },

@@ -28,7 +28,7 @@ export type Requests = {
   reproduceCell: { data: { options: ReproductionOptions; cell: number; begin: number; end: number }; value: Float64Array };
   summariseCell: { data: { cell: number; distances: Float64Array; trials: number }; value: CellRow[] };
   convert: { data: { trial: TrialData; format: 'csv' | 'trc' }; value: string };
-  /** teaching mode: web/src/teach/live-trial.js */
+  /** teaching mode: web/src/worker/live-trial.js */
   liveTrial: { data: { options: SimulationOptions }; value: unknown };
 };
 
