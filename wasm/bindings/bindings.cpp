@@ -450,7 +450,7 @@ ReproductionOptions reproductionOptions(const val& o) {
 
 // One virtual-joint trial scored as the grid scores it (simulation/reproduction.h,
 // scoreInDesign). Teaching mode's live trial uses it.
-val scoreInDesign(val shapeLocal, val referenceDesign, val axes, double planeOffsetMm) {
+val scoreInDesignBound(val shapeLocal, val referenceDesign, val axes, double planeOffsetMm) {
   return guarded([&] {
     const std::vector<double> a = emscripten::convertJSArrayToNumberVector<double>(shapeLocal);
     const std::vector<double> b = emscripten::convertJSArrayToNumberVector<double>(referenceDesign);
@@ -584,7 +584,7 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("readFile", &readFile);
   emscripten::function("analyse", &analyseTrial);
   emscripten::function("simulate", &simulate);
-  emscripten::function("scoreInDesign", &scoreInDesign);
+  emscripten::function("scoreInDesign", &scoreInDesignBound);
   emscripten::function("reproductionGrid", &reproductionGridCells);
   emscripten::function("reproduceCell", &reproduceCell);
   emscripten::function("summariseCell", &summarise);
