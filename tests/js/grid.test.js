@@ -124,6 +124,30 @@ describe('the liveTrial request', () => {
     }
   });
 
+  it('takes the open choices and measures the bias: in A the mean SARA axis lies toward the noisy shank', async () => {
+    const o = { ...base, noise: 'independent', layout: 'angled', angleLaw: 'symmetric', fitStart: 'sara', planeOffsetMm: 80, biasTrials: 12 };
+    const r = await core.call('liveTrial', { options: o });
+    expect(r.ok).toBe(true);
+    const b = r.value.bias;
+    expect(b.trials).toBe(12);
+    expect(b.crossings.length + b.failed).toBe(12);
+    expect(b.towardMoving).toEqual([1, 0]);  // angled: the shank's cluster on +x
+    // 5°, 1 mm independent noise: about 3 cm toward the shank (native --bias: 3.13 cm, SD 0.30 at N = 50), none toward the thigh.
+    expect(b.towardMovingMm).toBeGreaterThan(20);
+    expect(b.towardMovingMm).toBeLessThan(45);
+    expect(Math.abs(b.towardReferenceMm)).toBeLessThan(5);
+    expect(b.towardMovingMm).toBeGreaterThan(4 * b.towardMovingSdMm / Math.sqrt(b.crossings.length));
+    // The planes reach the scoring: the same axes scored at ±80 mm are never closer than at ±10 mm.
+    const near = await core.call('liveTrial', { options: { ...o, planeOffsetMm: 10, biasTrials: 0 } });
+    expect(near.value.bias).toBeNull();
+    for (let i = 0; i < near.value.methods.length; i++)
+      if (Number.isFinite(near.value.methods[i].eq3Mm)) expect(r.value.methods[i].eq3Mm).toBeGreaterThanOrEqual(near.value.methods[i].eq3Mm - 1e-9);
+    expect(await core.call('liveTrial', { options: { ...base, layout: 'sideways' } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+    expect(await core.call('liveTrial', { options: { ...base, planeOffsetMm: 0 } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+    // The core refuses an unknown name too (no silent default): the binding's strict parser.
+    expect(await jf.simulate({ ...base, angleLaw: 'onesided' })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
+  });
+
   it('answers bad options with invalid-input, not NaN', async () => {
     expect(await core.call('liveTrial', { options: { ...base, romDeg: -3 } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });
     expect(await core.call('liveTrial', { options: { ...base, noise: 'pink' } })).toMatchObject({ ok: false, error: { code: 'invalid-input' } });

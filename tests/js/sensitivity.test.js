@@ -37,7 +37,7 @@ describe('jointfit reproduce --sensitivity', () => {
   it('writes the command, a summary row per statement and a verdict matrix per variant', () => {
     const st = statements();
     expect(st.length).toBeGreaterThanOrEqual(15);  // 14 under the plots and the abstract's headline
-    expect(md).toContain(`Command: \`jointfit reproduce --sensitivity --trials ${TRIALS} --seed ${SEED} --fit-start algebraic --angle-law symmetric --out ${join(dir, 's.md')}\``);
+    expect(md).toContain(`Command: \`jointfit reproduce --sensitivity --trials ${TRIALS} --seed ${SEED} --angle-law symmetric --fit-start algebraic --out ${join(dir, 's.md')}\``);
     expect(md).toContain('`s-cells.csv`');
     const summary = md.slice(md.indexOf('## Summary'), md.indexOf('## Verdicts per variant')).split('\n').filter((l) => /^\| \d+ \|/.test(l));
     expect(summary).toHaveLength(st.length);

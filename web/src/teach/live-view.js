@@ -210,7 +210,7 @@ export class LiveView {
       const meanAxis = new THREE.MeshBasicMaterial({ color: sara.colour, transparent: true, opacity: 0.5 });
       this.biasGroup.add(rod(mean.clone().setZ(-AXIS_HALF_MM), mean.clone().setZ(AXIS_HALF_MM), 0.7, meanAxis));
       const tag = label(`mean SARA axis (${b.crossings.length} trials)`, 'bias');
-      tag.position.copy(mean).setZ(AXIS_HALF_MM + 14);
+      tag.position.copy(mean).setZ(-AXIS_HALF_MM - 14);  // at the lower end: the true axis is labelled at the upper
       this.biasGroup.add(tag);
     }
     this.requestRender();

@@ -146,7 +146,7 @@ function buildLive(root) {
     el('thead', {}, el('tr', {}, el('th', { text: 'method' }), el('th', { text: 'Eq. 3 error' }), el('th', { text: 'tilt' }), el('th', { class: 'bar', title: 'log scale: 0.01 mm to 10 m, a tick every factor of ten', text: 'log bar 0.01 mm–10 m' }))),
     el('tbody'));
   const side = el('div', { class: 'teach-side' }, table,
-    el('p', { class: 'teach-help', text: 'Eq. 3 error: where each estimated axis pierces the two planes 1 cm either side of the joint centre, the RMS distance from the true axis there (paper Fig. 2). Tilt: its angle to the true axis. Untick a method to hide it.' }),
+    el('p', { class: 'teach-help', text: 'Eq. 3 error: where each estimated axis pierces the two planes either side of the joint centre (1 cm in the paper; see the choices), the RMS distance from the true axis there (paper Fig. 2). Tilt: its angle to the true axis. Untick a method to hide it.' }),
     el('p', { id: 'teach-live-status', class: 'teach-status', role: 'status', text: 'Simulating…' }),
     el('p', { id: 'teach-bias-status', class: 'teach-help' }));
   const presets = el('div', { class: 'teach-presets' }, el('strong', { text: 'Try: ' }),
@@ -286,7 +286,7 @@ export function mountTeaching(root, { core } = {}) {
     const span = o.angleLaw === 'one-sided' ? `[0, ${o.romDeg}°]` : `±${o.romDeg}°`;
     const b = v.bias;
     const biasText = b ? ` Mean SARA axis of ${b.trials - b.failed} more trials: ${formatMm(b.towardMovingMm)} toward the shank (SD ${formatMm(b.towardMovingSdMm)}), ${formatMm(b.towardReferenceMm)} toward the thigh.` : '';
-    setLive('ready', `Scenario ${o.scenario}, ${o.noise} noise ${o.noiseSdMm.toFixed(1)} mm, angles in ${span} (measured range ${v.romDeg.toFixed(1)}°), ${v.frames} frames, seed ${o.seed}; ${describeChoices(o)} — computed in ${Math.round(v.elapsedMs)} ms.${biasText}`);
+    setLive('ready', `Scenario ${o.scenario}, ${o.noise} noise ${o.noiseSdMm.toFixed(1)} mm, angles in ${span} (measured range ${v.romDeg.toFixed(1)}°), ${v.frames} frames, seed ${o.seed}; ${describeChoices(o)} — computed in ${Math.round(v.elapsedMs)} ms.`);
     $('teach-bias-status').textContent = biasText.trim();
     drawn++;
     live.dataset.seq = String(drawn);
