@@ -201,7 +201,7 @@ describe('jointfit CLI option checking', () => {
     ['segments', [KNEE, '--jason'], /unknown option --jason for segments; did you mean --json\?/],
     ['convert', [KNEE, '--too', 'csv'], /unknown option --too for convert; did you mean --to\?/],
     ['reproduce', ['--trails', '3'], /unknown option --trails for reproduce; did you mean --trials\?/],
-    ['reproduce', ['--seed', '4', '--json'], /unknown option --json for reproduce; options of reproduce: --trials --seed --out --fit-start --schwartz-origin --help/],
+    ['reproduce', ['--seed', '4', '--json'], /unknown option --json for reproduce; options of reproduce: --trials --seed --out --fit-start --schwartz-origin --layout --angle-law --planes-mm --global-rotation --global-translation --sensitivity --help/],
     ['estimate', [KNEE, ...SEG, '-x'], /unknown option -x for estimate; options of estimate: /],
     ['estimate', [KNEE, ...SEG, '--at-fame', '600'], /unknown option --at-fame for estimate; did you mean --at-frame\?/],
   ])('%s refuses an unknown or misspelt option: %j', (cmd, args, pattern) => refused(run(cmd, ...args), pattern));
