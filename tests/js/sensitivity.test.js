@@ -88,6 +88,17 @@ describe('jointfit reproduce --sensitivity', () => {
   });
 });
 
+describe('the committed table (docs/sensitivity.md)', () => {
+  it('is the checks of the committed cells, for all 24 variants, with its command', () => {
+    const md = readFileSync('docs/sensitivity.md', 'utf8');
+    expect(md).toMatch(/^Command: `jointfit reproduce --sensitivity --trials \d+ --seed \d+ --out docs\/sensitivity\.md`$/m);
+    const matrix = parseVerdictMatrix(md);
+    const parsed = parseCellsCsv(readFileSync('docs/sensitivity-cells.csv', 'utf8'));
+    expect(parsed.map((p) => variantLabel(p.variant))).toEqual(variantsFor({}).map(variantLabel));
+    for (const { variant, rows } of parsed) expect(matrix.get(variantLabel(variant)), variantLabel(variant)).toEqual(verdicts(rows).map((v) => WORD[v.state]));
+  });
+});
+
 describe('jointfit reproduce: the open choices', () => {
   it('refuses unknown names and bad plane offsets with exit 2', () => {
     const bad = run('reproduce', '--trials', '1', '--layout', 'sideways');
