@@ -4,6 +4,8 @@
 // showing a contrast the same N resolves.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -168,4 +170,30 @@ TEST(AxisShift, TheMovingClusterLiesWhereTheLayoutPutsIt) {
   EXPECT_TRUE(layoutFromName("angled", layout));
   EXPECT_EQ(layout, Layout::Angled);
   EXPECT_FALSE(layoutFromName("Angled", layout));
+}
+
+TEST(ScoreInDesign, MapsAxesThroughTheReferenceFitAndScoresThemAtTheChosenPlanes) {
+  // A reference shape in a local frame rotated 90 deg about x and shifted from the design frame.
+  Eigen::Matrix3Xd design(3, 4);
+  design << 30, -25, 5, -5, 105, 95, 120, 80, 25, 30, -30, -25;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5 * std::acos(-1.0), Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Vector3d t(10, -20, 5);
+  const Eigen::Matrix3Xd local = (R.transpose() * (design.colwise() - t));  // design = R local + t
+  // In the local frame: the exact axis shifted 3 mm along design x, and one tilted by 0.01 rad.
+  Line shifted, tilted, perpendicular;
+  shifted.point = R.transpose() * (Eigen::Vector3d(3, 0, 0) - t);
+  shifted.direction = R.transpose() * Eigen::Vector3d::UnitZ();
+  tilted.point = R.transpose() * (Eigen::Vector3d::Zero() - t);
+  tilted.direction = R.transpose() * Eigen::Vector3d(std::sin(0.01), 0, std::cos(0.01));
+  perpendicular.point = tilted.point;
+  perpendicular.direction = R.transpose() * Eigen::Vector3d::UnitX();
+  for (double planes : {10.0, 80.0}) {
+    const DesignScore s = scoreInDesign(local, design, {shifted, tilted, perpendicular}, planes);
+    EXPECT_LT((s.R - R).norm(), 1e-9);
+    EXPECT_LT((s.t - t).norm(), 1e-9);
+    EXPECT_LT((s.axes[0].point - Eigen::Vector3d(3, 0, 0)).norm(), 1e-9);
+    EXPECT_NEAR(s.distancesMm[0], 3.0, 1e-9) << planes;                          // parallel: the same at any planes
+    EXPECT_NEAR(s.distancesMm[1], planes * std::tan(0.01), 1e-9) << planes;      // tilted: grows with the planes
+    EXPECT_TRUE(std::isinf(s.distancesMm[2]));                                   // misses the planes: a failure
+  }
 }

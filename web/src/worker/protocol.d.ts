@@ -29,7 +29,10 @@ export type Requests = {
   summariseCell: { data: { cell: number; distances: Float64Array; trials: number }; value: CellRow[] };
   convert: { data: { trial: TrialData; format: 'csv' | 'trc' }; value: string };
   /** teaching mode: web/src/worker/live-trial.js */
-  liveTrial: { data: { options: SimulationOptions }; value: unknown };
+  liveTrial: {
+    data: { options: SimulationOptions & { fitStart?: 'best' | 'algebraic' | 'sara'; planeOffsetMm?: number; biasTrials?: number } };
+    value: unknown;
+  };
 };
 
 export type Request<T extends keyof Requests = keyof Requests> = { id: number; type: T; data: Requests[T]['data'] };
