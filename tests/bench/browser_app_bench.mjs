@@ -21,7 +21,7 @@ const page = ctx.pages()[0] ?? (await ctx.newPage());
 const runs = { paint: [], ready: [], example: [], knee: [] };
 for (let i = 0; i < (quick ? 2 : 5); i++) {
   const t0 = Date.now();
-  await page.goto('file://' + HTML + '?run=' + i);
+  await page.goto('file://' + HTML + '?test&run=' + i);
   await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('Ready'), null, { timeout: 60000 });
   const tReady = Date.now() - t0;
   const paint = await page.evaluate(() => performance.getEntriesByName('first-contentful-paint')[0]?.startTime ?? NaN);

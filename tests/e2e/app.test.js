@@ -12,6 +12,7 @@ import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { spawn, spawnSync } from 'node:child_process';
 import { bundledFile } from '../js/support/data.js';
+import * as jf from '../../web/src/lib/jointfit.js';
 
 const HTML = resolve('dist/jointfit.html');
 const APP = resolve('dist/app/index.html');
@@ -64,7 +65,8 @@ function suite(name, target) {
       page.on('pageerror', (e) => errors.push(e.message));
       page.on('request', (r) => requests.push(r.url()));
       const t0 = Date.now();
-      await page.goto(origin);
+      // ?test exposes window.jointfit (the store and the viewer) to these tests.
+      await page.goto(origin + '?test');
       await waitStatus(/^Ready/);
       target.readyMs = Date.now() - t0;
     }, 120000);
@@ -265,6 +267,95 @@ function suite(name, target) {
       const after = await page.evaluate(() => Array.from(window.jointfit.store.analysis.results[0].axis.lab.direction));
       expect(Math.abs(before[0] * after[0] + before[1] * after[1] + before[2] * after[2])).toBeLessThan(Math.cos(Math.PI / 180));
     });
+
+    it('downloads the trial as C3D with the SARA axis as virtual markers, read back with the original markers unchanged (Test_func_rknee.c3d)', async () => {
+      const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#export-c3d')]);
+      expect(dl.suggestedFilename()).toBe('Test_func_rknee-virtual.c3d');
+      const back = await jf.readTrial(new Uint8Array(readFileSync(await dl.path())), 'x.c3d');
+      expect(back.ok).toBe(true);
+      const orig = await jf.readTrial(new Uint8Array(readFileSync(bundledFile('c3d/Test_func_rknee.c3d'))), 'Test_func_rknee.c3d');
+      const M = orig.value.trial.markers;
+      expect(back.value.trial.labels.slice(0, M)).toEqual(orig.value.trial.labels);
+      expect(back.value.trial.labels.slice(M)).toEqual(['RKJC', 'RKAX_LAT', 'RKAX_MED']);
+      const f = 20, N = M + 3;
+      for (let m = 0; m < M; m++) for (let k = 0; k < 3; k++) {
+        const a = orig.value.trial.xyz[(f * M + m) * 3 + k], b = back.value.trial.xyz[(f * N + m) * 3 + k];
+        expect(Object.is(a, b) || (Number.isNaN(a) && Number.isNaN(b))).toBe(true);
+      }
+      // The centre is where the page's own result puts it at that frame, carried by the thigh.
+      const want = await page.evaluate((i) => {
+        const a = window.jointfit.store.analysis, T = a.poses.reference.transforms, p = a.results[0].axis.reference.point;
+        return [0, 1, 2].map((r) => T[12 * i + 3 * r] * p[0] + T[12 * i + 3 * r + 1] * p[1] + T[12 * i + 3 * r + 2] * p[2] + T[12 * i + 9 + r]);
+      }, f);
+      for (let k = 0; k < 3; k++) expect(Math.abs(back.value.trial.xyz[(f * N + M) * 3 + k] - want[k])).toBeLessThan(1e-3);
+      const [trc] = await Promise.all([page.waitForEvent('download'), page.click('#export-trc')]);
+      expect(readFileSync(await trc.path(), 'utf8')).toMatch(/^PathFileType/);
+    });
+
+    it('shows three-digit tick labels on the angle plot and keeps the status line off the results header', async () => {
+      await page.setInputFiles('#file', KNEE);
+      await waitStatus(/^Done/);
+      // The y axis is as wide as its longest tick label (right_knee: angles above 100°) needs.
+      const fits = await page.evaluate(() => {
+        const axis = document.querySelectorAll('#plot-angle .u-axis')[1];
+        const ctx = document.createElement('canvas').getContext('2d');
+        ctx.font = '11px system-ui';
+        return { width: axis.getBoundingClientRect().width, need: ctx.measureText('100').width + 15 };
+      });
+      expect(fits.width).toBeGreaterThanOrEqual(fits.need);
+      // A long status stays one line, and scrolling to the results leaves their header visible.
+      await page.evaluate(() => { document.getElementById('status').textContent = 'x '.repeat(400); document.getElementById('results-panel').scrollIntoView({ block: 'end' }); });
+      const [head, foot] = await page.evaluate(() => [document.querySelector('#results-panel .results-head').getBoundingClientRect().bottom, document.querySelector('footer').getBoundingClientRect().top]);
+      expect(head).toBeLessThanOrEqual(foot);
+      expect(await page.evaluate(() => document.querySelector('footer').getBoundingClientRect().height)).toBeLessThan(40);
+    });
+
+    it('runs a session: the four Test_func_* trials and anatomical_posture.c3d dropped together give four joints with their sides, and the static trial with every virtual marker', async () => {
+      await page.fill('#accuracy', '0');
+      const names = ['Test_func_rknee.c3d', 'Test_func_lknee.c3d', 'Test_func_rhip.c3d', 'Test_func_lhip.c3d', 'anatomical_posture.c3d'];
+      const files = names.map((n) => ({ name: n, b64: readFileSync(bundledFile(`c3d/${n}`)).toString('base64') }));
+      const t0 = Date.now();
+      const dt = await page.evaluateHandle((list) => {
+        const d = new DataTransfer();
+        for (const f of list) d.items.add(new File([Uint8Array.from(atob(f.b64), (c) => c.charCodeAt(0))], f.name));
+        return d;
+      }, files);
+      await page.dispatchEvent('body', 'drop', { dataTransfer: dt });
+      await waitStatus(/^Session: \d of 4 joints estimated/);
+      target.sessionMs = Date.now() - t0;
+      process.stderr.write(`${target.tag}: page session of 5 files ${(target.sessionMs / 1000).toFixed(1)} s\n`);
+      const rows = await page.$$eval('#session-table tbody tr', (r) => r.map((x) => ({ file: x.dataset.file, side: x.dataset.side, joint: x.dataset.joint, failed: x.classList.contains('failed'), text: x.textContent })));
+      expect(rows.map((r) => [r.file, r.side, r.joint])).toEqual([
+        ['Test_func_rknee.c3d', 'right', 'knee'], ['Test_func_lknee.c3d', 'left', 'knee'], ['Test_func_rhip.c3d', 'right', 'hip'], ['Test_func_lhip.c3d', 'left', 'hip']]);
+      expect(rows.map((r) => r.failed)).toEqual([false, false, false, false]);
+      await shot('session');
+      // The static trial with all virtual markers, read back.
+      const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#session-static')]);
+      expect(dl.suggestedFilename()).toBe('anatomical_posture-virtual.c3d');
+      const back = await jf.readTrial(new Uint8Array(readFileSync(await dl.path())), 'static.c3d');
+      expect(back.ok).toBe(true);
+      const orig = await jf.readTrial(new Uint8Array(readFileSync(bundledFile('c3d/anatomical_posture.c3d'))), 'anatomical_posture.c3d');
+      const M = orig.value.trial.markers;
+      expect(back.value.trial.labels.slice(0, M)).toEqual(orig.value.trial.labels);
+      expect(back.value.trial.labels.slice(M)).toEqual(['RKJC', 'RKAX_LAT', 'RKAX_MED', 'LKJC', 'LKAX_LAT', 'LKAX_MED', 'RHJC', 'LHJC']);
+      const mid = Math.floor(back.value.trial.frames / 2), N = back.value.trial.markers;
+      for (let m = M; m < N; m++) for (let k = 0; k < 3; k++) expect(Number.isFinite(back.value.trial.xyz[(mid * N + m) * 3 + k])).toBe(true);
+      // The session table equals `jointfit session` (the same library code on the same files).
+      const [js] = await Promise.all([page.waitForEvent('download'), page.click('#session-json')]);
+      const pageRows = JSON.parse(readFileSync(await js.path(), 'utf8')).rows;
+      const dir = mkdtempSync(join(tmpdir(), 'jf-session-'));
+      spawnSync('node', ['web/cli/jointfit.mjs', 'session', ...names.slice(0, 4).map((n) => bundledFile(`c3d/${n}`)), '--static', bundledFile('c3d/anatomical_posture.c3d'), '--out', dir], { encoding: 'utf8' });
+      const cliRows = JSON.parse(readFileSync(join(dir, 'session.json'), 'utf8')).rows;
+      expect(pageRows.map((r) => [r.side, r.joint, r.method, r.point])).toEqual(cliRows.map((r) => [r.side, r.joint, r.method, r.point]));
+      // Each trial stays open for inspection: "open" shows it in the single-trial view.
+      await page.click('#session-table tr[data-file="Test_func_lknee.c3d"] [data-open]');
+      await waitStatus(/^Test_func_lknee\.c3d from the session/);
+      expect(await page.evaluate(() => window.jointfit.store.recording.fileName)).toBe('Test_func_lknee.c3d');
+      expect(await page.inputValue('#reference')).toBe(pageRows[1].reference.join(','));
+      expect(await page.$('#results-table tr[data-method="sara"]')).not.toBeNull();
+      // After the merge with the segment-suggestion branch: the hips' parent segment is the pelvis.
+      for (const r of pageRows.filter((x) => x.joint === 'hip')) expect(r.reference.join(','), r.file).toMatch(/ASI|PSI|SACR/);
+    }, 240000);
 
     it('made no network request beyond the page itself and logged no error', () => {
       const foreign = requests.filter((u) => !u.startsWith('data:') && !u.startsWith('blob:') && !(target.serve ? u.startsWith(origin) : u.startsWith('file:')));

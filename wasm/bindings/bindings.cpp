@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "analysis/analysis.h"
+#include "analysis/virtual_markers.h"
 #include "estimators/block_bootstrap.h"
 #include "pose/rigid_fit.h"
 #include "pose/segments.h"
@@ -573,6 +574,70 @@ val segments(val xyz, int frames, int markers, val labels) {
   });
 }
 
+// joints: [{ kind: 'axis'|'centre', reference: { point, direction } | centre point, moving: same,
+//   side, joint, labels, movingCopy, halfLengthMm, referencePoses: { transforms } | { labels, shape },
+//   movingPoses: same }]; format c3d | trc | csv. See analysis/virtual_markers.h.
+val writeVirtualMarkers(val bytes, std::string fileName, val joints, std::string format) {
+  return guarded([&] {
+    const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
+    auto v3 = [](const val& o, const char* k) {
+      if (!has(o, k)) throw std::invalid_argument(std::string("virtual markers: missing ") + k);
+      const std::vector<double> v = emscripten::convertJSArrayToNumberVector<double>(o[k]);
+      if (v.size() != 3) throw std::invalid_argument(std::string("virtual markers: ") + k + " must have 3 numbers");
+      return Eigen::Vector3d(v[0], v[1], v[2]);
+    };
+    auto source = [](const val& o) {
+      SegmentSource s;
+      if (o.isUndefined() || o.isNull()) return s;
+      if (has(o, "transforms")) s.transforms = emscripten::convertJSArrayToNumberVector<double>(o["transforms"]);
+      if (has(o, "labels")) s.labels = emscripten::vecFromJSArray<std::string>(o["labels"]);
+      if (has(o, "shape")) {
+        const std::vector<double> sh = emscripten::convertJSArrayToNumberVector<double>(o["shape"]);
+        if (sh.size() != 3 * s.labels.size()) throw std::invalid_argument("virtual markers: shape must hold 3 numbers per label");
+        s.shape = Eigen::Map<const Eigen::Matrix3Xd>(sh.data(), 3, static_cast<Eigen::Index>(s.labels.size()));
+      }
+      return s;
+    };
+    std::vector<VirtualJoint> list;
+    const int n = joints["length"].as<int>();
+    for (int i = 0; i < n; ++i) {
+      const val j = joints[i];
+      VirtualJoint vj;
+      JointGeometry& g = vj.geometry;
+      g.isAxis = !has(j, "kind") || j["kind"].as<std::string>() != "centre";
+      if (g.isAxis) {
+        g.pointReference = v3(j["reference"], "point");
+        g.directionReference = v3(j["reference"], "direction");
+        if (has(j, "moving")) {
+          g.pointMoving = v3(j["moving"], "point");
+          g.directionMoving = v3(j["moving"], "direction");
+        }
+      } else {
+        g.pointReference = v3(j, "reference");
+        if (has(j, "moving")) g.pointMoving = v3(j, "moving");
+      }
+      if (has(j, "side")) g.side = j["side"].as<std::string>();
+      if (has(j, "joint")) g.joint = j["joint"].as<std::string>();
+      if (has(j, "labels")) vj.options.labels = emscripten::vecFromJSArray<std::string>(j["labels"]);
+      vj.options.movingCopy = flag(j, "movingCopy", false);
+      vj.options.halfLengthMm = num(j, "halfLengthMm", vj.options.halfLengthMm);
+      vj.reference = source(j["referencePoses"]);
+      if (has(j, "movingPoses")) vj.moving = source(j["movingPoses"]);
+      list.push_back(std::move(vj));
+    }
+    const VirtualExport e = exportVirtualMarkers(b.data(), b.size(), fileName, list, format);
+    if (!e.ok) return error(e.code, e.message);
+    val o = val::object();
+    val u8 = val::global("Uint8Array").new_(e.bytes.size());
+    if (!e.bytes.empty()) u8.call<void>("set", val(emscripten::typed_memory_view(e.bytes.size(), e.bytes.data())));
+    o.set("bytes", u8);
+    o.set("labels", strings(e.labels));
+    o.set("missingFrames", i32(e.missingFrames));
+    o.set("frames", e.frames);
+    return okValue(o);
+  });
+}
+
 // Bytes of the wasm heap in use by malloc (for the leak test and the memory benchmarks).
 double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
 
@@ -590,4 +655,5 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("writeText", &writeText);
   emscripten::function("suggestSegments", &segments);
   emscripten::function("memoryInUse", &memoryInUse);
+  emscripten::function("writeVirtualMarkers", &writeVirtualMarkers);
 }

@@ -6,10 +6,13 @@
 //            [--accuracy K] [--drop-non-rigid] [--json | --csv]
 //   jointfit segments FILE [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
+//   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method M] --out OUT.c3d [--to c3d|trc]
+//            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint knee|hip] [--moving-copy]
+//   jointfit session FILES... [--static FILE] --out DIR [--method M] [--accuracy K] [--moving-copy] [--json]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
 //            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
-import { readFile, writeFile } from 'node:fs/promises';
-import { basename } from 'node:path';
+import { readFile, writeFile, mkdir } from 'node:fs/promises';
+import { basename, join } from 'node:path';
 import { cpus } from 'node:os';
 import { Worker, isMainThread, parentPort, workerData } from 'node:worker_threads';
 import { fileURLToPath } from 'node:url';
@@ -23,6 +26,7 @@ if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
 }
 const jf = await import('../src/lib/jointfit.js');
 const { jsonResult, csvRow, CSV_HEADER, describeAccuracy } = await import('../src/lib/results.js');
+const session = await import('../src/lib/session.js');
 
 const USAGE = `usage:
   jointfit info FILE... [--json]
@@ -31,6 +35,9 @@ const USAGE = `usage:
            [--accuracy K] [--drop-non-rigid] [--json | --csv]
   jointfit segments FILE [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
+  jointfit export FILE [--reference A,B,C --moving D,E,F] [--method NAME] --out OUT.c3d [--to c3d|trc]
+           [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint knee|hip] [--moving-copy]
+  jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--moving-copy] [--json]
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
   (estimate also takes --fit-start and --schwartz-origin)
@@ -52,6 +59,14 @@ async function load(path) {
     return { ok: false, error: { code: 'io', message: `cannot read ${path}: ${e.code === 'ENOENT' ? 'no such file' : e.message}` } };
   }
   return jf.readTrial(bytes, basename(path));
+}
+
+async function readBytes(path) {
+  try {
+    return { ok: true, value: new Uint8Array(await readFile(path)) };
+  } catch (e) {
+    return { ok: false, error: { code: 'io', message: `cannot read ${path}: ${e.code === 'ENOENT' ? 'no such file' : e.message}` } };
+  }
 }
 
 // ---- per-file work (also run inside worker threads) ------------------------------------------
@@ -192,6 +207,82 @@ async function main(argv) {
       if (!c.ok) { process.stderr.write(`${files[0]}: ${c.error.message}\n`); return 1; }
       if (opts.out) await writeFile(opts.out, c.value); else process.stdout.write(c.value);
       return 0;
+    }
+    case 'export': {
+      if (!opts.out) throw new UsageError('export needs --out PATH (the trial written back with the virtual markers)');
+      if (Boolean(opts.reference) !== Boolean(opts.moving)) throw new UsageError('export needs both --reference and --moving, or neither (then the suggested segments)');
+      const file = files[0];
+      const bytes = await readBytes(file);
+      if (!bytes.ok) { process.stderr.write(bytes.error.message + '\n'); return 1; }
+      const rec = await jf.readTrial(bytes.value.slice(0), basename(file));
+      if (!rec.ok) { process.stderr.write(`${file}: ${rec.error.message} [${rec.error.code}]\n`); return 1; }
+      const trial = rec.value.trial;
+      const split = (x) => String(x).split(',').map((v) => v.trim()).filter(Boolean);
+      let sug = null;
+      if (!opts.reference) {
+        const s = await jf.detectSegments(trial);
+        if (!s.ok || !s.value.ok) { process.stderr.write(`${file}: no segments suggested (${s.ok ? s.value.message : s.error.message}); give --reference and --moving\n`); return 1; }
+        sug = s.value;
+      }
+      const reference = opts.reference ? split(opts.reference) : sug.referenceLabels, moving = opts.moving ? split(opts.moving) : sug.movingLabels;
+      const guess = session.trialIdentity(file, null, sug);
+      const method = opts.method ?? session.defaultMethodFor(opts.joint ?? guess.joint, sug);
+      const r = await jf.estimate(trial, { reference, moving, method, frames: opts.frames, perFrame: true, dropNonRigid: Boolean(opts['drop-non-rigid']) });
+      if (!r.ok) { process.stderr.write(`${file}: ${r.error.message} [${r.error.code}]\n`); return 1; }
+      const x = r.value.results[0];
+      if (x.status !== 'ok') { process.stderr.write(`${file}: ${x.method}: ${x.message} [${x.status}]\n`); return 1; }
+      const identity = session.trialIdentity(file, x, sug);
+      if (opts.side) identity.side = opts.side;
+      if (opts.joint) identity.joint = opts.joint;
+      let target = { path: file, bytes: bytes.value };
+      if (opts.onto) {
+        const b = await readBytes(opts.onto);
+        if (!b.ok) { process.stderr.write(b.error.message + '\n'); return 1; }
+        target = { path: opts.onto, bytes: b.value };
+      }
+      const joint = session.virtualJoint(x, r.value.poses, trial.labels, identity,
+        { labels: opts.labels ? split(opts.labels) : undefined, movingCopy: Boolean(opts['moving-copy']), onto: Boolean(opts.onto) });
+      const format = opts.to ?? (/\.trc$/i.test(opts.out) ? 'trc' : 'c3d');
+      const w = await jf.writeVirtualMarkers(target.bytes, basename(target.path), [joint], format);
+      if (!w.ok) { process.stderr.write(`${target.path}: ${w.error.message} [${w.error.code}]\n`); return 1; }
+      await writeFile(opts.out, w.value.bytes);
+      const missing = Array.from(w.value.missingFrames);
+      process.stdout.write(`${opts.out}: ${basename(target.path)} with ${w.value.labels.join(', ')} (${x.method}, ${identity.side ?? 'side unknown'} ${identity.joint ?? 'joint unknown'}, ` +
+        `carried by ${reference.join(',')})${missing.some((n) => n) ? `; frames without a reference pose (written missing): ${Math.max(...missing)} of ${w.value.frames}` : ''}\n`);
+      return 0;
+    }
+    case 'session': {
+      if (!opts.out) throw new UsageError('session needs --out DIR');
+      const t0 = performance.now();
+      const paths = opts.static && !files.some((f) => basename(f) === basename(opts.static)) ? [...files, opts.static] : files;
+      const inputs = [];
+      for (const p of paths) {
+        const b = await readBytes(p);
+        if (!b.ok) { process.stderr.write(b.error.message + '\n'); return 1; }
+        inputs.push({ name: basename(p), bytes: b.value });
+      }
+      if (new Set(inputs.map((f) => f.name)).size !== inputs.length) throw new UsageError('session: two FILES have the same name');
+      const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers };
+      const result = await session.runSession(api, inputs, {
+        static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, movingCopy: Boolean(opts['moving-copy']),
+        onProgress: (done, total, text) => process.stderr.write(`[${done}/${total}] ${text}\n`),
+      });
+      await mkdir(opts.out, { recursive: true });
+      const st = result.static;
+      const json = { rows: result.rows, static: st ? { file: st.file, labels: st.labels ?? [], missingSamples: st.missing ?? null, error: st.error ?? null } : null };
+      await writeFile(join(opts.out, 'session.json'), JSON.stringify(json, null, 1) + '\n');
+      await writeFile(join(opts.out, 'session.csv'), [session.SESSION_CSV_HEADER, ...result.rows.map(session.sessionCsvRow)].join('\n') + '\n');
+      const report = session.sessionReport(result);
+      await writeFile(join(opts.out, 'report.txt'), report);
+      const written = ['session.json', 'session.csv', 'report.txt'];
+      if (st?.bytes) {
+        const name = st.file.replace(/\.[^.]+$/, '') + `-virtual.${st.format}`;
+        await writeFile(join(opts.out, name), st.bytes);
+        written.push(name);
+      }
+      process.stdout.write(opts.json ? JSON.stringify(json) + '\n' : report);
+      process.stderr.write(`wrote ${written.map((n) => join(opts.out, n)).join(', ')} in ${((performance.now() - t0) / 1000).toFixed(1)} s\n`);
+      return result.rows.every((r) => r.status === 'ok') && !st?.error ? 0 : 1;
     }
     case 'reproduce': {
       const trials = opts.trials ?? 1000, seed = opts.seed ?? 1;

@@ -39,6 +39,28 @@ export const OPTIONS = {
     { name: 'to', kind: 'enum', values: ['csv', 'trc'] },
     { name: 'out', kind: 'string' },
   ],
+  export: [
+    { name: 'reference', kind: 'string' },
+    { name: 'moving', kind: 'string' },
+    { name: 'method', kind: 'enum', values: ALL_METHODS },
+    { name: 'frames', kind: 'string' },
+    { name: 'out', kind: 'string' },
+    { name: 'to', kind: 'enum', values: ['c3d', 'trc'] },
+    { name: 'onto', kind: 'string' },
+    { name: 'labels', kind: 'string' },
+    { name: 'side', kind: 'enum', values: ['left', 'right'] },
+    { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
+    { name: 'moving-copy', kind: 'flag' },
+    { name: 'drop-non-rigid', kind: 'flag' },
+  ],
+  session: [
+    { name: 'static', kind: 'string' },
+    { name: 'out', kind: 'string' },
+    { name: 'method', kind: 'enum', values: ALL_METHODS },
+    { name: 'accuracy', kind: 'int', min: 0 },
+    { name: 'moving-copy', kind: 'flag' },
+    { name: 'json', kind: 'flag' },
+  ],
   reproduce: [
     { name: 'trials', kind: 'int', min: 1 },
     { name: 'seed', kind: 'int' },
@@ -49,7 +71,7 @@ export const OPTIONS = {
 };
 
 /** Positional arguments (FILEs) each command takes: [min, max]. */
-export const POSITIONAL = { info: [1, Infinity], estimate: [1, Infinity], segments: [1, 1], convert: [1, 1], reproduce: [0, 0] };
+export const POSITIONAL = { info: [1, Infinity], estimate: [1, Infinity], segments: [1, 1], convert: [1, 1], export: [1, 1], session: [1, Infinity], reproduce: [0, 0] };
 
 export class UsageError extends Error {}
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "readers/c3d_append.h"
 #include "readers/reader_util.h"
 #include "readers/recording.h"
 
@@ -216,6 +217,8 @@ class ParamWriter {
 };
 
 }  // namespace
+
+void encodeC3dFloat(std::uint8_t* dst, double value, int processor) { C3dBytes::encodeFloat(dst, value, processor); }
 
 std::string writeCsv(const Trial& trial) {
   if (!trialIsConsistent(trial)) return std::string();

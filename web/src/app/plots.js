@@ -29,6 +29,22 @@ function bandAndCursor(getState) {
   };
 }
 
+/**
+ * Width of a y axis that fits its longest tick label (uPlot's fixed size cut "120" off a 127°
+ * range and left only "0" readable): tick length + gap + the label's measured width.
+ */
+export function fitTickLabels(u, values, axisIdx, cycleNum) {
+  const axis = u.axes[axisIdx];
+  if (cycleNum > 1) return axis._size;
+  let size = (axis.ticks?.size ?? 10) + (axis.gap ?? 5) + 2;
+  const longest = (values ?? []).reduce((a, v) => (String(v).length > a.length ? String(v) : a), '');
+  if (longest) {
+    u.ctx.font = Array.isArray(axis.font) ? axis.font[0] : axis.font;
+    size += u.ctx.measureText(longest).width / devicePixelRatio;
+  }
+  return Math.max(30, Math.ceil(size));
+}
+
 export class Plots {
   /** @param onFrame(fileFrame) on click; onRange([first, last]) on a drag over the angle plot */
   constructor(angleEl, residualEl, { onFrame, onRange }) {
@@ -67,7 +83,7 @@ export class Plots {
       scales: { x: { time: false } },
       plugins: [bandAndCursor(state)],
       axes: [{ label: 'frame', size: 36, labelSize: 14, font: '11px system-ui', labelFont: '11px system-ui' },
-        { size: 44, font: '11px system-ui', space: 24 }],
+        { size: fitTickLabels, font: '11px system-ui', space: 24 }],
       ...extra,
     });
     const clickToFrame = (u) => {

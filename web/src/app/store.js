@@ -5,6 +5,9 @@
 //   rangeChanged    the frame range to use changed (file frame numbers, or null = all)
 //   resultReady     a new analysis arrived
 //   frameChanged    the frame shown changed (playback, scrubber, plots)
+//   highlightChanged     the method whose row and bootstrap cone are highlighted changed
+//   methodsShownChanged  a method was hidden from / shown again in the 3D view
+//   sessionChanged  a session (several trials at once) started, progressed or finished
 export class Store extends EventTarget {
   constructor() {
     super();
@@ -15,6 +18,9 @@ export class Store extends EventTarget {
     this.analysis = null;    // estimate()'s value for the segments/range it was asked with
     this.asked = null;       // that request
     this.frame = 0;          // trial frame index shown
+    this.highlight = null;   // method highlighted in the table and the view
+    this.hidden = new Set(); // methods not drawn in the view
+    this.session = null;     // { files, progress, result } of the session view, or null
   }
 
   emit(name, detail) { this.dispatchEvent(new CustomEvent(name, { detail })); }
@@ -44,6 +50,21 @@ export class Store extends EventTarget {
     this.analysis = analysis;
     this.asked = asked;
     this.emit('resultReady');
+  }
+
+  setHighlight(method) {
+    this.highlight = method;
+    this.emit('highlightChanged');
+  }
+
+  setMethodShown(method, shown) {
+    if (shown) this.hidden.delete(method); else this.hidden.add(method);
+    this.emit('methodsShownChanged');
+  }
+
+  setSession(session) {
+    this.session = session;
+    this.emit('sessionChanged');
   }
 
   setFrame(index) {

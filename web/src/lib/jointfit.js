@@ -30,7 +30,7 @@ export function loadModule() {
 }
 
 export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, describe, formatG, reproductionCsv } from './results.js';
-import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS } from './results.js';
+import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS, parseFrameRange } from './results.js';
 
 const fail = (code, message) => ({ ok: false, error: { code, message } });
 
@@ -88,9 +88,9 @@ function parseFrames(trial, frames) {
   if (frames == null) return { first: -1, last: -1 };
   let first, last;
   if (typeof frames === 'string') {
-    const m = /^\s*(\d+)\s*-\s*(\d+)\s*$/.exec(frames);
+    const m = parseFrameRange(frames);
     if (!m) return { error: `frame range "${frames}" is not FIRST-LAST` };
-    first = Number(m[1]); last = Number(m[2]);
+    [first, last] = m;
   } else if (Array.isArray(frames)) [first, last] = frames;
   else ({ first, last } = frames);
   const lo = trial.firstFrame, hi = trial.firstFrame + trial.frames - 1;
@@ -239,4 +239,19 @@ export async function reproduce(options = {}, onProgress = () => {}) {
 export function convert(trial, format) {
   return call((M) => M.writeText(trial.xyz, trial.frames, trial.markers, trial.labels, trial.rateHz ?? 0,
     trial.firstFrame ?? 1, format));
+}
+
+// ---- virtual markers ------------------------------------------------------------------------
+
+/**
+ * The file `bytes` written back with virtual markers (core: analysis/virtual_markers.h):
+ * 'c3d' keeps the original C3D unchanged and appends the points; 'trc' / 'csv' write its markers
+ * plus the virtual ones. joints: see virtualJoint() in ./session.js. Value: { bytes (Uint8Array),
+ * labels, missingFrames (per added marker), frames }.
+ */
+export async function writeVirtualMarkers(bytes, fileName, joints, format = 'c3d') {
+  if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
+  if (!(bytes instanceof Uint8Array)) return fail('invalid-input', 'writeVirtualMarkers expects the file bytes as a Uint8Array or ArrayBuffer');
+  if (!Array.isArray(joints) || joints.length === 0) return fail('invalid-input', 'writeVirtualMarkers needs at least one joint');
+  return call((M) => M.writeVirtualMarkers(bytes, String(fileName), joints, format));
 }

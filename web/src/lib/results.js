@@ -208,3 +208,9 @@ export function textReport(analysis, context) {
   lines.push('', 'Computed with jointfit (Ehrig et al. 2007 methods), on this computer.');
   return lines.join('\n') + '\n';
 }
+
+/** "FIRST-LAST" (file frame numbers) as [first, last], or null when the text is not a range. */
+export function parseFrameRange(text) {
+  const m = /^\s*(\d+)\s*-\s*(\d+)\s*$/.exec(String(text ?? ''));
+  return m ? [Number(m[1]), Number(m[2])] : null;
+}

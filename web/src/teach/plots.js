@@ -6,6 +6,7 @@ import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { METHODS } from './methods.js';
 import { ROMS, PANEL_NOTES, STATE_WORDS } from './annotations.js';
+import { el } from '../app/dom.js';
 
 export const Y_RANGE_CM = [0.01, 100];
 const NOISE_WORDS = {
@@ -14,15 +15,6 @@ const NOISE_WORDS = {
   combined: 'combined noise',
 };
 const fmt = (x) => (x >= 100 ? x.toExponential(1).replace('e+', 'e') : x >= 1 ? x.toFixed(2) : x.toPrecision(2));
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v; else if (k === 'text') e.textContent = v; else e.setAttribute(k, v);
-  }
-  for (const c of children) if (c != null) e.append(c);
-  return e;
-}
 
 /** Draws the paper's marks (points and bounds) onto the plot canvas. */
 function drawMarks(u, marks) {

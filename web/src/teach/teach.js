@@ -17,20 +17,11 @@ import { GridRunner } from '../worker/grid-runner.js';
 import { GridPlots } from './plots.js';
 import { LiveView } from './live-view.js';
 import { indexRows, HEADLINE, STATE_WORDS } from './annotations.js';
+import { el, download } from '../app/dom.js';
 import './teach.css';
 
 const DEBOUNCE_MS = 150;
 const PAPER = 'Ehrig et al. 2007, J Biomech 40:2150–2157';
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (v == null || v === false) continue;
-    if (k === 'class') e.className = v; else if (k === 'text') e.textContent = v; else if (k === 'html') e.innerHTML = v; else e.setAttribute(k, v === true ? '' : v);
-  }
-  for (const c of children) if (c != null) e.append(c);
-  return e;
-}
 
 /** mm → the friendliest unit, 3 significant digits. */
 export function formatMm(mm) {
@@ -356,12 +347,7 @@ export function mountTeaching(root, { core } = {}) {
   $('teach-cancel').addEventListener('click', () => runner?.cancel());
   $('teach-export').addEventListener('click', () => {
     if (!csv) return;
-    const url = URL.createObjectURL(new Blob([csv], { type: 'text/csv' }));
-    const a = el('a', { href: url, download: csvName });
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    download(csvName, new Blob([csv], { type: 'text/csv' }));
   });
 
   const api = {

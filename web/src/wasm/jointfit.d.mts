@@ -118,6 +118,9 @@ export interface JointfitModule {
   writeText(xyz: Float64Array, frames: number, markers: number, labels: string[], rateHz: number, firstFrame: number,
             format: 'csv' | 'trc'): Outcome<string>;
   suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[]): Outcome<SegmentSuggestionData>;
+  /** the file with virtual markers added (analysis/virtual_markers.h); format 'c3d' | 'trc' | 'csv' */
+  writeVirtualMarkers(bytes: Uint8Array, fileName: string, joints: object[], format: string):
+    Outcome<{ bytes: Uint8Array; labels: string[]; missingFrames: Int32Array; frames: number }>;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
   HEAP8: Int8Array;

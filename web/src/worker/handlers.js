@@ -42,6 +42,7 @@ const simple = {
   reproduceCell: ({ options, cell, begin, end }) => jf.reproduceCell(options, cell, begin, end),
   summariseCell: ({ cell, distances, trials }) => jf.summariseCell(cell, distances, trials),
   convert: ({ trial, format }) => jf.convert(trial, format),
+  writeVirtualMarkers: ({ bytes, fileName, joints, format }) => jf.writeVirtualMarkers(new Uint8Array(bytes), fileName, joints, format),
   // Teaching mode (web/src/teach/live-trial.js): one virtual-joint trial, every axis method, each
   // scored by Eq. 3 in the design frame, in one round trip.
   liveTrial: ({ options }) => liveTrial(jf, options),

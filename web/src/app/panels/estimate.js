@@ -1,0 +1,62 @@
+// Panel 3, "Estimate": method, frame range (typed, from two events, or brushed on the angle plot:
+// all through store.setRange), bootstrap and expected-error settings, and the call to the core.
+import { $, esc, fx, split, parseFrameRange } from '../dom.js';
+import { status, progress } from '../status.js';
+import { ALL_METHODS, AXIS_METHODS, METHOD_NAMES } from '../../lib/results.js';
+
+export function mountEstimate(app) {
+  const { store, core } = app;
+  const state = { token: 0 };
+
+  async function estimate() {
+    const rec = store.recording;
+    if (!rec) return status('Load a trial first (or try the example).', 'error');
+    const reference = split($('reference').value), moving = split($('moving').value);
+    const frames = $('frames').value.trim() || undefined;
+    const method = $('method').value;
+    const request = { reference, moving, method, frames, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
+      accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
+    const token = ++state.token;
+    $('run').disabled = true;
+    progress($('estimate-progress'), 0, 0);
+    status('Estimating…');
+    const r = await core.call('estimate', { trial: rec.trial, request }, {
+      onProgress: (done, total, stage) => {
+        if (token !== state.token) return;
+        progress($('estimate-progress'), done, total);
+        status(`Estimating: ${METHOD_NAMES[stage] ?? String(stage).replace(/^[\w-]+/, (m) => METHOD_NAMES[m] ?? m)} (${done + 1} of ${total})…`);
+      },
+    });
+    if (token !== state.token) return;
+    $('run').disabled = false;
+    $('estimate-progress').hidden = true;
+    if (!r.ok) return status(`${r.error.message} [${r.error.code}]${store.analysis ? ' — the previous result is still shown.' : ''}`, 'error');
+    store.setAnalysis(r.value, { ...request, file: rec.fileName });
+    store.setHighlight(r.value.results.find((x) => x.status === 'ok')?.method ?? null);
+    store.setFrame(r.value.atFrame - rec.trial.firstFrame);
+    const ok = r.value.results.filter((x) => x.status === 'ok');
+    const failed = r.value.results.length - ok.length;
+    status(`Done: ${ok.length} of ${r.value.results.length} methods gave an answer${failed ? ` (${failed} could not: see the table)` : ''}. ` +
+      `RoM ${fx(r.value.motion.romDeg, 0)}°, ${r.value.framesUsed} frames used.`, failed && !ok.length ? 'error' : 'info');
+  }
+
+  $('single-methods').innerHTML = ALL_METHODS.map((m) => `<option value="${m}">${esc(METHOD_NAMES[m])}${AXIS_METHODS.includes(m) ? '' : ' (centre)'}</option>`).join('');
+  $('run').addEventListener('click', estimate);
+  $('frames').addEventListener('change', () => store.setRange(parseFrameRange($('frames').value)));
+  store.on('rangeChanged', () => {
+    // Typed text that is not a range stays as typed (the estimate names the mistake).
+    if (JSON.stringify(parseFrameRange($('frames').value)) !== JSON.stringify(store.range)) $('frames').value = store.range ? `${store.range[0]}-${store.range[1]}` : '';
+  });
+  store.on('trialLoaded', () => { $('frames').value = ''; });
+  const fromEvents = () => {
+    const a = $('event-from').value, b = $('event-to').value;
+    if (a === '' || b === '') return;
+    const r = [Math.min(+a, +b), Math.max(+a, +b)];
+    if (r[0] === r[1]) return status('Choose two different events.', 'error');
+    store.setRange(r);
+    status(`Frames ${r[0]}–${r[1]} (between the events) chosen; press Estimate.`);
+  };
+  $('event-from').addEventListener('change', fromEvents);
+  $('event-to').addEventListener('change', fromEvents);
+  return { estimate };
+}

@@ -1,0 +1,181 @@
+// A session: several trials of one subject at once (e.g. the four functional trials of both hips
+// and knees, and a static trial). Each functional trial is recognised (joint and side), given its
+// suggested segments and the joint's default method, and estimated; the results form one table,
+// one row per joint, and go as virtual markers into the static trial. The same code serves the
+// CLI (`jointfit session`, calling the library) and the page (calling the worker): `api` is
+// { readTrial(bytes, name), detectSegments(trial), estimate(trial, request),
+//   writeVirtualMarkers(bytes, name, joints, format) }, each returning { ok, value | error }.
+import { describeAccuracy } from './results.js';
+
+/**
+ * Joint and side from a file name, the session's fallback when neither the result nor the
+ * suggestion names them: "Test_func_rknee.c3d" -> right knee, "right_knee.c3d" -> right knee,
+ * "LHip_functional.csv" -> left hip. Unknown parts are null.
+ */
+export function identityFromFileName(name) {
+  const base = String(name ?? '').replace(/^.*[\\/]/, '').toLowerCase();
+  const m = /(?:^|[^a-z])(?:func_?)?(r|l|right|left)[ _-]?(knee|hip)(?:[^a-z]|$)/.exec(base) ?? /(right|left|^r|^l)[ _-]?(knee|hip)/.exec(base);
+  if (m) return { side: m[1].startsWith('r') ? 'right' : 'left', joint: m[2] };
+  const joint = /knee/.test(base) ? 'knee' : /hip/.test(base) ? 'hip' : null;
+  const side = /(^|[^a-z])(right|r)([^a-z]|$)/.test(base) ? 'right' : /(^|[^a-z])(left|l)([^a-z]|$)/.test(base) ? 'left' : null;
+  return { side, joint };
+}
+
+/** A static (anatomical, standing) trial by its name. */
+export const isStaticName = (name) => /static|anatomical|posture|standing|neutral/i.test(String(name ?? ''));
+
+/**
+ * The joint and side of a trial: the result's (after the segment suggestion names them), else
+ * the suggestion's, else the file name's; `source` says which.
+ */
+export function trialIdentity(fileName, result, suggestion) {
+  const byName = identityFromFileName(fileName);
+  const pick = (k) => (result?.[k] ? [result[k], 'result'] : suggestion?.[k] ? [suggestion[k], 'suggestion'] : byName[k] ? [byName[k], 'file name'] : [null, null]);
+  const [side, sideSource] = pick('side');
+  const [joint, jointSource] = pick('joint');
+  return { side, joint, sideSource, jointSource };
+}
+
+/** The default method of a joint: a centre (SCoRE) for a hip, an axis (SARA) for a knee. */
+export function defaultMethodFor(joint, suggestion) {
+  if (suggestion?.defaultMethod) return suggestion.defaultMethod;
+  return joint === 'hip' ? 'score' : 'sara';
+}
+
+/**
+ * One joint for writeVirtualMarkers from an estimate's result and its poses. `onto`: place it into
+ * another trial by fitting the segments' shapes there (labels + shape) instead of using these poses.
+ */
+export function virtualJoint(result, poses, trialLabels, identity, { labels, movingCopy = false, onto = false } = {}) {
+  const seg = (p) => (onto ? { labels: Array.from(p.markers, (i) => trialLabels[i]), shape: Array.from(p.shape) } : { transforms: p.transforms });
+  const j = { side: identity.side ?? '', joint: identity.joint ?? '', movingCopy, referencePoses: seg(poses.reference) };
+  if (movingCopy) j.movingPoses = seg(poses.moving);
+  if (labels?.length) j.labels = labels;
+  if (result.axis) Object.assign(j, { kind: 'axis', reference: { point: Array.from(result.axis.reference.point), direction: Array.from(result.axis.reference.direction) },
+    moving: { point: Array.from(result.axis.moving.point), direction: Array.from(result.axis.moving.direction) } });
+  else Object.assign(j, { kind: 'centre', reference: Array.from(result.centre.reference), moving: Array.from(result.centre.moving) });
+  return j;
+}
+
+const fmt = (x, d) => (Number.isFinite(x) ? Number(x.toFixed(d)) : null);
+
+/** The session table's row for one trial: the result in the parent (reference) segment. */
+export function sessionRow(trial) {
+  const r = trial.result;
+  const row = { file: trial.file, side: trial.identity?.side ?? null, joint: trial.identity?.joint ?? null, method: r?.method ?? trial.method ?? null,
+    status: r ? r.status : 'failed', reference: trial.request?.reference ?? [], moving: trial.request?.moving ?? [], kind: r?.kind ?? null };
+  if (!r || r.status !== 'ok') { row.message = trial.error ?? r?.message ?? ''; row.warnings = r ? Array.from(r.warnings ?? []) : []; return row; }
+  if (r.axis) { row.point = Array.from(r.axis.reference.point, (x) => fmt(x, 3)); row.direction = Array.from(r.axis.reference.direction, (x) => fmt(x, 6)); }
+  else row.point = Array.from(r.centre.reference, (x) => fmt(x, 3));
+  row.romDeg = fmt(r.romDeg, 2);
+  row.residualRmsMm = fmt(r.residualRmsMm, 3);
+  row.expectedError = r.accuracy ? describeAccuracy(r.accuracy) : null;
+  if (r.accuracy) row.accuracy = { ...(r.accuracy.eq3Mm ? { eq3P95Mm: r.accuracy.eq3Mm.p95, angleP95Deg: r.accuracy.angleDeg.p95 } : { centreP95Mm: r.accuracy.centreMm.p95 }) };
+  row.warnings = Array.from(r.warnings ?? []);
+  row.virtualMarkers = trial.virtualLabels ?? [];
+  return row;
+}
+
+export const SESSION_CSV_HEADER = 'side,joint,file,method,kind,status,point_x,point_y,point_z,direction_x,direction_y,direction_z,rom_deg,residual_rms_mm,expected_error,virtual_markers,warnings';
+const q = (s) => (/[",\n]/.test(s) ? `"${String(s).replace(/"/g, '""')}"` : String(s));
+/** One CSV line of a session row (point and direction in the reference segment, mm). */
+export function sessionCsvRow(row) {
+  const v = (a, i) => (a && a[i] != null ? String(a[i]) : '');
+  return [row.side ?? '', row.joint ?? '', q(row.file), row.method ?? '', row.kind ?? '', row.status, v(row.point, 0), v(row.point, 1), v(row.point, 2),
+    v(row.direction, 0), v(row.direction, 1), v(row.direction, 2), row.romDeg ?? '', row.residualRmsMm ?? '', q(row.expectedError ?? ''),
+    q((row.virtualMarkers ?? []).join(' ')), q([...(row.warnings ?? []), ...(row.message ? [row.message] : [])].join('; '))].join(',');
+}
+
+/** The session report: one paragraph per joint. */
+export function sessionReport(session) {
+  const lines = [`jointfit session: ${session.trials.length} functional trial(s)${session.static ? `, static trial ${session.static.file}` : ''}`, ''];
+  for (const row of session.rows) {
+    const who = `${row.side ?? 'side unknown'} ${row.joint ?? 'joint unknown'}`;
+    if (row.status !== 'ok') { lines.push(`${who} (${row.file}): ${row.method ?? '-'} failed: ${row.message}`); continue; }
+    const where = row.direction ? `axis through (${row.point.join(', ')}) mm, direction (${row.direction.join(', ')})` : `centre (${row.point.join(', ')}) mm`;
+    lines.push(`${who} (${row.file}): ${row.method}, ${where} in the reference segment (${row.reference.join(', ')}); RoM ${row.romDeg} deg, residual ${row.residualRmsMm} mm` +
+      (row.expectedError ? `; ${row.expectedError}` : '') + (row.virtualMarkers.length ? `; virtual markers ${row.virtualMarkers.join(', ')}` : ''));
+    for (const w of row.warnings) lines.push(`  warning: ${w}`);
+  }
+  if (session.static?.error) lines.push('', `static trial: ${session.static.error}`);
+  else if (session.static?.labels) lines.push('', `static trial ${session.static.file}: ${session.static.labels.length} virtual markers written` +
+    (session.static.missing ? ` (${session.static.missing} of ${session.static.labels.length * session.static.frames} samples without a pose, written missing)` : ''));
+  return lines.join('\n') + '\n';
+}
+
+/**
+ * Runs a session. files: [{ name, bytes (Uint8Array, kept intact) }]; options: { static (name of
+ * the static trial; default: the one whose name says static/anatomical/posture), method (all
+ * trials), bootstrap, accuracy, labels (per "side joint" key, e.g. { 'right knee': [...] }),
+ * movingCopy, onProgress(done, total, text) }. Returns { trials, rows, static }.
+ */
+export async function runSession(api, files, options = {}) {
+  const progress = options.onProgress ?? (() => {});
+  const staticName = options.static ?? files.find((f) => isStaticName(f.name))?.name ?? null;
+  const functional = files.filter((f) => f.name !== staticName);
+  const trials = [];
+  const total = functional.length + (staticName ? 1 : 0);
+  for (let i = 0; i < functional.length; i++) {
+    const f = functional[i];
+    progress(i, total, `${f.name}: reading`);
+    const t = { file: f.name, bytes: f.bytes };
+    trials.push(t);
+    const rec = await api.readTrial(f.bytes.slice(0), f.name);
+    if (!rec.ok) { t.error = `${rec.error.message} [${rec.error.code}]`; t.identity = trialIdentity(f.name); continue; }
+    t.recording = rec.value;
+    progress(i, total, `${f.name}: finding the segments`);
+    const s = await api.detectSegments(rec.value.trial);
+    t.suggestion = s.ok ? s.value : null;
+    const sug = s.ok && s.value.ok ? s.value : null;
+    t.identity = trialIdentity(f.name, null, sug);
+    if (!sug) { t.error = s.ok ? `no segments suggested: ${s.value.message}` : `${s.error.message} [${s.error.code}]`; continue; }
+    t.method = options.method ?? defaultMethodFor(t.identity.joint, sug);
+    t.request = { reference: sug.referenceLabels, moving: sug.movingLabels, method: t.method, perFrame: true,
+      bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0 };
+    progress(i, total, `${f.name}: estimating (${t.method})`);
+    const r = await api.estimate(rec.value.trial, t.request);
+    if (!r.ok) { t.error = `${r.error.message} [${r.error.code}]`; continue; }
+    t.analysis = r.value;
+    t.result = r.value.results.find((x) => x.status === 'ok') ?? r.value.results[0];
+    t.identity = trialIdentity(f.name, t.result, sug);
+  }
+  // Virtual-marker labels: the defaults (RKJC, ...) unless given; a second trial of the same joint
+  // gets its file's position as a suffix so that no label repeats.
+  const seen = new Map();
+  for (const t of trials) {
+    if (t.result?.status !== 'ok') continue;
+    const key = `${t.identity.side ?? ''} ${t.identity.joint ?? ''}`.trim();
+    const n = (seen.get(key) ?? 0) + 1;
+    seen.set(key, n);
+    const given = options.labels?.[key];
+    t.virtualOptions = { labels: given, movingCopy: Boolean(options.movingCopy) };
+    t.virtualLabels = defaultLabels(t.result.axis ? 'axis' : 'centre', t.identity, given, options.movingCopy).map((l) => (n > 1 ? `${l}_${n}` : l));
+    t.virtualOptions.labels = t.virtualLabels.slice(0, t.result.axis ? 3 : 1);
+  }
+  const rows = trials.map(sessionRow);
+  let stat = null;
+  if (staticName) {
+    const f = files.find((x) => x.name === staticName);
+    progress(functional.length, total, `${staticName}: writing the virtual markers`);
+    stat = { file: staticName };
+    const joints = trials.filter((t) => t.result?.status === 'ok')
+      .map((t) => virtualJoint(t.result, t.analysis.poses, t.recording.trial.labels, t.identity, { ...t.virtualOptions, onto: true }));
+    if (!joints.length) stat.error = 'no joint was estimated, so there is nothing to place on it';
+    else {
+      const w = await api.writeVirtualMarkers(f.bytes.slice(0), staticName, joints, /\.c3d$/i.test(staticName) ? 'c3d' : 'trc');
+      if (!w.ok) stat.error = `${w.error.message} [${w.error.code}]`;
+      else Object.assign(stat, { bytes: w.value.bytes, labels: Array.from(w.value.labels), frames: w.value.frames,
+        missing: Array.from(w.value.missingFrames).reduce((a, b) => a + b, 0), format: /\.c3d$/i.test(staticName) ? 'c3d' : 'trc' });
+    }
+  }
+  progress(total, total, 'done');
+  return { trials, rows, static: stat };
+}
+
+/** The labels the core gives by default (analysis/virtual_markers.h), for the table before writing. */
+export function defaultLabels(kind, identity, given, movingCopy) {
+  const stem = (identity.side === 'right' ? 'R' : identity.side === 'left' ? 'L' : '') +
+    (identity.joint === 'knee' ? 'K' : identity.joint === 'hip' ? 'H' : kind === 'axis' ? 'K' : 'H');
+  const base = given?.length ? given : kind === 'axis' ? [`${stem}JC`, `${stem}AX_LAT`, `${stem}AX_MED`] : [`${stem}JC`];
+  return movingCopy ? [...base, ...base.map((l) => `${l}_MOV`)] : base;
+}
