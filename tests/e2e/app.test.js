@@ -295,14 +295,18 @@ function suite(name, target) {
     it('shows three-digit tick labels on the angle plot and keeps the status line off the results header', async () => {
       await page.setInputFiles('#file', KNEE);
       await waitStatus(/^Done/);
-      // The y axis is as wide as its longest tick label (right_knee: angles above 100°) needs.
+      // The y axis is as wide as its longest tick label needs (right_knee: angles past 100°).
       const fits = await page.evaluate(() => {
-        const axis = document.querySelectorAll('#plot-angle .u-axis')[1];
+        const u = window.jointfit.plots.plots[0], axis = u.axes[1];
+        const labels = axis._values.map(String);
         const ctx = document.createElement('canvas').getContext('2d');
         ctx.font = '11px system-ui';
-        return { width: axis.getBoundingClientRect().width, need: ctx.measureText('100').width + 15 };
+        const longest = Math.max(...labels.map((l) => ctx.measureText(l).width));
+        return { labels, size: axis._size, need: longest + axis.ticks.size + axis.gap, box: u.root.querySelectorAll('.u-axis')[1].getBoundingClientRect().width };
       });
-      expect(fits.width).toBeGreaterThanOrEqual(fits.need);
+      expect(fits.labels.some((l) => Number(l) >= 100), fits.labels.join(' ')).toBe(true);
+      expect(fits.size).toBeGreaterThanOrEqual(fits.need);
+      expect(fits.box).toBeGreaterThanOrEqual(fits.need);
       // A long status stays one line, and scrolling to the results leaves their header visible.
       await page.evaluate(() => { document.getElementById('status').textContent = 'x '.repeat(400); document.getElementById('results-panel').scrollIntoView({ block: 'end' }); });
       const [head, foot] = await page.evaluate(() => [document.querySelector('#results-panel .results-head').getBoundingClientRect().bottom, document.querySelector('footer').getBoundingClientRect().top]);

@@ -1,7 +1,7 @@
 // The page's plain-JS pieces: geometry between methods, the hinge reading, the report, the up
 // axis of a file, and the store's events.
 import { describe, it, expect } from 'vitest';
-import { axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading, textReport, csvRow, CSV_HEADER, jsonResult } from '../../web/src/lib/results.js';
+import { axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading, textReport, csvRow, CSV_HEADER, jsonResult, parseFrameRange } from '../../web/src/lib/results.js';
 import { guessUpAxis, upSign } from '../../web/src/viewer/viewer.js';
 import { Store } from '../../web/src/app/store.js';
 
@@ -105,5 +105,27 @@ describe('the store', () => {
     expect(s.frame).toBe(9);
     s.setAnalysis({}, {});
     expect(seen).toEqual(['trialLoaded', 'segmentsChanged', 'frameChanged', 'resultReady']);
+  });
+});
+
+describe('the store: every page state change is an event', () => {
+  it('announces the range, the highlight, the methods shown and the session', () => {
+    const s = new Store();
+    const seen = [];
+    for (const e of ['rangeChanged', 'highlightChanged', 'methodsShownChanged', 'sessionChanged']) s.on(e, () => seen.push(e));
+    s.setRange([10, 20]);
+    s.setHighlight('att');
+    s.setMethodShown('att', false);
+    expect(s.hidden.has('att')).toBe(true);
+    s.setMethodShown('att', true);
+    expect(s.hidden.has('att')).toBe(false);
+    s.setSession({ files: ['a.c3d'] });
+    expect([s.range, s.highlight, s.session.files]).toEqual([[10, 20], 'att', ['a.c3d']]);
+    expect(seen).toEqual(['rangeChanged', 'highlightChanged', 'methodsShownChanged', 'methodsShownChanged', 'sessionChanged']);
+  });
+  it('parses a typed frame range the one way the library does', () => {
+    expect(parseFrameRange(' 12 - 40 ')).toEqual([12, 40]);
+    expect(parseFrameRange('12')).toBeNull();
+    expect(parseFrameRange('a-b')).toBeNull();
   });
 });

@@ -88,6 +88,7 @@ RigidTrack testTrack(const Trial& t) {
   }
   SegmentPoses p = estimatePoses(t, cluster);
   RigidTrack track;
+  if (p.status != Status::Ok || static_cast<int>(p.issue.size()) != t.frames) return track;
   track.R = p.R;
   track.t = p.t;
   for (int f = 0; f < t.frames; ++f) track.valid.push_back(p.hasPose(f) && f % 7 != 3);
@@ -323,7 +324,18 @@ TEST(C3dAppend, IntegerFilesInDecAndMipsStoreTheAddedPointsAtTheFilesScale) {
     Loaded a;
     ASSERT_NO_FATAL_FAILURE(loadC3d(name, &a));
     const Trial& t = a.rec.trial;
-    RigidTrack ref = testTrack(t);
+    // A synthetic track inside the markers' volume (so within the int16 range): origin at the
+    // centroid of the visible markers, turning 0.01 rad per frame; every 7th frame without pose.
+    RigidTrack ref;
+    for (int f = 0; f < t.frames; ++f) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (int m = 0; m < t.markers; ++m)
+        if (t.visible(f, m)) { c += t.at(f, m); ++n; }
+      ref.R.push_back(Eigen::AngleAxisd(0.01 * f, Eigen::Vector3d(0.3, -0.4, 0.866).normalized()).toRotationMatrix());
+      ref.t.push_back(n ? Eigen::Vector3d(c / n) : Eigen::Vector3d::Zero());
+      ref.valid.push_back(n > 0 && f % 7 != 3);
+    }
     JointGeometry g;
     g.isAxis = false;
     g.pointReference = {10, 20, 30};

@@ -201,9 +201,12 @@ C3dAppendOutcome appendC3dPoints(const std::uint8_t* bytes, std::size_t size, co
       r.id = static_cast<std::int8_t>(bytes[i + 1]);
       r.name.assign(reinterpret_cast<const char*>(bytes + i + 2), len);
       const std::size_t offPos = i + 2 + len;
-      const unsigned next = e.u16(bytes + offPos);
+      unsigned next = e.u16(bytes + offPos);
+      // A next-offset past the section ends the walk (as in the reader; sgi_int.c3d's last
+      // record, LABELS, points 16 kB ahead): that record's length comes from its structure.
+      if (next >= 2 && offPos + next > pEnd) next = 0;
       std::size_t bodyLen = next >= 2 ? next - 2 : structuralBodyLength(bytes + offPos + 2, pEnd - offPos - 2, r.isGroup());
-      if (offPos + 2 + bodyLen > pEnd) break;
+      if (bodyLen == 0 || offPos + 2 + bodyLen > pEnd) break;
       r.body.assign(bytes + offPos + 2, bytes + offPos + 2 + bodyLen);
       records.push_back(std::move(r));
       if (next < 2) break;
@@ -258,8 +261,14 @@ C3dAppendOutcome appendC3dPoints(const std::uint8_t* bytes, std::size_t size, co
   std::vector<std::string> labelRows, descRows;
   std::size_t labelWidth = 1, descWidth = 1;
   std::vector<std::uint8_t> labelBody, descBody;
-  collect("LABELS", labelRows, labelWidth, labelBody);
+  const bool hasLabels = collect("LABELS", labelRows, labelWidth, labelBody);
   const bool hasDesc = collect("DESCRIPTIONS", descRows, descWidth, descBody);
+  if (!hasLabels) {
+    // No LABELS parameter: the reader names the points M001... after their position; writing those
+    // names keeps the labels every reader sees the same once LABELS exists for the added points.
+    for (std::size_t i = 0; i < P; ++i) labelRows.push_back(format("M%03zu", i + 1));
+    labelWidth = std::max<std::size_t>(labelWidth, 4);
+  }
   labelRows.resize(P, std::string());
   for (const auto& l : added.labels) {
     labelRows.push_back(l);

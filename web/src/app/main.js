@@ -51,5 +51,5 @@ document.querySelectorAll('#modes [data-mode]').forEach((b) => b.addEventListene
   if (!teach) view.existing?.resize();
 }));
 
-// The end-to-end tests read the store and the viewer; only when the page is opened with ?test.
-if (new URLSearchParams(location.search).has('test')) window.jointfit = { store, get viewer() { return view.viewer(); }, core };
+// The end-to-end tests read the store, the viewer and the plots; only when the page is opened with ?test.
+if (new URLSearchParams(location.search).has('test')) window.jointfit = { store, get viewer() { return view.viewer(); }, get plots() { return view.plots; }, core };

@@ -28,6 +28,9 @@ export type Requests = {
   reproduceCell: { data: { options: ReproductionOptions; cell: number; begin: number; end: number }; value: Float64Array };
   summariseCell: { data: { cell: number; distances: Float64Array; trials: number }; value: CellRow[] };
   convert: { data: { trial: TrialData; format: 'csv' | 'trc' }; value: string };
+  /** the file with virtual markers added (joints: see virtualJoint in lib/session.js) */
+  writeVirtualMarkers: { data: { bytes: ArrayBuffer | Uint8Array; fileName: string; joints: object[]; format: 'c3d' | 'trc' | 'csv' };
+    value: { bytes: Uint8Array; labels: string[]; missingFrames: Int32Array; frames: number } };
   /** teaching mode: web/src/teach/live-trial.js */
   liveTrial: { data: { options: SimulationOptions }; value: unknown };
 };

@@ -61,7 +61,7 @@ export function mountSession(app) {
     const rows = r.rows.map((row, i) => {
       const open = r.trials[i].recording ? `<button type="button" data-open="${i}">open</button>` : '';
       const who = `<td>${esc(row.side ?? '–')}</td><td>${esc(row.joint ?? '–')}</td><td>${esc(row.file)}</td>`;
-      if (row.status !== 'ok') return `<tr class="failed" data-file="${esc(row.file)}">${who}<td>${esc(METHOD_NAMES[row.method] ?? row.method ?? '–')}</td><td colspan="3" class="bad">${esc(row.message)}</td><td>${open}</td></tr>`;
+      if (row.status !== 'ok') return `<tr class="failed" data-file="${esc(row.file)}" data-side="${esc(row.side ?? '')}" data-joint="${esc(row.joint ?? '')}">${who}<td>${esc(METHOD_NAMES[row.method] ?? row.method ?? '–')}</td><td colspan="3" class="bad">${esc(row.message)}</td><td>${open}</td></tr>`;
       const where = row.direction ? `axis ${v(row.point, 1)} mm, direction ${v(row.direction, 4)}` : `centre ${v(row.point, 1)} mm`;
       const warn = row.warnings.length ? `⚠ ${row.warnings.map(esc).join('<br>⚠ ')}` : '';
       return `<tr data-file="${esc(row.file)}" data-side="${esc(row.side ?? '')}" data-joint="${esc(row.joint ?? '')}">${who}<td>${esc(METHOD_NAMES[row.method] ?? row.method)}</td>` +

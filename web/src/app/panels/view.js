@@ -127,5 +127,5 @@ export function mountView(app) {
   // The 3D view (WebGL context, three.js scene) is made after the first paint, or at once if a
   // trial arrives before then.
   requestAnimationFrame(() => setTimeout(viewer, 0));
-  return { viewer, togglePlay, get existing() { return ui.viewer; } };
+  return { viewer, togglePlay, get existing() { return ui.viewer; }, get plots() { return ui.plots; } };
 }
