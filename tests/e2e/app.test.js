@@ -292,10 +292,10 @@ function suite(name, target) {
       expect(readFileSync(await trc.path(), 'utf8')).toMatch(/^PathFileType/);
     });
 
-    it('shows three-digit tick labels on the angle plot and keeps the status line off the results header', async () => {
+    it('labels the angle plot\'s y axis with several ticks that fit, and keeps the status line off the results header', async () => {
       await page.setInputFiles('#file', KNEE);
       await waitStatus(/^Done/);
-      // The y axis is as wide as its longest tick label needs (right_knee: angles past 100°).
+      // The y axis is as wide as its longest tick label needs.
       const fits = await page.evaluate(() => {
         const u = window.jointfit.plots.plots[0], axis = u.axes[1];
         const labels = axis._values.map(String);
@@ -304,7 +304,10 @@ function suite(name, target) {
         const longest = Math.max(...labels.map((l) => ctx.measureText(l).width));
         return { labels, size: axis._size, need: longest + axis.ticks.size + axis.gap, box: u.root.querySelectorAll('.u-axis')[1].getBoundingClientRect().width };
       });
-      expect(fits.labels.some((l) => Number(l) >= 100), fits.labels.join(' ')).toBe(true);
+      // right_knee.c3d's angle spans 127°: at least three tick labels, spread over half that range.
+      const ticks = fits.labels.filter((l) => l !== '' && l !== 'null').map(Number);
+      expect(ticks.length, fits.labels.join(' ')).toBeGreaterThanOrEqual(3);
+      expect(Math.max(...ticks) - Math.min(...ticks)).toBeGreaterThanOrEqual(60);
       expect(fits.size).toBeGreaterThanOrEqual(fits.need);
       expect(fits.box).toBeGreaterThanOrEqual(fits.need);
       // A long status stays one line, and scrolling to the results leaves their header visible.

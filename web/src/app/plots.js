@@ -30,8 +30,9 @@ function bandAndCursor(getState) {
 }
 
 /**
- * Width of a y axis that fits its longest tick label (uPlot's fixed size cut "120" off a 127°
- * range and left only "0" readable): tick length + gap + the label's measured width.
+ * Width of a y axis that fits its longest tick label: tick length + gap + the label's measured
+ * width (a fixed width cuts long labels). The plots are 170 px high so that a 127° angle range
+ * gets ticks every 50° at uPlot's 24 px spacing; at 130 px the only tick that fitted was "0".
  */
 export function fitTickLabels(u, values, axisIdx, cycleNum) {
   const axis = u.axes[axisIdx];
@@ -58,7 +59,7 @@ export class Plots {
     this.resizeObserver.observe(angleEl.parentElement.parentElement);
   }
 
-  size(el) { return { width: Math.max(200, el.parentElement.clientWidth - 8), height: 130 }; }
+  size(el) { return { width: Math.max(200, el.parentElement.clientWidth - 8), height: 170 }; }
 
   destroy() { for (const p of this.plots) p.destroy(); this.plots = []; }
 
