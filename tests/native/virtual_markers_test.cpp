@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -386,4 +387,63 @@ TEST(C3dAppend, BadRequestsGetSpecificMessages) {
   w = appendC3dPoints(text.data(), text.size(), add);
   EXPECT_FALSE(w.ok);
   EXPECT_EQ(w.code, "not-c3d");
+}
+
+TEST(VirtualExport, OntoAnotherTrialFitsTheShapeThereAndTrcCarriesTheMarkers) {
+  // The thigh of Test_func_rknee.c3d (its poses and shape), placed onto anatomical_posture.c3d.
+  Loaded fn, st;
+  ASSERT_NO_FATAL_FAILURE(loadC3d("Test_func_rknee.c3d", &fn));
+  ASSERT_NO_FATAL_FAILURE(loadC3d("anatomical_posture.c3d", &st));
+  const std::vector<std::string> thigh = {"RTHI", "RTHIB", "RTHID"};
+  std::vector<int> idx;
+  for (const auto& l : thigh) idx.push_back(fn.rec.trial.find(l));
+  ASSERT_GE(*std::min_element(idx.begin(), idx.end()), 0);
+  SegmentPoses p = estimatePoses(fn.rec.trial, idx);
+  ASSERT_EQ(p.status, Status::Ok) << p.message;
+  VirtualMarkerJoint j;
+  j.geometry.isAxis = false;
+  j.geometry.side = "right";
+  j.geometry.joint = "knee";  // a centre labelled as a knee: RKJC
+  j.geometry.pointReference = Eigen::Vector3d(0, 0, -350);
+  j.reference.labels = thigh;
+  j.reference.shape = p.shapeLocal;
+  VirtualExport e = exportVirtualMarkers(st.bytes.data(), st.bytes.size(), "anatomical_posture.c3d", {j}, "c3d");
+  ASSERT_TRUE(e.ok) << e.message;
+  ASSERT_EQ(e.labels, std::vector<std::string>{"RKJC"});
+  ReadOutcome r = readC3d(e.bytes.data(), e.bytes.size());
+  ASSERT_TRUE(r.ok) << r.error.message;
+  const Trial& t = r.recording.trial;
+  ASSERT_EQ(t.markers, st.rec.trial.markers + 1);
+  // Where the shape fit in the static trial puts the point (an independent fit: Eigen::umeyama).
+  std::vector<int> sidx;
+  for (const auto& l : thigh) sidx.push_back(st.rec.trial.find(l));
+  int checked = 0;
+  for (int f = 0; f < t.frames; f += 10) {
+    Eigen::Matrix3Xd lab(3, 3);
+    bool all = true;
+    for (int k = 0; k < 3; ++k) {
+      all = all && st.rec.trial.visible(f, sidx[static_cast<std::size_t>(k)]);
+      if (all) lab.col(k) = st.rec.trial.at(f, sidx[static_cast<std::size_t>(k)]);
+    }
+    if (!all) continue;
+    const Eigen::Matrix4d T = Eigen::umeyama(p.shapeLocal, lab, false);
+    const Eigen::Vector3d want = T.topLeftCorner<3, 3>() * j.geometry.pointReference + T.topRightCorner<3, 1>();
+    ASSERT_TRUE(t.visible(f, t.markers - 1)) << f;
+    EXPECT_LE((t.at(f, t.markers - 1) - want).cwiseAbs().maxCoeff(), 1e-3) << f;
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
+  // TRC: the same markers plus RKJC, read back through the text reader.
+  VirtualExport trc = exportVirtualMarkers(st.bytes.data(), st.bytes.size(), "anatomical_posture.c3d", {j}, "trc");
+  ASSERT_TRUE(trc.ok) << trc.message;
+  ReadOutcome rt = readText(reinterpret_cast<const char*>(trc.bytes.data()), trc.bytes.size(), "x.trc");
+  ASSERT_TRUE(rt.ok) << rt.error.message;
+  EXPECT_EQ(rt.recording.format, "trc");
+  ASSERT_EQ(rt.recording.trial.markers, t.markers);
+  EXPECT_EQ(rt.recording.trial.labels.back(), "RKJC");
+  // A segment marker that is not in the target trial is named.
+  j.reference.labels = {"RTHI", "RTHIB", "NOPE"};
+  VirtualExport bad = exportVirtualMarkers(st.bytes.data(), st.bytes.size(), "anatomical_posture.c3d", {j}, "c3d");
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(bad.message.find("NOPE is not in anatomical_posture.c3d"), std::string::npos) << bad.message;
 }

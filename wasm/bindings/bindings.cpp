@@ -598,11 +598,11 @@ val writeVirtualMarkers(val bytes, std::string fileName, val joints, std::string
       }
       return s;
     };
-    std::vector<VirtualJoint> list;
+    std::vector<VirtualMarkerJoint> list;
     const int n = joints["length"].as<int>();
     for (int i = 0; i < n; ++i) {
       const val j = joints[i];
-      VirtualJoint vj;
+      VirtualMarkerJoint vj;
       JointGeometry& g = vj.geometry;
       g.isAxis = !has(j, "kind") || j["kind"].as<std::string>() != "centre";
       if (g.isAxis) {

@@ -146,7 +146,7 @@ VirtualExport exportFailure(const std::string& code, const std::string& message)
 }  // namespace
 
 VirtualExport exportVirtualMarkers(const std::uint8_t* bytes, std::size_t size, const std::string& fileName,
-                                   const std::vector<VirtualJoint>& joints, const std::string& format) {
+                                   const std::vector<VirtualMarkerJoint>& joints, const std::string& format) {
   if (format != "c3d" && format != "trc" && format != "csv") return exportFailure("invalid-input", "format must be c3d, trc or csv");
   if (joints.empty()) return exportFailure("invalid-input", "no joint to write as virtual markers");
   const ReadOutcome read = readAny(bytes, size, fileName);

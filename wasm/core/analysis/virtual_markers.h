@@ -81,7 +81,7 @@ struct SegmentSource {
   Eigen::Matrix3Xd shape;
 };
 
-struct VirtualJoint {
+struct VirtualMarkerJoint {
   JointGeometry geometry;
   VirtualMarkerOptions options;
   SegmentSource reference, moving;  ///< moving only used with options.movingCopy
@@ -100,6 +100,6 @@ struct VirtualExport {
 /// "c3d" rewrites the original C3D (appendC3dPoints: everything else unchanged), "trc" and "csv"
 /// write the file's markers plus the virtual ones through writeTrc / writeCsv.
 VirtualExport exportVirtualMarkers(const std::uint8_t* bytes, std::size_t size, const std::string& fileName,
-                                   const std::vector<VirtualJoint>& joints, const std::string& format);
+                                   const std::vector<VirtualMarkerJoint>& joints, const std::string& format);
 
 }  // namespace jointfit
