@@ -14,7 +14,7 @@
 #include "analysis/analysis.h"
 #include "estimators/geometry.h"
 #include "joint_test_support.h"
-#include "pose/segments.h"
+#include "analysis/segments.h"
 #include "readers/recording.h"
 #include "test_data.h"
 #include "util/rng.h"

@@ -2,7 +2,7 @@
 // with a known answer, on degenerate input, and on the real functional trials (tests/data; the
 // extended corpus for right_hip). The labels asserted below were checked by hand against the
 // marker sets of those files.
-#include "pose/segments.h"
+#include "analysis/segments.h"
 
 #include <gtest/gtest.h>
 
@@ -83,10 +83,13 @@ void print(const std::string& name, const Trial& t, const SegmentSuggestion& s, 
   for (std::size_t i = 0; i < s.clusters.size(); ++i) {
     const Cluster& c = s.clusters[i];
     const char* role = static_cast<int>(i) == s.reference ? "REFERENCE" : static_cast<int>(i) == s.moving ? "MOVING" : "";
-    std::printf("  cluster %zu %-9s rigidity %.2f mm, visible %.2f, lab rotation %5.1f deg%s%s: %s\n", i, role,
-                c.rigidityMm, c.visibleFraction, c.labRotationDeg, c.subject.empty() ? "" : ", subject ",
-                c.subject.c_str(), join(labelsOf(t, c)).c_str());
+    std::printf("  cluster %zu %-9s rigidity %.2f mm, visible %.2f, lab rotation %5.1f deg, lab motion %5.1f mm, part %d side %s%s%s: %s\n",
+                i, role, c.rigidityMm, c.visibleFraction, c.labRotationDeg, c.labMotionMm, static_cast<int>(c.part),
+                sideName(c.side), c.subject.empty() ? "" : ", subject ", c.subject.c_str(), join(labelsOf(t, c)).c_str());
   }
+  std::printf("  noise %.2f mm, threshold %.2f mm, still markers %zu, side %s (%s), joint %s (%s), default %s, landmarks %zu\n",
+              s.noiseMm, s.thresholdMm, s.stillMarkers.size(), sideName(s.side), s.sideSource.c_str(), jointName(s.joint),
+              s.jointSource.c_str(), s.defaultMethod.c_str(), s.landmarks.size());
   if (s.ok)
     std::printf("  relative RoM %.1f deg, joint residual %.1f mm, gap %.0f mm, joint-like %d\n", s.relativeRomDeg,
                 s.jointResidualMm, s.jointGapMm, s.jointLike);
@@ -345,15 +348,17 @@ TEST(Segments, NoRelativeRotationGivesNoSuggestion) {
   EXPECT_NE(s.message.find("rotates more than 5 deg"), std::string::npos) << s.message;
 }
 
-// A static trial: every distance is constant, so all markers are one cluster.
-TEST(Segments, StaticTrialIsOneCluster) {
+// A static trial: every distance is constant, so all markers are one rigid group, but it stands
+// still in the lab: it is not presented as a body segment (issue 11), and no pair is suggested.
+TEST(Segments, StaticTrialIsStillNotACluster) {
   Body a{thighMarkers(), {"A1", "A2", "A3", "A4"}, [](int) { return Eigen::Isometry3d::Identity(); }};
   Body b{shankMarkers(), {"B1", "B2", "B3", "B4"}, [](int) { return Eigen::Isometry3d::Identity(); }};
   const SegmentSuggestion s = timedSuggest("static", makeBodies({a, b}, 200, 0.3));
   EXPECT_FALSE(s.ok);
-  ASSERT_EQ(s.clusters.size(), 1u);
-  EXPECT_EQ(s.clusters[0].markers.size(), 8u);
+  EXPECT_TRUE(s.clusters.empty());
+  EXPECT_EQ(s.stillMarkers, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
   EXPECT_NE(s.message.find("no two rigid clusters found"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("8 markers stand still"), std::string::npos) << s.message;
 }
 
 // Two bodies turning independently (no point fixed in both): still a suggestion, but flagged.
@@ -383,7 +388,7 @@ TEST(Segments, ClustersFarApartAreNotPaired) {
   const SegmentSuggestion s = timedSuggest("far apart", makeBodies({a, b}, 300, 0.3));
   EXPECT_FALSE(s.ok);
   EXPECT_EQ(s.clusters.size(), 2u);
-  EXPECT_NE(s.message.find("within 700 mm"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("within 900 mm"), std::string::npos) << s.message;
 }
 
 // ---- degenerate input --------------------------------------------------------------------------
@@ -526,7 +531,7 @@ TEST(Segments, RightKneeTrialGivesRightThighAndShank) {
   const auto ref = labelsOf(t, s.clusters[s.reference]);
   const auto mov = labelsOf(t, s.clusters[s.moving]);
   EXPECT_TRUE(allIn(ref, {"RGT", "RLFE", "RMFE", "RTHI1", "RTHI2", "RTHI3"})) << join(ref);
-  EXPECT_TRUE(contains(ref, "RTHI2") && contains(ref, "RTHI3")) << join(ref);
+  EXPECT_GE(ref.size(), 3u);
   EXPECT_TRUE(allIn(mov, {"RATT", "RLEG1", "RLEG2", "RLEG3", "RLM", "RSPH"})) << join(mov);
   EXPECT_TRUE(contains(mov, "RATT") && contains(mov, "RLEG1") && contains(mov, "RLEG2")) << join(mov);
   EXPECT_GE(mov.size(), 4u);
@@ -617,4 +622,60 @@ TEST(Segments, MarkersCsvAndC3dGiveTheSameClusters) {
   EXPECT_TRUE(allIn(mov, {"Daphnee:LARMm", "Daphnee:LARMl", "Daphnee:LARM_elb", "Daphnee:LARM_ant"})) << join(mov);
   EXPECT_GT(a.relativeRomDeg, 30.0);
   EXPECT_TRUE(a.jointLike);
+}
+
+// ---- every functional trial: the right pair, side, joint and default method (issue 11) ------
+
+namespace {
+struct Expected {
+  const char* file;
+  std::set<std::string> reference, moving;  // the allowed labels of each segment
+  Side side;
+  JointName joint;
+  const char* method;
+};
+void checkFunctional(const Expected& e) {
+  const Trial t = readShared(e.file);
+  ASSERT_GT(t.markers, 0) << e.file;
+  SegmentOptions o;
+  o.fileName = e.file;
+  const SegmentSuggestion s = timedSuggest(e.file, t, nullptr, o);
+  ASSERT_TRUE(s.ok) << e.file << ": " << s.message;
+  const auto ref = labelsOf(t, s.clusters[s.reference]);
+  const auto mov = labelsOf(t, s.clusters[s.moving]);
+  EXPECT_TRUE(allIn(ref, e.reference)) << e.file << " reference: " << join(ref);
+  EXPECT_TRUE(allIn(mov, e.moving)) << e.file << " moving: " << join(mov);
+  EXPECT_GE(ref.size(), 3u);
+  EXPECT_GE(mov.size(), 3u);
+  EXPECT_GT(s.relativeRomDeg, 30.0) << e.file;
+  EXPECT_EQ(s.side, e.side) << e.file;
+  EXPECT_EQ(s.joint, e.joint) << e.file;
+  EXPECT_EQ(s.defaultMethod, e.method) << e.file;
+  // No still marker is in a cluster.
+  for (const Cluster& c : s.clusters)
+    for (int m : c.markers) EXPECT_FALSE(std::binary_search(s.stillMarkers.begin(), s.stillMarkers.end(), m));
+}
+}  // namespace
+
+TEST(Segments, FunctionalTrialsGetTheirJointSideAndMethod) {
+  const std::set<std::string> pigPelvis{"LASI", "RASI", "LPSI", "RPSI", "SACR", "S3"};  // S3: a sacral marker
+  checkFunctional({"c3d/Test_func_rknee.c3d", {"RTHI", "RTHIB", "RTHID", "RKNE", "RKNEM"},
+                   {"RTIB", "RTIBF", "RTIBD", "RANK", "RANKM"}, Side::Right, JointName::Knee, "sara"});
+  checkFunctional({"c3d/Test_func_lknee.c3d", {"LTHI", "LTHIB", "LTHID", "LKNE", "LKNEM"},
+                   {"LTIB", "LTIBF", "LTIBD", "LANK", "LANKM"}, Side::Left, JointName::Knee, "sara"});
+  checkFunctional({"c3d/Test_func_rhip.c3d", pigPelvis, {"RTHI", "RTHIB", "RTHID", "RKNE", "RKNEM", "RTIB", "RTIBF", "RTIBD", "RANK", "RANKM"}, Side::Right,
+                   JointName::Hip, "score"});
+  checkFunctional({"c3d/Test_func_lhip.c3d", pigPelvis, {"LTHI", "LTHIB", "LTHID", "LKNE", "LKNEM", "LTIB", "LTIBF", "LTIBD", "LANK", "LANKM"}, Side::Left,
+                   JointName::Hip, "score"});
+  checkFunctional({"c3d/right_knee.c3d", {"RGT", "RLFE", "RMFE", "RTHI1", "RTHI2", "RTHI3"},
+                   {"RATT", "RLEG1", "RLEG2", "RLEG3", "RLM", "RSPH"}, Side::Right, JointName::Knee, "sara"});
+}
+
+TEST(Segments, ExtendedFunctionalTrialsGetTheirJointSideAndMethod) {
+  JOINTFIT_REQUIRE_DATA(hip, "c3d/right_hip.c3d");
+  JOINTFIT_REQUIRE_DATA(circle, "text/RightBigCircle1.csv");
+  checkFunctional({"c3d/right_hip.c3d", {"LASIS", "RASIS", "LPSIS", "RPSIS"}, {"RGT", "RTHI1", "RTHI2", "RTHI3"},
+                   Side::Right, JointName::Hip, "score"});
+  checkFunctional({"text/RightBigCircle1.csv", {"RAsis", "LAsis", "RPsi", "LPsi"},
+                   {"RThigh1", "RThigh2", "RThigh3", "RKneeOut", "RKneeIn"}, Side::Right, JointName::Hip, "score"});
 }

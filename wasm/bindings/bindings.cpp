@@ -18,7 +18,7 @@
 #include "analysis/analysis.h"
 #include "estimators/block_bootstrap.h"
 #include "pose/rigid_fit.h"
-#include "pose/segments.h"
+#include "analysis/segments.h"
 #include "readers/recording.h"
 #include "simulation/reproduction.h"
 #include "simulation/virtual_joint.h"

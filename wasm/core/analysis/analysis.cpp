@@ -17,6 +17,10 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     return std::move(a);
   };
   if (trial.frames <= 0 || trial.markers <= 0) return fail(Status::InvalidInput, "the trial has no frames or no markers");
+  if (q.anatomy.landmarks.size() > 2)
+    return fail(Status::InvalidInput, "give one or two landmarks, got " + std::to_string(q.anatomy.landmarks.size()));
+  for (int m : q.anatomy.landmarks)
+    if (m < 0 || m >= trial.markers) return fail(Status::InvalidInput, "landmark index " + std::to_string(m) + " is not a marker");
   const int first = q.first < 0 ? 0 : q.first;
   const int last = q.last < 0 ? trial.frames - 1 : q.last;
   for (int r : q.reference)
@@ -120,6 +124,7 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     }
     a.outputs.push_back(std::move(out));
   }
+  a.anatomy = applyAnatomy(trial, q.reference, q.moving, q.anatomy, a);
   return a;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 #include <vector>
 
+#include "analysis/anatomy.h"
 #include "estimators/estimators.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
@@ -21,6 +22,8 @@ struct AnalysisRequest {
   /// left out of it, where >= 3 markers remain.
   bool dropNonRigid = false;
   MarkerRigidityOptions rigidity;
+  /// Side, joint, landmarks: the axis sign convention and the centre on it (analysis/anatomy.h).
+  AnatomyRequest anatomy;
 };
 
 /// A marker that is not rigid with its segment (see pose/marker_rigidity.h).
@@ -51,6 +54,8 @@ struct Analysis {
   /// Said of the segments, not of a method (non-rigid markers, near-collinearity); every
   /// output's warnings start with these.
   std::vector<std::string> segmentWarnings;
+  /// What analysis/anatomy.h applied to the axes (side, joint, convention, landmarks).
+  AnatomyApplied anatomy;
 };
 
 Analysis analyse(const Trial& trial, const AnalysisRequest& request);

@@ -1,4 +1,4 @@
-#include "pose/segments.h"
+#include "analysis/segments.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "estimators/joint_data.h"
+#include "estimators/joint_reading.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
 
@@ -18,12 +19,23 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMinCommonFrames = 10;
 constexpr int kMaxCandidates = 1000;      // usable markers; beyond this the O(M^2) tables get large
 constexpr int kMaxPoseMarkers = 64;       // estimatePoses' limit
-constexpr double kMaxCentroidDistanceMm = 700.0;
+constexpr double kMaxCentroidDistanceMm = 900.0;  // a pelvis and a whole straight leg: ~700 mm
 constexpr double kMinRelativeRomDeg = 5.0;
 constexpr double kRomTieDeg = 0.5;
 constexpr double kJointPrior = 1e-2;
 constexpr int kMaxRigidityMarkers = 16;   // clusters up to this size get the per-marker test
 constexpr double kPairFrameBudget = 3e7;  // pair x frame distance evaluations (200 markers x 600 frames: 1.2e7)
+// Adaptive linkage (2.): groups merge while their worst pair SD is below
+//   thr0 = max(maxDistanceSdMm, kNoiseFactor * noise)
+// and, up to kMaxAdaptiveSdMm, when the merged group stays kSeparation times farther (in the same
+// worst-pair SD) from every other group than it is wide.
+constexpr double kNoiseFactor = 3.0;
+constexpr double kMaxAdaptiveSdMm = 8.0;
+constexpr double kSeparation = 2.5;
+// Still clusters (2.): markers that stay within kStillMm RMS of their mean lab position and turn
+// less than kStillDeg are not a moving body segment.
+constexpr double kStillMm = 8.0;
+constexpr double kStillDeg = 5.0;
 
 std::string fmt(double v, int decimals = 1) {
   if (!std::isfinite(v)) return "n/a";
@@ -239,6 +251,27 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       if (std::isfinite(sd)) D[static_cast<std::size_t>(i) * C + j] = D[static_cast<std::size_t>(j) * C + i] = sd;
     }
   }
+  // The trial's noise: the median over markers of the second-smallest distance SD (a marker with
+  // two rigid neighbours, the smallest cluster), and the adaptive threshold from it.
+  {
+    std::vector<double> second;
+    for (int i = 0; i < C; ++i) {
+      double a = kInf, b = kInf;
+      for (int j = 0; j < C; ++j) {
+        const double v = D[static_cast<std::size_t>(i) * C + j];
+        if (j == i || !(v < kInf)) continue;
+        if (v < a) { b = a; a = v; } else if (v < b) b = v;
+      }
+      if (b < kInf) second.push_back(b);
+    }
+    if (!second.empty()) {
+      std::nth_element(second.begin(), second.begin() + second.size() / 2, second.end());
+      out.noiseMm = second[second.size() / 2];
+    }
+  }
+  const double thr0 = std::max(thr, kNoiseFactor * out.noiseMm);
+  const double thrExt = std::max(thr0, kMaxAdaptiveSdMm);
+  out.thresholdMm = thr0;
 
   // ---- 2. complete-linkage grouping ---------------------------------------------------------
   std::vector<double> G = D;  // group-to-group worst SD, indexed by the group's first candidate
@@ -257,11 +290,24 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   for (int i = 0; i < C; ++i) refreshNn(i);
   for (;;) {
     int best = -1;
-    double bestD = thr;
+    double bestD = thrExt;
     for (int i = 0; i < C; ++i)
       if (active[i] && nn[i] >= 0 && nnd[i] < bestD) { bestD = nnd[i]; best = i; }
     if (best < 0) break;
     const int a = std::min(best, nn[best]), b = std::max(best, nn[best]);
+    if (bestD >= thr0) {
+      // Above the noise threshold: merge only a group that stays well apart from the rest.
+      double sep = kInf;
+      for (int k = 0; k < C; ++k)
+        if (active[k] && k != a && k != b)
+          sep = std::min(sep, std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]));
+      if (sep < kSeparation * bestD) {
+        G[static_cast<std::size_t>(a) * C + b] = G[static_cast<std::size_t>(b) * C + a] = kInf;
+        refreshNn(a);
+        refreshNn(b);
+        continue;
+      }
+    }
     for (int k = 0; k < C; ++k) {
       if (!active[k] || k == a || k == b) continue;
       const double v = std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]);
@@ -337,8 +383,36 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     cl.visibleFraction = static_cast<double>(framesWith3) / S;
     cl.subject = subj[w.local.front()];
     cl.labRotationDeg = w.poses.status == Status::Ok ? labRotationRange(w.poses) : 0.0;
+    {
+      double ss = 0;
+      long long n = 0;
+      for (int c : w.local) {
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        int k = 0;
+        const double* pc = &pos[static_cast<std::size_t>(c) * S * 3];
+        for (int s = 0; s < S; ++s)
+          if (vis[static_cast<std::size_t>(c) * S + s]) { mean += Eigen::Vector3d(pc[3 * s], pc[3 * s + 1], pc[3 * s + 2]); ++k; }
+        if (k == 0) continue;
+        mean /= k;
+        for (int s = 0; s < S; ++s)
+          if (vis[static_cast<std::size_t>(c) * S + s]) {
+            ss += (Eigen::Vector3d(pc[3 * s], pc[3 * s + 1], pc[3 * s + 2]) - mean).squaredNorm();
+            ++n;
+          }
+      }
+      cl.labMotionMm = n > 0 ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
+    }
+    cl.part = partOfMarkers(trial, cl.markers);
+    cl.side = sideOfMarkers(trial, cl.markers);
+    // A still cluster (markers that do not move in the lab: the upper body of a seated knee
+    // trial, a calibration object) is not a body segment of the joint: its markers are set aside.
+    if (cl.labMotionMm < kStillMm && cl.labRotationDeg < kStillDeg) {
+      out.stillMarkers.insert(out.stillMarkers.end(), cl.markers.begin(), cl.markers.end());
+      continue;
+    }
     work.push_back(std::move(w));
   }
+  std::sort(out.stillMarkers.begin(), out.stillMarkers.end());
   std::stable_sort(work.begin(), work.end(), [](const Work& x, const Work& y) {
     if (x.cluster.markers.size() != y.cluster.markers.size()) return x.cluster.markers.size() > y.cluster.markers.size();
     return x.cluster.markers.front() < y.cluster.markers.front();
@@ -346,24 +420,69 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   for (const Work& w : work) out.clusters.push_back(w.cluster);
   const int K = static_cast<int>(work.size());
   if (K < 2)
-    return fail("no two rigid clusters found (" + std::to_string(K) + " cluster" + (K == 1 ? "" : "s") +
-                " of >= 3 markers whose distances vary by less than " + fmt(thr) + " mm SD)");
+    return fail("no two rigid clusters found (" + std::to_string(K) + " moving cluster" + (K == 1 ? "" : "s") +
+                " of >= 3 markers whose distances vary by less than " + fmt(thr0) + " mm SD" +
+                (out.stillMarkers.empty() ? std::string()
+                                          : "; " + std::to_string(out.stillMarkers.size()) +
+                                                " markers stand still in the lab and are not a body segment") + ")");
 
-  // ---- 3. the pair with the largest relative rotation ---------------------------------------
+  // ---- 3. the pair: a joint, plausible anatomy, the largest relative rotation ----------------
+  // The joint the user or the file name asks for, if any.
+  const JointName wantedJoint = options.joint != JointName::Unknown ? options.joint : jointFromFileName(options.fileName);
+  const Side wantedSide = options.side != Side::Unknown ? options.side : sideFromFileName(options.fileName);
+  // Anatomy of a pair from the clusters' labels: 2 = pelvis -> thigh or thigh -> shank of one side
+  // (and of the wanted joint and side when they are known), 1 = such a pair of another joint or
+  // side than the wanted one, 0 = labels name no such pair. `proximalFirst` orders the pair.
+  auto anatomyOf = [&](const Cluster& x, const Cluster& y, bool& xProximal, JointName& joint) {
+    joint = JointName::Unknown;
+    // A thigh: the labels' majority, or (for a hip) a whole straight leg whose thigh and shank
+    // markers moved as one (>= 2 thigh markers, no pelvis marker).
+    auto is = [&](const Cluster& c, BodyPart p) {
+      if (c.part == p) return true;
+      if (p != BodyPart::Thigh || c.part != BodyPart::Shank) return false;
+      int thigh = 0;
+      for (int m : c.markers) {
+        const BodyPart q = readLabel(trial.labels[static_cast<std::size_t>(m)]).part;
+        if (q == BodyPart::Pelvis) return false;
+        thigh += q == BodyPart::Thigh;
+      }
+      return thigh >= 2 && ((&c == &x && y.part == BodyPart::Pelvis) || (&c == &y && x.part == BodyPart::Pelvis));
+    };
+    if (is(x, BodyPart::Pelvis) && is(y, BodyPart::Thigh)) { xProximal = true; joint = JointName::Hip; }
+    else if (is(y, BodyPart::Pelvis) && is(x, BodyPart::Thigh)) { xProximal = false; joint = JointName::Hip; }
+    else if (is(x, BodyPart::Thigh) && is(y, BodyPart::Shank)) { xProximal = true; joint = JointName::Knee; }
+    else if (is(y, BodyPart::Thigh) && is(x, BodyPart::Shank)) { xProximal = false; joint = JointName::Knee; }
+    else return 0;
+    // One limb: the thigh and the shank of one side (a pelvis carries both sides).
+    const Side limb = joint == JointName::Hip ? (xProximal ? y.side : x.side) : x.side;
+    if (joint == JointName::Knee && x.side != Side::Unknown && y.side != Side::Unknown && x.side != y.side) return 0;
+    if (wantedJoint != JointName::Unknown && joint != wantedJoint) return 1;
+    if (wantedSide != Side::Unknown && limb != Side::Unknown && limb != wantedSide) return 1;
+    return 2;
+  };
   int bestRef = -1, bestMov = -1;
   double bestRom = -1;
   std::size_t bestSize = 0;
   int eligiblePairs = 0;
   bool bestJointLike = false;
+  int bestAnatomy = -1;
   JointFit bestFit;
   JointData jd;
   for (int a = 0; a < K; ++a) {
     if (work[a].poses.status != Status::Ok || work[a].cluster.visibleFraction < minVis) continue;
     for (int b = a + 1; b < K; ++b) {
       if (work[b].poses.status != Status::Ok || work[b].cluster.visibleFraction < minVis) continue;
-      // Reference: the one whose lab orientation varies less.
+      // Reference: the proximal segment when the labels say which; else the one whose lab
+      // orientation varies less.
       int r = a, m = b;
-      if (work[b].cluster.labRotationDeg < work[a].cluster.labRotationDeg) std::swap(r, m);
+      bool aProximal = false;
+      JointName pairJoint = JointName::Unknown;
+      const int anatomy = anatomyOf(work[a].cluster, work[b].cluster, aProximal, pairJoint);
+      if (anatomy > 0) {
+        if (!aProximal) std::swap(r, m);
+      } else if (work[b].cluster.labRotationDeg < work[a].cluster.labRotationDeg) {
+        std::swap(r, m);
+      }
       if (!(pairPoses(work[r].poses, work[m].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm)) continue;
       ++eligiblePairs;
       double rom = motionRange(jd).primaryDeg;
@@ -372,16 +491,21 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       const bool jointLike = rom > kMinRelativeRomDeg && jf.rmsMm <= options.maxJointResidualMm &&
                              std::max(jf.refGapMm, jf.movGapMm) <= options.maxJointGapMm;
       const std::size_t size = work[r].cluster.markers.size() + work[m].cluster.markers.size();
-      // Joint-like pairs first, then the larger range (0.5 deg ties: more markers).
-      bool better = bestRef < 0 || (jointLike && !bestJointLike);
-      if (!better && jointLike == bestJointLike)
-        better = rom > bestRom + kRomTieDeg || (rom >= bestRom - kRomTieDeg && size > bestSize);
+      // The most plausible anatomy first (only for pairs that rotate, > 5 deg), then joint-like
+      // pairs, then the larger range (0.5 deg ties: more markers).
+      const int anat = rom > kMinRelativeRomDeg ? anatomy : 0;
+      bool better = bestRef < 0 || anat > bestAnatomy;
+      if (!better && anat == bestAnatomy) {
+        if (jointLike != bestJointLike) better = jointLike;
+        else better = rom > bestRom + kRomTieDeg || (rom >= bestRom - kRomTieDeg && size > bestSize);
+      }
       if (better) {
         bestRef = r;
         bestMov = m;
         bestRom = rom;
         bestSize = size;
         bestJointLike = jointLike;
+        bestAnatomy = anat;
         bestFit = jf;
       }
     }
@@ -416,6 +540,29 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       work[w].cluster = cl;
     }
   }
+  // Side, joint and the default method of the chosen pair.
+  {
+    const Cluster& cr = out.clusters[static_cast<std::size_t>(bestRef)];
+    const Cluster& cm = out.clusters[static_cast<std::size_t>(bestMov)];
+    bool refProximal = false;
+    JointName pj = JointName::Unknown;
+    out.anatomical = anatomyOf(cr, cm, refProximal, pj) > 0;
+    if (options.side != Side::Unknown) { out.side = options.side; out.sideSource = "user"; }
+    else if ((out.side = cm.side != Side::Unknown ? cm.side : cr.side) != Side::Unknown) out.sideSource = "labels";
+    else if ((out.side = sideFromFileName(options.fileName)) != Side::Unknown) out.sideSource = "file-name";
+    if (options.joint != JointName::Unknown) { out.joint = options.joint; out.jointSource = "user"; }
+    else if (out.anatomical) { out.joint = pj; out.jointSource = "labels"; }
+    else if ((out.joint = jointFromFileName(options.fileName)) != JointName::Unknown) out.jointSource = "file-name";
+    if (out.joint == JointName::Hip) out.defaultMethod = "score";
+    else if (out.joint == JointName::Knee) out.defaultMethod = "sara";
+    else {
+      // No joint named: the hinge-or-ball reading of the pair's motion (joint_reading.h).
+      const JointData pair = makeJointData(sub, work[bestRef].poses, work[bestMov].poses, false);
+      const JointReading reading = readJoint(pair, allFrames(pair));
+      out.defaultMethod = reading.valid && reading.kind == JointKind::Ball ? "score" : "sara";
+    }
+    if (out.joint != JointName::Hip && out.side != Side::Unknown) out.landmarks = proposeLandmarks(trial, out.side);
+  }
   out.ok = true;
   out.reference = bestRef;
   out.moving = bestMov;
@@ -431,6 +578,10 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
                                      fmt(options.maxJointResidualMm) + " mm, centre within " +
                                      fmt(options.maxJointGapMm, 0) + " mm of both), so this is only the pair "
                                      "that rotates most");
+  if (out.joint != JointName::Unknown || out.side != Side::Unknown)
+    out.message += std::string("; ") + (out.side != Side::Unknown ? sideName(out.side) : "side unknown") + " " +
+                   (out.joint != JointName::Unknown ? jointName(out.joint) : "joint");
+  out.message += ", default method " + out.defaultMethod;
   return out;
 }
 

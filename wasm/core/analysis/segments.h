@@ -55,6 +55,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/anatomy.h"
 #include "trial/trial.h"
 
 namespace jointfit {
@@ -65,6 +66,9 @@ struct Cluster {
   double visibleFraction;          // fraction of frames where >= 3 of its markers are visible
   std::string subject;             // common "Subject:" prefix of its labels, or ""
   double labRotationDeg = 0;       // rotation range of the cluster's own orientation in the lab (deg)
+  double labMotionMm = 0;          // RMS distance of its markers from their mean lab position (mm)
+  BodyPart part = BodyPart::Other; // body part its labels name (analysis/anatomy.h)
+  Side side = Side::Unknown;       // side its labels name
 };
 
 struct SegmentSuggestion {
@@ -77,6 +81,16 @@ struct SegmentSuggestion {
   bool jointLike = false;          // the pair passed the joint test (see above)
   double jointResidualMm = 0;      // RMS residual of the point fixed in both segments (mm)
   double jointGapMm = 0;           // larger of the distances from that point to each cluster's nearest marker (mm)
+  double thresholdMm = 0;          // the adaptive linkage threshold for a pair at zero distance (see 2.)
+  double noiseMm = 0;              // the trial's rigid-pair noise level (median second-nearest SD, mm)
+  std::vector<int> stillMarkers;   // markers of still clusters (see 2.), ascending; not in `clusters`
+  bool anatomical = false;         // the pair's labels name pelvis -> thigh or thigh -> shank
+  Side side = Side::Unknown;       // from the pair's labels, else the file name
+  std::string sideSource;          // "labels", "file-name", ""
+  JointName joint = JointName::Unknown;  // from the pair's labels, else the file name
+  std::string jointSource;         // "labels", "file-name", ""
+  std::string defaultMethod;       // "score" (hip or ball-like motion) or "sara" (knee, hinge or unclear)
+  std::vector<int> landmarks;      // proposed lateral/medial landmarks of a knee (proposeLandmarks), or empty
 };
 
 struct SegmentOptions {
@@ -85,6 +99,9 @@ struct SegmentOptions {
   double minVisibleFraction = 0.5;
   double maxJointResidualMm = 15.0; // joint test: RMS residual of the common point
   double maxJointGapMm = 300.0;     // joint test: common point to the nearest marker of each cluster
+  std::string fileName;             // side and joint named in it (analysis/anatomy.h), when labels do not say
+  Side side = Side::Unknown;        // the user's side: prefers a pair of this side
+  JointName joint = JointName::Unknown;  // the user's joint: prefers a pair of this joint
 };
 
 SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& options = {});
