@@ -334,6 +334,20 @@ val readFile(val bytes, std::string fileName) {
   });
 }
 
+// analysis/anatomy.h: what was applied, on every result (null where unknown or not applicable).
+void anatomyFields(val& o, const AnatomyApplied& an, const Result& r) {
+  const auto orNull = [](const std::string& s) { return s.empty() ? val::null() : val(s); };
+  o.set("side", orNull(sideName(an.side)));
+  o.set("sideSource", orNull(an.sideSource));
+  o.set("joint", orNull(jointName(an.joint)));
+  o.set("jointSource", orNull(an.jointSource));
+  const bool axis = r.ok() && r.isAxis;
+  o.set("directionConvention", axis ? orNull(an.directionConvention) : val::null());
+  o.set("subjectRightFrom", axis ? orNull(an.subjectRightFrom) : val::null());
+  o.set("directionNote", axis ? orNull(an.note) : val::null());
+  o.set("centreLandmarks", axis ? i32(an.centreLandmarks) : i32(std::vector<int>()));
+}
+
 val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
   return guarded([&] {
     Trial t;
@@ -348,6 +362,12 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
     q.estimate = estimateOptions(request["options"]);
     q.pose.keepNonRigid = has(request, "options") && flag(request["options"], "keepNonRigid", false);
     q.dropNonRigid = flag(request, "dropNonRigid", false);
+    if (has(request, "side") && !sideFromName(request["side"].as<std::string>(), q.anatomy.side))
+      return error("invalid-input", "side must be left or right");
+    if (has(request, "joint") && !jointFromName(request["joint"].as<std::string>(), q.anatomy.joint))
+      return error("invalid-input", "joint must be knee or hip");
+    if (has(request, "landmarks")) q.anatomy.landmarks = indices(request["landmarks"]);
+    if (has(request, "fileName")) q.anatomy.fileName = request["fileName"].as<std::string>();
     for (const std::string& name : emscripten::vecFromJSArray<std::string>(request["methods"])) {
       Method m;
       if (!methodFromName(name, m)) return error("invalid-input", "unknown method \"" + name + "\"");
@@ -372,7 +392,11 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
     o.set("jointReference", vec3(a.data.jointRef));
     o.set("jointMoving", vec3(a.data.jointMov));
     val results = val::array();
-    for (const auto& out : a.outputs) results.call<void>("push", resultObject(out, a.atFrame));
+    for (const auto& out : a.outputs) {
+      val r = resultObject(out, a.atFrame);
+      anatomyFields(r, a.anatomy, out.result);
+      results.call<void>("push", r);
+    }
     o.set("results", results);
     o.set("nonRigidMarkers", markerMotions(a.nonRigidMarkers, t));
     o.set("droppedMarkers", markerMotions(a.droppedMarkers, t));
@@ -547,12 +571,20 @@ val writeText(val xyz, int frames, int markers, val labels, double rateHz, int f
   });
 }
 
-val segments(val xyz, int frames, int markers, val labels) {
+val segments(val xyz, int frames, int markers, val labels, val options) {
   return guarded([&] {
     Trial t;
     const std::string bad = makeTrial(xyz, frames, markers, labels, t);
     if (!bad.empty()) return error("invalid-input", bad);
-    const SegmentSuggestion s = suggestSegments(t);
+    SegmentOptions so;
+    if (!options.isUndefined() && !options.isNull()) {
+      if (has(options, "fileName")) so.fileName = options["fileName"].as<std::string>();
+      if (has(options, "side") && !sideFromName(options["side"].as<std::string>(), so.side))
+        return error("invalid-input", "side must be left or right");
+      if (has(options, "joint") && !jointFromName(options["joint"].as<std::string>(), so.joint))
+        return error("invalid-input", "joint must be knee or hip");
+    }
+    const SegmentSuggestion s = suggestSegments(t, so);
     val o = val::object();
     o.set("ok", s.ok);
     o.set("message", s.message);
@@ -569,6 +601,17 @@ val segments(val xyz, int frames, int markers, val labels) {
     o.set("reference", s.reference);
     o.set("moving", s.moving);
     o.set("relativeRomDeg", s.relativeRomDeg);
+    const auto orNull = [](const std::string& x) { return x.empty() ? val::null() : val(x); };
+    o.set("side", orNull(sideName(s.side)));
+    o.set("sideSource", orNull(s.sideSource));
+    o.set("joint", orNull(jointName(s.joint)));
+    o.set("jointSource", orNull(s.jointSource));
+    o.set("defaultMethod", orNull(s.defaultMethod));
+    o.set("landmarks", i32(s.landmarks));
+    o.set("stillMarkers", i32(s.stillMarkers));
+    o.set("anatomical", s.anatomical);
+    o.set("jointLike", s.jointLike);
+    o.set("thresholdMm", s.thresholdMm);
     return okValue(o);
   });
 }

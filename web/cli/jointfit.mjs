@@ -3,8 +3,9 @@
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-//            [--accuracy K] [--drop-non-rigid] [--json | --csv]
-//   jointfit segments FILE [--json]
+//            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
+//            [--landmarks A[,B]] [--json | --csv]
+//   jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
 //            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
@@ -28,8 +29,10 @@ const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-           [--accuracy K] [--drop-non-rigid] [--json | --csv]
-  jointfit segments FILE [--json]
+           [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
+           [--landmarks A[,B]] [--json | --csv]
+           (without --method: SCoRE for a hip or a ball-like motion, SARA for a knee or a hinge)
+  jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
@@ -60,7 +63,8 @@ async function estimateFile(path, opts) {
   if (!rec.ok) return { ok: false, message: `${path}: ${rec.error.message} [${rec.error.code}]` };
   const split = (s) => String(s).split(',').map((x) => x.trim()).filter(Boolean);
   const r = await jf.estimate(rec.value.trial, {
-    reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'sara',
+    reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'auto',
+    side: opts.side, joint: opts.joint, landmarks: opts.landmarks != null ? split(opts.landmarks) : undefined, fileName: basename(path),
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
     bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,
@@ -161,7 +165,9 @@ async function main(argv) {
               : `, 95% spread ${fmt(x.bootstrap.pointSpreadMm, 1)} mm`;
             const blocks = x.bootstrap ? (x.bootstrap.mode === 'frames' ? ' (frame-wise bootstrap)' : ` (blocks of ${x.bootstrap.blockLength} frames)`) : '';
             const acc = x.accuracy ? `; ${describeAccuracy(x.accuracy, ' deg')}` : '';
-            process.stdout.write(`${x.file}  ${x.method}: ${where}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}${blocks}${acc}\n` +
+            const anat = [x.side, x.joint].filter(Boolean).join(' ') + (x.directionConvention === 'subject-right' ? ", axis to the subject's right"
+              : x.directionConvention ? ', axis by its largest component' : '') + (x.centreLandmarks?.length ? `, centre by ${x.centreLandmarks.join(',')}` : '');
+            process.stdout.write(`${x.file}  ${x.method}${x.defaultMethodReason ? ` (default for ${x.defaultMethodReason})` : ''}: ${where}${anat ? ` [${anat.replace(/^, /, '')}]` : ''}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}${blocks}${acc}\n` +
               x.warnings.map((w) => `  warning: ${w}\n`).join(''));
           }
         }
@@ -171,15 +177,19 @@ async function main(argv) {
     case 'segments': {
       const r = await load(files[0]);
       if (!r.ok) { process.stderr.write(`${files[0]}: ${r.error.message} [${r.error.code}]\n`); return 1; }
-      const s = await jf.detectSegments(r.value.trial);
+      const s = await jf.detectSegments(r.value.trial, { fileName: basename(files[0]), side: opts.side, joint: opts.joint });
       if (!s.ok) { process.stderr.write(`${files[0]}: ${s.error.message} [${s.error.code}]\n`); return 1; }
       const v = s.value;
       if (opts.json) {
         process.stdout.write(JSON.stringify({ file: files[0], ok: v.ok, message: v.message, reference: v.referenceLabels, moving: v.movingLabels,
-          relativeRomDeg: v.relativeRomDeg, clusters: v.clusters.map((c) => ({ labels: c.labels, rigidityMm: c.rigidityMm, visibleFraction: c.visibleFraction, subject: c.subject })) }) + '\n');
+          relativeRomDeg: v.relativeRomDeg, side: v.side, sideSource: v.sideSource, joint: v.joint, jointSource: v.jointSource,
+          defaultMethod: v.defaultMethod, landmarks: v.landmarkLabels, stillMarkers: v.stillLabels, clusters: v.clusters.map((c) => ({ labels: c.labels, rigidityMm: c.rigidityMm, visibleFraction: c.visibleFraction, subject: c.subject })) }) + '\n');
       } else {
         v.clusters.forEach((c, i) => process.stdout.write(`cluster ${i + 1}: ${c.labels.join(',')}  (distances vary ${fmt(c.rigidityMm, 1)} mm, visible ${fmt(100 * c.visibleFraction, 0)}%)${i === v.reference ? '  <- reference' : ''}${i === v.moving ? '  <- moving' : ''}\n`));
-        if (v.ok) process.stdout.write(`suggested: --reference ${v.referenceLabels.join(',')} --moving ${v.movingLabels.join(',')}  (relative RoM ${fmt(v.relativeRomDeg, 0)} deg)\n`);
+        if (v.stillLabels.length) process.stdout.write(`still (not a body segment): ${v.stillLabels.join(',')}\n`);
+        if (v.ok) process.stdout.write(`suggested: --reference ${v.referenceLabels.join(',')} --moving ${v.movingLabels.join(',')}  (relative RoM ${fmt(v.relativeRomDeg, 0)} deg)\n` +
+          `  side ${v.side ?? 'unknown'}${v.sideSource ? ` (${v.sideSource})` : ''}, joint ${v.joint ?? 'unknown'}${v.jointSource ? ` (${v.jointSource})` : ''}, default method ${v.defaultMethod}` +
+          (v.landmarkLabels.length ? `, landmarks ${v.landmarkLabels.join(',')} (--landmarks)` : '') + '\n');
         else process.stdout.write(`no suggestion: ${v.message}\n`);
       }
       return v.ok ? 0 : 1;

@@ -31,9 +31,14 @@ export const OPTIONS = {
     { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
     { name: 'json', kind: 'flag' },
     { name: 'csv', kind: 'flag' },
+    { name: 'side', kind: 'enum', values: ['left', 'right'] },
+    { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
+    { name: 'landmarks', kind: 'string' },
   ],
   segments: [
     { name: 'json', kind: 'flag' },
+    { name: 'side', kind: 'enum', values: ['left', 'right'] },
+    { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
   ],
   convert: [
     { name: 'to', kind: 'enum', values: ['csv', 'trc'] },

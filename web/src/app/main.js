@@ -108,13 +108,15 @@ async function loadBytes(buffer, name, token = ++ui.loadToken) {
   const rec = r.value;
   rec.fileName = name;
   status(`Looking for rigid marker clusters in ${name}…`);
-  const s = await core.call('detectSegments', { trial: rec.trial });
+  const s = await core.call('detectSegments', { trial: rec.trial, options: { fileName: name } });
   busy(false);
   $('load-progress').hidden = true;
   if (token !== ui.loadToken) return;
   store.setRecording(rec, s.ok ? s.value : null);
   const sug = s.ok && s.value.ok ? s.value : null;
   store.setSegments(sug ? sug.referenceLabels : [], sug ? sug.movingLabels : []);
+  // The default method follows the joint (SCoRE for a hip or ball-like motion, SARA for a knee), unless the user chose one.
+  if (sug?.defaultMethod && !ui.methodChosen) $('method').value = sug.defaultMethod;
   if (sug) {
     status(`Loaded ${name}. Suggested segments: reference ${sug.referenceLabels.join(', ')}; moving ${sug.movingLabels.join(', ')}. Estimating…`);
     await estimate();
@@ -202,7 +204,7 @@ async function estimate() {
   const reference = split($('reference').value), moving = split($('moving').value);
   const frames = $('frames').value.trim() || undefined;
   const method = $('method').value;
-  const request = { reference, moving, method, frames, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
+  const request = { reference, moving, method, frames, fileName: rec.fileName, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
     accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
   const token = ++ui.token;
   $('run').disabled = true;
@@ -225,7 +227,18 @@ async function estimate() {
   const ok = r.value.results.filter((x) => x.status === 'ok');
   const failed = r.value.results.length - ok.length;
   status(`Done: ${ok.length} of ${r.value.results.length} methods gave an answer${failed ? ` (${failed} could not: see the table)` : ''}. ` +
-    `RoM ${fx(r.value.motion.romDeg, 0)}°, ${r.value.framesUsed} frames used.`, failed && !ok.length ? 'error' : 'info');
+    `RoM ${fx(r.value.motion.romDeg, 0)}°, ${r.value.framesUsed} frames used.` + anatomyNote(ok[0]), failed && !ok.length ? 'error' : 'info');
+}
+
+/** " Right knee (side from the labels); axis points to the subject's right, centre by RLFE, RMFE." */
+function anatomyNote(x) {
+  if (!x) return '';
+  const what = [x.side, x.joint].filter(Boolean).join(' ');
+  const parts = what ? [`${what[0].toUpperCase()}${what.slice(1)}${x.sideSource ? ` (side from the ${x.sideSource === 'file-name' ? 'file name' : x.sideSource})` : ''}`] : [];
+  if (x.directionConvention === 'subject-right') parts.push("axis points to the subject's right");
+  else if (x.directionConvention) parts.push(`axis signed by its largest component (${x.directionNote})`);
+  if (x.centreLandmarks?.length) parts.push(`centre by ${x.centreLandmarks.join(', ')}`);
+  return parts.length ? ` ${parts.join('; ')}.` : '';
 }
 
 // ---- results table -------------------------------------------------------------------------
@@ -486,6 +499,7 @@ function init() {
   $('file').addEventListener('change', (e) => { const f = e.target.files[0]; e.target.value = ''; if (f) loadFile(f); });
   $('example').addEventListener('click', loadExample);
   $('run').addEventListener('click', estimate);
+  $('method').addEventListener('change', () => { ui.methodChosen = true; });
   $('swap').addEventListener('click', () => store.setSegments(store.segments.moving, store.segments.reference));
   for (const id of ['reference', 'moving']) $(id).addEventListener('change', () => store.setSegments(split($('reference').value), split($('moving').value)));
   $('frames').addEventListener('change', () => {

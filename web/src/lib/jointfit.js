@@ -99,19 +99,33 @@ function parseFrames(trial, frames) {
   return { first: first - lo, last: last - lo };
 }
 
+/**
+ * The default method for a joint ('hip' | 'knee' | null) and the hinge-or-ball reading's kind:
+ * { method: 'score' | 'sara', reason } (the same rule as the core's segment suggestion).
+ */
+export function defaultMethodFor(joint, readingKind) {
+  if (joint === 'hip') return { method: 'score', reason: 'hip' };
+  if (joint === 'knee') return { method: 'sara', reason: 'knee' };
+  if (readingKind === 'ball') return { method: 'score', reason: 'ball-like motion' };
+  return { method: 'sara', reason: readingKind === 'hinge' ? 'hinge-like motion' : 'no joint named and the motion is not ball-like' };
+}
+
 /** Most simulated trials one estimate may ask for (the expected error; about 100 is the default use). */
 export const MAX_ACCURACY_TRIALS = 10000;
 
 /**
  * Estimates the joint axis or centre.
  * @param trial    { frames, markers, labels, xyz, firstFrame }
- * @param request  { reference, moving (labels or indices), method ('sara' | ... | 'all' | [..]),
+ * @param request  { reference, moving (labels or indices), method ('sara' | ... | 'all' | 'auto' (follows the joint) | [..]),
  *                   frames ('F-L' | [F, L] | {first, last}, file frame numbers), atFrame (file frame),
  *                   bootstrap (resamples), bootstrapMode ('block' (default) | 'frames'),
  *                   accuracy (simulated trials for the expected error, 0: none; see analysis/accuracy.h),
  *                   options (see EstimateOptions in the core),
  *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer),
- *                   dropNonRigid (re-estimate without the markers that are not rigid with their segment) }
+ *                   dropNonRigid (re-estimate without the markers that are not rigid with their segment),
+ *                   side ('left' | 'right'; else from the labels or fileName), joint ('knee' | 'hip'),
+ *                   landmarks (one or two labels or indices: the axis point nearest their midpoint),
+ *                   fileName (its side/joint words are used when the labels name none) }
  */
 export async function estimate(trial, request = {}) {
   if (!trial || !(trial.xyz instanceof Float64Array)) return fail('invalid-input', 'estimate needs a trial with Float64Array xyz');
@@ -120,6 +134,19 @@ export async function estimate(trial, request = {}) {
   const mov = resolveMarkers(trial, request.moving, 'moving');
   if (mov.error) return fail('invalid-input', mov.error);
   let methods = request.method ?? 'sara';
+  if (methods === 'auto') {
+    // The default method follows the joint: one cheap SARA pass tells the joint (labels, file
+    // name, --joint) and the hinge-or-ball reading; then SCoRE for a hip or a ball-like motion,
+    // SARA for a knee, a hinge or an unclear motion.
+    const probe = await estimate(trial, { reference: request.reference, moving: request.moving, method: 'sara', frames: request.frames,
+      side: request.side, joint: request.joint, fileName: request.fileName, options: request.options, dropNonRigid: request.dropNonRigid });
+    if (!probe.ok) return probe;
+    const x = probe.value.results[0];
+    const pick = defaultMethodFor(x.joint, x.jointReading?.kind);
+    const r = await estimate(trial, { ...request, method: pick.method });
+    if (r.ok) for (const res of r.value.results) res.defaultMethodReason = pick.reason;
+    return r;
+  }
   if (methods === 'all') methods = ALL_METHODS;
   else if (methods === 'axes') methods = AXIS_METHODS;
   else if (methods === 'centres') methods = CENTRE_METHODS;
@@ -134,6 +161,20 @@ export async function estimate(trial, request = {}) {
     if (request.atFrame < trial.firstFrame) return fail('invalid-input', `--at-frame ${request.atFrame} is before the file's first frame ${trial.firstFrame}`);
     atFrame = request.atFrame - trial.firstFrame;
   }
+  let landmarks;
+  if (request.landmarks != null) {
+    const lm = resolveMarkers(trial, request.landmarks, 'landmark');
+    if (lm.error) return fail('invalid-input', lm.error.replace('the landmark segment has no markers', 'no landmarks given').replace("the landmark segment's marker", 'the landmark'));
+    if (lm.indices.length > 2) return fail('invalid-input', `give one or two landmarks, got ${lm.indices.length}`);
+    landmarks = lm.indices;
+  }
+  if (request.side != null && request.side !== 'left' && request.side !== 'right') return fail('invalid-input', `side "${request.side}" is not one of left, right`);
+  if (request.joint != null && request.joint !== 'knee' && request.joint !== 'hip') return fail('invalid-input', `joint "${request.joint}" is not one of knee, hip`);
+  const anatomy = {};
+  if (request.side != null) anatomy.side = request.side;
+  if (request.joint != null) anatomy.joint = request.joint;
+  if (landmarks) anatomy.landmarks = landmarks;
+  if (request.fileName ?? trial.fileName) anatomy.fileName = String(request.fileName ?? trial.fileName);
   const options = { ...(request.options ?? {}) };
   if (request.bootstrap != null) options.bootstrap = request.bootstrap;
   if (request.bootstrapMode != null) options.bootstrapMode = request.bootstrapMode;
@@ -146,7 +187,7 @@ export async function estimate(trial, request = {}) {
     if (typeof v === 'number' && !Number.isFinite(v)) return fail('invalid-input', `option ${k} is not a finite number`);
   const r = await call((M) => M.analyse(trial.xyz, trial.frames, trial.markers, trial.labels,
     { reference: ref.indices, moving: mov.indices, first: range.first, last: range.last, atFrame, methods, options,
-      perFrame: Boolean(request.perFrame), dropNonRigid: Boolean(request.dropNonRigid) }));
+      perFrame: Boolean(request.perFrame), dropNonRigid: Boolean(request.dropNonRigid), ...anatomy }));
   if (!r.ok) return r;
   // Trial indices -> the file's frame numbers.
   const v = r.value;
@@ -158,6 +199,7 @@ export async function estimate(trial, request = {}) {
     if (request.dropNonRigid) res.droppedMarkers = v.droppedMarkers;
     if (res.axis) res.axis.lab.frame += off;
     if (res.centre) res.centre.frame += off;
+    res.centreLandmarks = Array.from(res.centreLandmarks ?? [], (i) => trial.labels[i]);
   }
   for (const seg of ['reference', 'moving']) {
     const p = v.poses[seg];
@@ -167,12 +209,22 @@ export async function estimate(trial, request = {}) {
   return r;
 }
 
-/** Suggested rigid clusters and the two segments of the joint, with labels. */
-export async function detectSegments(trial) {
-  const r = await call((M) => M.suggestSegments(trial.xyz, trial.frames, trial.markers, trial.labels));
+/**
+ * Suggested rigid clusters and the two segments of the joint, with labels; also the side, joint,
+ * default method and proposed landmarks (analysis/segments.h). options: { fileName, side, joint }.
+ */
+export async function detectSegments(trial, options = {}) {
+  const o = {};
+  const fileName = options.fileName ?? trial.fileName;
+  if (fileName) o.fileName = String(fileName);
+  if (options.side != null) o.side = options.side;
+  if (options.joint != null) o.joint = options.joint;
+  const r = await call((M) => M.suggestSegments(trial.xyz, trial.frames, trial.markers, trial.labels, o));
   if (!r.ok) return r;
   const v = r.value;
   for (const c of v.clusters) c.labels = Array.from(c.markers, (i) => trial.labels[i]);
+  v.landmarkLabels = Array.from(v.landmarks, (i) => trial.labels[i]);
+  v.stillLabels = Array.from(v.stillMarkers, (i) => trial.labels[i]);
   v.referenceLabels = v.reference >= 0 ? v.clusters[v.reference].labels : [];
   v.movingLabels = v.moving >= 0 ? v.clusters[v.moving].labels : [];
   return r;

@@ -29,6 +29,11 @@ const vec = (a) => Array.from(a);
 export function jsonResult(file, r) {
   const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: vec(r.warnings) };
   if (r.jointReading) o.jointReading = { ...r.jointReading };
+  if (r.defaultMethodReason) o.defaultMethodReason = r.defaultMethodReason;
+  // Side, joint, the axis sign convention and the landmarks of the centre (core: analysis/anatomy.h).
+  Object.assign(o, { side: r.side ?? null, sideSource: r.sideSource ?? null, joint: r.joint ?? null });
+  if (r.kind === 'axis') Object.assign(o, { directionConvention: r.directionConvention ?? null,
+    subjectRightFrom: r.subjectRightFrom ?? null, directionNote: r.directionNote ?? null, centreLandmarks: vec(r.centreLandmarks ?? []) });
   // Markers not rigid with their segment (core: pose/marker_rigidity.h); null angleR2 = no angle.
   const motion = (m) => ({ label: m.label, segment: m.segment, rmsMm: m.rmsMm, expectedRmsMm: m.expectedRmsMm,
     motionMm: m.motionMm, angleR2: Number.isFinite(m.angleR2) ? m.angleR2 : null, relativeTo: vec(m.relativeTo) });

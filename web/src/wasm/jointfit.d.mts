@@ -34,6 +34,8 @@ export interface AnalyseRequest {
   perFrame?: boolean;
   /** re-run without the markers that are not rigid with their segment (where >= 3 remain) */
   dropNonRigid?: boolean;
+  /** analysis/anatomy.h: side and joint (else from the labels / fileName), 1-2 landmark marker indices */
+  side?: 'left' | 'right'; joint?: 'knee' | 'hip'; landmarks?: number[]; fileName?: string;
 }
 export interface Line { point: Float64Array; direction: Float64Array }
 export interface SegmentPosesData {
@@ -52,6 +54,13 @@ export interface MethodResult {
   framesUsed: number; romDeg: number; secondaryRomDeg: number; warnings: string[];
   /** The hinge-or-ball reading (core joint_reading.h), the same on every result of one estimate. */
   jointReading?: { kind: 'hinge' | 'ball' | 'unclear'; ratio: number; expectedHingeRatio: number; hingeUpperRatio: number; noiseDeg: number; words: string };
+  side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
+  joint: 'knee' | 'hip' | null; jointSource: 'user' | 'labels' | 'file-name' | null;
+  /** axes: 'subject-right' or 'largest-component' (the old rule; directionNote says why); null for centres */
+  directionConvention: 'subject-right' | 'largest-component' | null;
+  subjectRightFrom: 'epicondyles' | 'bilateral-markers' | 'midline' | null; directionNote: string | null;
+  /** axes: marker indices whose midpoint placed the axis point (empty: nearest the segments' midpoint) */
+  centreLandmarks: Int32Array;
   axis?: { lab: Line & { frame: number }; reference: Line; moving: Line };
   centre?: { lab: Float64Array; frame: number; reference: Float64Array; moving: Float64Array };
   singularValues?: Float64Array; residualRmsMm?: number; axisMismatchDeg?: number;
@@ -101,7 +110,14 @@ export interface CellRow { scenario: string; noise: string; romDeg: number; meth
 export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string }
 export interface SegmentSuggestionData {
   ok: boolean; message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
+  side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
+  joint: 'knee' | 'hip' | null; jointSource: 'user' | 'labels' | 'file-name' | null;
+  /** 'score' for a hip or a ball-like motion, 'sara' for a knee, a hinge or an unclear motion */
+  defaultMethod: 'score' | 'sara' | null;
+  /** proposed lateral, medial landmark of a knee (marker indices), or empty */
+  landmarks: Int32Array; stillMarkers: Int32Array; anatomical: boolean; jointLike: boolean; thresholdMm: number;
 }
+export interface SegmentOptions { fileName?: string; side?: 'left' | 'right'; joint?: 'knee' | 'hip' }
 
 export interface JointfitModule {
   methods(): { name: string; kind: 'axis' | 'centre' }[];
@@ -117,7 +133,7 @@ export interface JointfitModule {
   summariseCell(cell: number, distances: Float64Array, trials: number): Outcome<CellRow[]>;
   writeText(xyz: Float64Array, frames: number, markers: number, labels: string[], rateHz: number, firstFrame: number,
             format: 'csv' | 'trc'): Outcome<string>;
-  suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[]): Outcome<SegmentSuggestionData>;
+  suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[], options: SegmentOptions): Outcome<SegmentSuggestionData>;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
   HEAP8: Int8Array;

@@ -35,7 +35,7 @@ async function* estimate({ trial, request }) {
 
 const simple = {
   readTrial: ({ bytes, fileName }) => jf.readTrial(new Uint8Array(bytes), fileName),
-  detectSegments: ({ trial }) => (trial?.xyz instanceof Float64Array ? jf.detectSegments(trial)
+  detectSegments: ({ trial, options }) => (trial?.xyz instanceof Float64Array ? jf.detectSegments(trial, options)
     : { ok: false, error: { code: 'invalid-input', message: 'detectSegments needs a trial with Float64Array xyz' } }),
   simulate: ({ options }) => jf.simulate(options),
   reproductionGrid: () => jf.reproductionGrid(),
