@@ -10,8 +10,13 @@
 //     needs >= 10 common frames and a common-visibility fraction >= `minVisibleFraction`, else
 //     its SD is "unknown" (+inf, never rigid).
 //  2. Clusters: agglomerative grouping with complete linkage on the SD matrix: the two groups
-//     whose worst pair SD is smallest are merged while that SD is below `maxDistanceSdMm`, so
-//     every pair within a cluster is rigid (cached nearest neighbours, ~O(M^2) in practice).
+//     whose worst pair SD is smallest are merged while that SD is below the adaptive threshold
+//     thr0 = max(`maxDistanceSdMm`, 3 x noise), noise = the median over markers of their
+//     second-smallest pair SD (the trial's rigid-pair noise); above thr0 and up to 8 mm a merge
+//     is made only when the merged group's worst SD to every other group is >= 2.5 x its own
+//     (skin artefact on a pelvis or a thigh: wider than the noise, still well apart from the
+//     other segments); a refused pair is never merged. Every pair within a cluster is rigid to
+//     that threshold (cached nearest neighbours, ~O(M^2) in practice).
 //     Markers whose "Subject:" prefixes differ (a prefixed and an unprefixed label count as
 //     different) are never merged. Clusters of < 3 markers are dropped, and so are clusters
 //     that are (nearly) collinear (estimatePoses returns Status::Collinear on the sampled
@@ -25,11 +30,19 @@
 //     rigidityMm is the cluster's worst pair SD; visibleFraction the fraction of
 //     sampled frames with >= 3 of its markers visible; subject the common prefix ("" if none).
 //     Clusters are sorted by size (largest first), then by the first marker index.
+//     Still clusters: a cluster whose markers stay within 8 mm RMS of their mean lab position
+//     and whose orientation turns < 5 deg in the lab does not move: it is no body segment of the
+//     joint (the upper body of a seated knee trial, a static object). Its markers go to
+//     `stillMarkers`, not to `clusters`.
 //  3. The pair: among clusters with visibleFraction >= minVisibleFraction and a pose, every
-//     pair whose centroids (pose translations) stay within 700 mm of each other on average is
-//     considered, on the sampled frames. Of the two, the reference is the one whose own lab
-//     orientation varies less (labRotationDeg: primary rotation range of its pose rotations
-//     about their mean), the moving one is the other. Each pair gets
+//     pair whose centroids (pose translations) stay within 900 mm of each other on average is
+//     considered, on the sampled frames. Anatomy from the labels (analysis/anatomy.h): a pair
+//     is anatomical when one cluster is the pelvis and the other the thigh (or, for a hip, a
+//     straight leg: >= 2 thigh labels and no pelvis label), or the thigh and the shank of one
+//     side; it ranks 2 when it is of the joint and side the user or the file name asks for (or
+//     none is asked), 1 otherwise. Of an anatomical pair the reference is the proximal segment;
+//     otherwise the one whose own lab orientation varies less (labRotationDeg: primary rotation
+//     range of its pose rotations about their mean), the moving one is the other. Each pair gets
 //       - its relative rotation range, motionRange(...).primaryDeg of the two segments' poses
 //         paired as makeJointData pairs them (without the moving markers, which it does not need);
 //       - a joint test: the point fixed in both segments, c_ref = Q_i c_mov + q_i in the least-
@@ -42,10 +55,14 @@
 //     pair (the ankle adds to the knee), and a segment that stands still (or a static block of
 //     body parts that merged into one cluster because none of them moved) against a swinging
 //     limb rotates as much as the limb, without sharing a joint with it (residual 100-200 mm).
-//     The chosen pair is the joint-like pair with the largest range; ranges within 0.5 deg count
-//     as a tie, won by the pair with more markers. Only if no pair is joint-like, the pair with
-//     the largest range is suggested (jointLike = false, said in the message). No pair above
-//     5 deg => ok = false.
+//     The chosen pair: the highest anatomy rank (among pairs rotating > 5 deg), then joint-like,
+//     then the largest range; ranges within 0.5 deg count as a tie, won by the pair with more
+//     markers. A chosen pair that is not joint-like says so in the message. No pair above
+//     5 deg => ok = false. Then side (user, labels of the moving then the reference cluster,
+//     file name), joint (user, the anatomical pair, file name), the default method (SCoRE for a
+//     hip; SARA for a knee; with no joint named, SCoRE when the hinge-or-ball reading of the
+//     pair (estimators/joint_reading.h) says ball, else SARA) and, for a knee of known side,
+//     the proposed lateral/medial landmarks (proposeLandmarks).
 //  4. Bad input (no frames, < 6 markers, all NaN, inconsistent sizes, > 1000 usable markers)
 //     gives ok = false with a specific message; never throws.
 //
