@@ -651,6 +651,10 @@ void checkFunctional(const Expected& e) {
   EXPECT_EQ(s.side, e.side) << e.file;
   EXPECT_EQ(s.joint, e.joint) << e.file;
   EXPECT_EQ(s.defaultMethod, e.method) << e.file;
+  // Confirmed on every frame of the trial: within the linkage limit.
+  EXPECT_GT(s.clusters[s.reference].confirmedRigidityMm, 0.0);
+  EXPECT_LT(s.clusters[s.reference].confirmedRigidityMm, 8.0) << e.file;
+  EXPECT_LT(s.clusters[s.moving].confirmedRigidityMm, 8.0) << e.file;
   // No still marker is in a cluster.
   for (const Cluster& c : s.clusters)
     for (int m : c.markers) EXPECT_FALSE(std::binary_search(s.stillMarkers.begin(), s.stillMarkers.end(), m));

@@ -563,6 +563,30 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     }
     if (out.joint != JointName::Hip && out.side != Side::Unknown) out.landmarks = proposeLandmarks(trial, out.side);
   }
+  // Confirmation on every frame (the clustering used the sampled ones).
+  std::string unconfirmed;
+  for (int w : {bestRef, bestMov}) {
+    Cluster& cl = out.clusters[static_cast<std::size_t>(w)];
+    double worst = 0;
+    for (std::size_t x = 0; x < cl.markers.size(); ++x)
+      for (std::size_t y = x + 1; y < cl.markers.size(); ++y) {
+        int n = 0;
+        double shift = 0, sum = 0, sum2 = 0;
+        for (int f = 0; f < F; ++f) {
+          if (!trial.visible(f, cl.markers[x]) || !trial.visible(f, cl.markers[y])) continue;
+          const double d = (trial.at(f, cl.markers[x]) - trial.at(f, cl.markers[y])).norm();
+          if (n == 0) shift = d;
+          sum += d - shift;
+          sum2 += (d - shift) * (d - shift);
+          ++n;
+        }
+        if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))));
+      }
+    cl.confirmedRigidityMm = worst;
+    if (worst > 1.5 * thrExt)
+      unconfirmed += std::string(unconfirmed.empty() ? "" : "; ") + (w == bestRef ? "reference" : "moving") +
+                     " cluster's distances vary by " + fmt(worst) + " mm SD over all frames";
+  }
   out.ok = true;
   out.reference = bestRef;
   out.moving = bestMov;
@@ -582,6 +606,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     out.message += std::string("; ") + (out.side != Side::Unknown ? sideName(out.side) : "side unknown") + " " +
                    (out.joint != JointName::Unknown ? jointName(out.joint) : "joint");
   out.message += ", default method " + out.defaultMethod;
+  if (!unconfirmed.empty()) out.message += "; not confirmed on all frames: " + unconfirmed;
   return out;
 }
 

@@ -63,6 +63,10 @@
 //     hip; SARA for a knee; with no joint named, SCoRE when the hinge-or-ball reading of the
 //     pair (estimators/joint_reading.h) says ball, else SARA) and, for a knee of known side,
 //     the proposed lateral/medial landmarks (proposeLandmarks).
+//     Confirmation: the statistics ran on the sampled frames; the two suggested clusters' worst
+//     pair SD is computed again over every frame of the trial (confirmedRigidityMm, a few
+//     markers x F frames: cheap), and a pair whose figure exceeds the linkage limit by half says
+//     so in the message.
 //  4. Bad input (no frames, < 6 markers, all NaN, inconsistent sizes, > 1000 usable markers)
 //     gives ok = false with a specific message; never throws.
 //
@@ -86,6 +90,7 @@ struct Cluster {
   double labMotionMm = 0;          // RMS distance of its markers from their mean lab position (mm)
   BodyPart part = BodyPart::Other; // body part its labels name (analysis/anatomy.h)
   Side side = Side::Unknown;       // side its labels name
+  double confirmedRigidityMm = 0;  // the suggested pair only: its worst pair SD over every frame of the trial (mm)
 };
 
 struct SegmentSuggestion {
