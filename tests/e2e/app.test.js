@@ -20,7 +20,7 @@ const REPORTS = resolve('build-native/reports');
 mkdirSync(REPORTS, { recursive: true });
 
 // The suggested segments of right_knee.c3d (asserted below, then used for the CLI run).
-const SUGGESTED = { reference: 'RLFE,RTHI2,RTHI3', moving: 'RLM,RSPH,RATT,RLEG1,RLEG2' };
+const SUGGESTED = { reference: 'RLFE,RMFE,RTHI2', moving: 'RLM,RSPH,RATT,RLEG1,RLEG2,RLEG3' };  // issue 11: adaptive clusters, still markers set aside
 const cli = (...args) => spawnSync('node', ['web/cli/jointfit.mjs', ...args], { encoding: 'utf8' }).stdout;
 const cliJson = (method) => cli('estimate', KNEE, '--reference', SUGGESTED.reference, '--moving', SUGGESTED.moving, '--method', method, '--json')
   .trim().split('\n').map((l) => JSON.parse(l));
