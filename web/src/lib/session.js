@@ -36,10 +36,13 @@ export function trialIdentity(fileName, result, suggestion) {
   return { side, joint, sideSource, jointSource };
 }
 
-/** The default method of a joint: a centre (SCoRE) for a hip, an axis (SARA) for a knee. */
+/**
+ * The method for a trial when none is asked for: the core's suggestion names it (SCoRE for a hip
+ * or ball-like motion, SARA for a knee); without a suggestion, 'auto' lets the library's estimate
+ * apply the same rule after one cheap SARA pass. `joint` is unused and kept for the callers.
+ */
 export function defaultMethodFor(joint, suggestion) {
-  if (suggestion?.defaultMethod) return suggestion.defaultMethod;
-  return joint === 'hip' ? 'score' : 'sara';
+  return suggestion?.defaultMethod ?? 'auto';
 }
 
 /**
@@ -124,13 +127,13 @@ export async function runSession(api, files, options = {}) {
     if (!rec.ok) { t.error = `${rec.error.message} [${rec.error.code}]`; t.identity = trialIdentity(f.name); continue; }
     t.recording = rec.value;
     progress(i, total, `${f.name}: finding the segments`);
-    const s = await api.detectSegments(rec.value.trial);
+    const s = await api.detectSegments(rec.value.trial, { fileName: f.name });
     t.suggestion = s.ok ? s.value : null;
     const sug = s.ok && s.value.ok ? s.value : null;
     t.identity = trialIdentity(f.name, null, sug);
     if (!sug) { t.error = s.ok ? `no segments suggested: ${s.value.message}` : `${s.error.message} [${s.error.code}]`; continue; }
     t.method = options.method ?? defaultMethodFor(t.identity.joint, sug);
-    t.request = { reference: sug.referenceLabels, moving: sug.movingLabels, method: t.method, perFrame: true,
+    t.request = { reference: sug.referenceLabels, moving: sug.movingLabels, method: t.method, fileName: f.name, perFrame: true,
       bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0 };
     progress(i, total, `${f.name}: estimating (${t.method})`);
     const r = await api.estimate(rec.value.trial, t.request);

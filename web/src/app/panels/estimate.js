@@ -4,6 +4,17 @@ import { $, esc, fx, split, parseFrameRange } from '../dom.js';
 import { status, progress } from '../status.js';
 import { ALL_METHODS, AXIS_METHODS, METHOD_NAMES } from '../../lib/results.js';
 
+/** " Right knee (side from the labels); axis points to the subject's right, centre by RLFE, RMFE." */
+function anatomyNote(x) {
+  if (!x) return '';
+  const what = [x.side, x.joint].filter(Boolean).join(' ');
+  const parts = what ? [`${what[0].toUpperCase()}${what.slice(1)}${x.sideSource ? ` (side from the ${x.sideSource === 'file-name' ? 'file name' : x.sideSource})` : ''}`] : [];
+  if (x.directionConvention === 'subject-right') parts.push("axis points to the subject's right");
+  else if (x.directionConvention) parts.push(`axis signed by its largest component (${x.directionNote})`);
+  if (x.centreLandmarks?.length) parts.push(`centre by ${x.centreLandmarks.join(', ')}`);
+  return parts.length ? ` ${parts.join('; ')}.` : '';
+}
+
 export function mountEstimate(app) {
   const { store, core } = app;
   const state = { token: 0 };
@@ -14,7 +25,7 @@ export function mountEstimate(app) {
     const reference = split($('reference').value), moving = split($('moving').value);
     const frames = $('frames').value.trim() || undefined;
     const method = $('method').value;
-    const request = { reference, moving, method, frames, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
+    const request = { reference, moving, method, frames, fileName: rec.fileName, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
       accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
     const token = ++state.token;
     $('run').disabled = true;
@@ -37,11 +48,12 @@ export function mountEstimate(app) {
     const ok = r.value.results.filter((x) => x.status === 'ok');
     const failed = r.value.results.length - ok.length;
     status(`Done: ${ok.length} of ${r.value.results.length} methods gave an answer${failed ? ` (${failed} could not: see the table)` : ''}. ` +
-      `RoM ${fx(r.value.motion.romDeg, 0)}°, ${r.value.framesUsed} frames used.`, failed && !ok.length ? 'error' : 'info');
+      `RoM ${fx(r.value.motion.romDeg, 0)}°, ${r.value.framesUsed} frames used.` + anatomyNote(ok[0]), failed && !ok.length ? 'error' : 'info');
   }
 
   $('single-methods').innerHTML = ALL_METHODS.map((m) => `<option value="${m}">${esc(METHOD_NAMES[m])}${AXIS_METHODS.includes(m) ? '' : ' (centre)'}</option>`).join('');
   $('run').addEventListener('click', estimate);
+  $('method').addEventListener('change', () => { app.methodChosen = true; });
   $('frames').addEventListener('change', () => store.setRange(parseFrameRange($('frames').value)));
   store.on('rangeChanged', () => {
     // Typed text that is not a range stays as typed (the estimate names the mistake).

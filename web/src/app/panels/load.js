@@ -52,13 +52,15 @@ export function mountLoad(app) {
     rec.fileName = name;
     rec.bytes = original;
     status(`Looking for rigid marker clusters in ${name}…`);
-    const s = await core.call('detectSegments', { trial: rec.trial });
+    const s = await core.call('detectSegments', { trial: rec.trial, options: { fileName: name } });
     busy(false);
     $('load-progress').hidden = true;
     if (token !== state.loadToken) return;
     store.setRecording(rec, s.ok ? s.value : null);
     const sug = s.ok && s.value.ok ? s.value : null;
     store.setSegments(sug ? sug.referenceLabels : [], sug ? sug.movingLabels : []);
+    // The default method follows the joint (SCoRE for a hip or ball-like motion, SARA for a knee), unless the user chose one.
+    if (sug?.defaultMethod && !app.methodChosen) $('method').value = sug.defaultMethod;
     if (sug) {
       status(`Loaded ${name}. Suggested segments: reference ${sug.referenceLabels.join(', ')}; moving ${sug.movingLabels.join(', ')}. Estimating…`);
       await app.estimate();

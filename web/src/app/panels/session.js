@@ -15,7 +15,7 @@ export function mountSession(app) {
   // The library's calls, answered by the worker.
   const api = {
     readTrial: (bytes, fileName) => core.call('readTrial', { bytes: bytes.buffer, fileName }, { transfer: true }),
-    detectSegments: (trial) => core.call('detectSegments', { trial }),
+    detectSegments: (trial, options) => core.call('detectSegments', { trial, options }),
     estimate: (trial, request) => core.call('estimate', { trial, request }),
     writeVirtualMarkers: (bytes, fileName, joints, format) => core.call('writeVirtualMarkers', { bytes, fileName, joints, format }),
   };
