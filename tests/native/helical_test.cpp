@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Eigenvalues>
+
 #include "simulation/reproduction.h"
 
 using namespace jointfit;
@@ -228,4 +230,101 @@ TEST(Schwartz, ResultsMoveWithTheLabWhenTheJointIsTheOrigin) {
     EXPECT_LT(lineAngleDeg(G * l0.direction, l2.direction), 1e-6) << methodName(m);
     EXPECT_LT((G * l0.point + g - l2.point).norm(), 1e-4) << methodName(m);
   }
+}
+
+// ---- the vectorised pair arithmetic against a plain reference ---------------------------------
+
+TEST(HelicalPairs, EqualTheAxesFormedOneByOneWithEigenQuaternions) {
+  // The pairs are formed row by row in branch-free arithmetic (helical.cpp); here each pair is
+  // formed as Woltring's finite helical axis directly, with Eigen's quaternion product and
+  // rotation, and the two lists must agree pair for pair, pairs below the minimum angle dropped.
+  SyntheticOptions so;
+  so.noiseSdMm = 1.0;
+  so.gapFraction = 0.05;
+  so.romDeg = 15;  // many pairs below the 2 degree minimum, so the packing is exercised
+  const auto s = makeSynthetic(so);
+  const Fixture fx = fixture(s);
+  const JointData& data = fx.data;
+  const std::vector<int> sel = allFrames(data);
+  const EstimateOptions o;
+  const HelicalPairs pairs = helicalPairs(data, sel, o);
+  const double minSinHalf = std::sin(0.5 * o.minPairAngleDeg * M_PI / 180.0);
+  std::size_t k = 0, dropped = 0;
+  for (std::size_t i = 0; i < sel.size(); ++i)
+    for (std::size_t j = i + 1; j < sel.size(); ++j) {
+      const Eigen::Quaterniond ui = Eigen::Quaterniond(data.Q(sel[i])).normalized();
+      const Eigen::Quaterniond uj = Eigen::Quaterniond(data.Q(sel[j])).normalized();
+      Eigen::Quaterniond rel = uj * ui.conjugate();
+      if (rel.w() < 0) rel.coeffs() = -rel.coeffs();
+      const double sinHalf = rel.vec().norm();
+      if (!(sinHalf >= minSinHalf)) { ++dropped; continue; }
+      const Eigen::Vector3d n = rel.vec() / sinHalf;
+      const Eigen::Vector3d t = data.q(sel[j]) - rel * data.q(sel[i]);
+      const Eigen::Vector3d sp = 0.5 * (t - n * n.dot(t) + (rel.w() / sinHalf) * n.cross(t));
+      ASSERT_LT(k, pairs.axes.size());
+      EXPECT_NEAR(pairs.axes[k].n.x(), n.x(), 1e-12);
+      EXPECT_NEAR(pairs.axes[k].n.y(), n.y(), 1e-12);
+      EXPECT_NEAR(pairs.axes[k].n.z(), n.z(), 1e-12);
+      EXPECT_NEAR(pairs.axes[k].s.x(), sp.x(), 1e-7 * (1 + sp.norm()));
+      EXPECT_NEAR(pairs.axes[k].s.y(), sp.y(), 1e-7 * (1 + sp.norm()));
+      EXPECT_NEAR(pairs.axes[k].s.z(), sp.z(), 1e-7 * (1 + sp.norm()));
+      EXPECT_NEAR(pairs.axes[k].sinHalf2, sinHalf * sinHalf, 1e-15);
+      ++k;
+    }
+  EXPECT_EQ(k, pairs.axes.size());
+  EXPECT_GT(dropped, 1000u);
+  EXPECT_EQ(pairs.considered, static_cast<long long>(sel.size() * (sel.size() - 1) / 2));
+}
+
+TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
+  // The median is selected in O(n) (a coarse histogram, then nth_element among the candidates
+  // of the one or two buckets holding the middle ranks); it must be the exact median of a full
+  // sort, for an odd and for an even number of pairs. The mean: the plain average.
+  bool seen[2] = {false, false};
+  for (int frames = 150; frames < 170 && !(seen[0] && seen[1]); ++frames) {
+    SyntheticOptions so;
+    so.noiseSdMm = 1.0;
+    so.romDeg = 40;
+    so.frames = frames;
+    const auto s = makeSynthetic(so);
+    const Fixture fx = fixture(s);
+    const JointData& data = fx.data;
+    const std::vector<int> sel = allFrames(data);
+    const EstimateOptions o;
+    const HelicalPairs pairs = helicalPairs(data, sel, o);
+    const std::vector<HelicalAxis>& a = pairs.axes;
+    const std::size_t n = a.size();
+    ASSERT_GT(n, 1000u);
+    if (seen[n % 2]) continue;
+    seen[n % 2] = true;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(pairs.unweighted.nn);
+    const Eigen::Vector3d ref = es.eigenvectors().col(2);
+    const Eigen::Vector3d& O = pairs.schwartzOrigin;
+    Eigen::Matrix<double, 6, 1> median, mean;
+    for (int c = 0; c < 6; ++c) {
+      std::vector<double> v(n);
+      double sum = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const Eigen::Vector3d nk = a[k].n, sk = a[k].s;
+        const double sign = nk.dot(ref) < 0 ? -1.0 : 1.0;
+        v[k] = c < 3 ? sign * nk[c] : sk[c - 3] + nk[c - 3] * nk.dot(O) - O[c - 3];
+        sum += v[k];
+      }
+      std::sort(v.begin(), v.end());
+      median[c] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+      mean[c] = sum / static_cast<double>(n);
+    }
+    for (Averaging w : {Averaging::Median, Averaging::Mean}) {
+      const Eigen::Matrix<double, 6, 1>& x = w == Averaging::Median ? median : mean;
+      const Eigen::Vector3d d = x.head<3>().normalized(), p = x.tail<3>();
+      Line expected;
+      expected.direction = canonicalDirection(d);
+      expected.point = nearestOnLine(O + p - d * d.dot(p), expected.direction, data.jointRef);
+      const Result r = schwartz(data, sel, pairs, w);
+      ASSERT_TRUE(r.ok()) << r.message;
+      EXPECT_LT(lineAngleDeg(r.axisRef.direction, expected.direction), 1e-9) << n;
+      EXPECT_LT((r.axisRef.point - expected.point).norm(), 1e-8) << n;
+    }
+  }
+  EXPECT_TRUE(seen[0] && seen[1]);
 }

@@ -20,6 +20,7 @@
 #include "analysis/analysis.h"
 #include "readers/recording.h"
 #include "parallel_grid.h"
+#include "pose/rigid_fit.h"
 #include "simulation/virtual_joint.h"
 
 using namespace jointfit;
@@ -53,6 +54,53 @@ SimulatedTrial hingeTrial(int frames) {
   o.seed = 42;
   return simulateHinge(o);
 }
+// A lean reference for the SARA hot path (issue 14), numpy-free: QCP poses of the two clusters
+// fitted to a fixed reference shape (the first frame's, centred), with no visibility tests, no
+// residuals or rigidity statistics, no mean-shape passes and no copies, plus the update of
+// SARA's 6x6 normal equations (sum R^T S, sum R^T b, sum S^T b with b = d - t). The core's
+// end-to-end SARA is reported against it ("sara-lean").
+double leanSara(const SimulatedTrial& sim) {
+  const Trial& T = sim.trial;
+  const std::vector<int>* segs[2] = {&sim.reference, &sim.moving};
+  Eigen::Matrix3Xd shape[2];
+  for (int s = 0; s < 2; ++s) {
+    const int K = static_cast<int>(segs[s]->size());
+    shape[s].resize(3, K);
+    for (int k = 0; k < K; ++k) shape[s].col(k) = T.at(0, (*segs[s])[k]);
+    shape[s] = shape[s].colwise() - shape[s].rowwise().mean();
+  }
+  Eigen::Matrix3d sumQ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d g1 = Eigen::Vector3d::Zero(), g2 = Eigen::Vector3d::Zero();
+  const std::size_t stride = static_cast<std::size_t>(T.markers) * 3;
+  for (int f = 0; f < T.frames; ++f) {
+    Eigen::Matrix3d R[2];
+    Eigen::Vector3d t[2];
+    for (int s = 0; s < 2; ++s) {
+      const std::vector<int>& m = *segs[s];
+      const int K = static_cast<int>(m.size());
+      const double* row = T.xyz.data() + f * stride;
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int k = 0; k < K; ++k) c += Eigen::Vector3d(row[3 * m[k]], row[3 * m[k] + 1], row[3 * m[k] + 2]);
+      c /= K;
+      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+      double G = 0;
+      for (int k = 0; k < K; ++k) {
+        const Eigen::Vector3d a = shape[s].col(k);
+        const Eigen::Vector3d b = Eigen::Vector3d(row[3 * m[k]], row[3 * m[k] + 1], row[3 * m[k] + 2]) - c;
+        H.noalias() += a * b.transpose();
+        G += a.squaredNorm() + b.squaredNorm();
+      }
+      qcpRotation(H, 0.5 * G, R[s]);
+      t[s] = c;  // the shape is centred
+    }
+    const Eigen::Vector3d b = t[1] - t[0];
+    sumQ.noalias() += R[0].transpose() * R[1];
+    g1.noalias() += R[0].transpose() * b;
+    g2.noalias() -= R[1].transpose() * b;
+  }
+  return sumQ.sum() + g1.sum() + g2.sum();
+}
+
 void benchAccuracy() {
   // The expected error of SARA on right_knee.c3d (RTHI1-3 / RLEG1-3, 922 frames): the whole
 // analyse() with 100 simulated trials, beside the same call without them.
@@ -130,6 +178,22 @@ int main(int argc, char** argv) {
     std::snprintf(extra, sizeof extra, ",\"frames\":%d,\"frames_per_s\":%.4g", frames, frames / s);
     std::snprintf(text, sizeof text, "sara end-to-end %7d frames", frames);
     report("sara", extra, std::string(text) + "  (" + std::to_string(static_cast<long long>(frames / s)) + " frames/s)", s);
+  }
+  // The lean reference loop beside the core's end to end, on the same 100k frames.
+  {
+    const SimulatedTrial sim = hingeTrial(100000);
+    double sink = 0;
+    const double lean = medianSeconds(5, [&] { sink += leanSara(sim); });
+    const double core = medianSeconds(5, [&] {
+      const SegmentPoses a = estimatePoses(sim.trial, sim.reference);
+      const SegmentPoses b = estimatePoses(sim.trial, sim.moving);
+      const JointData d = makeJointData(sim.trial, a, b, false);
+      sink += sara(d, allFrames(d)).axisRef.point.x();
+    });
+    char extra[160];
+    std::snprintf(extra, sizeof extra, ",\"frames\":100000,\"frames_per_s\":%.4g,\"core_over_lean\":%.3g", 100000 / lean, core / lean);
+    report("sara-lean", extra, "lean QCP+normal-equation loop, 100k frames (core " + std::to_string(core / lean).substr(0, 4) + "x)", lean);
+    if (sink == 12345.678) std::printf(" ");
   }
   // Poses alone and the solve alone at 100k frames, to see where the time goes.
   {

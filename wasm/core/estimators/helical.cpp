@@ -40,6 +40,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <limits>
 
 #include "estimators/estimators.h"
@@ -52,18 +53,73 @@ namespace {
 // Pairs rotating less than this (rad) are always skipped: their axis is undefined.
 constexpr double kMinDefinedAngle = 1e-9;
 
-// Adds one pair's axis with weight w = sin^2(theta / 2) (kWeighted) or 1 to the sums the mean
-// helical axis needs. (One instantiation per weighting, each called once: both are inlined, so
-// the sums stay in registers and the products the two share are computed once.)
+// One frame pair's finite helical axis from the two frames' unit quaternions u_i, u_j and
+// translations q_i, q_j (relative poses, reference frame), as plain arithmetic on doubles so that
+// a row of pairs (fixed i, consecutive j) vectorises: the sign flip is a select and nothing
+// branches. rel = u_j conj(u_i), flipped to w >= 0; the rotation of q_i by rel is Eigen's
+// v + w (2 vec x v) + vec x (2 vec x v). out[0..7) = n, s, sin^2(theta/2); the return value is
+// 1 at or above the minimum angle, else 0 (the outputs are then meaningless and the pair is dropped).
+inline double pairAxis(double iw, double ix, double iy, double iz, double jw, double jx, double jy, double jz,
+                       double qix, double qiy, double qiz, double qjx, double qjy, double qjz, double minSinHalf,
+                       double& nx, double& ny, double& nz, double& sx, double& sy, double& sz, double& sinHalf2) {
+  // rel = u_j * (iw, -ix, -iy, -iz)
+  double w = jw * iw + jx * ix + jy * iy + jz * iz;
+  double x = -jw * ix + jx * iw - jy * iz + jz * iy;
+  double y = -jw * iy + jy * iw - jz * ix + jx * iz;
+  double z = -jw * iz + jz * iw - jx * iy + jy * ix;
+  const double sg = w < 0 ? -1.0 : 1.0;
+  w *= sg; x *= sg; y *= sg; z *= sg;
+  const double sinHalf = std::sqrt(x * x + y * y + z * z);
+  const double inv = 1.0 / sinHalf;
+  nx = x * inv; ny = y * inv; nz = z * inv;
+  // t = q_j - rel * q_i
+  const double ux = 2.0 * (y * qiz - z * qiy), uy = 2.0 * (z * qix - x * qiz), uz = 2.0 * (x * qiy - y * qix);
+  const double tx = qjx - (qix + w * ux + (y * uz - z * uy));
+  const double ty = qjy - (qiy + w * uy + (z * ux - x * uz));
+  const double tz = qjz - (qiz + w * uz + (x * uy - y * ux));
+  // s = (t_perp + cot(theta/2) n x t) / 2
+  const double nt = nx * tx + ny * ty + nz * tz, cot = w * inv;
+  sx = 0.5 * ((tx - nx * nt) + cot * (ny * tz - nz * ty));
+  sy = 0.5 * ((ty - ny * nt) + cot * (nz * tx - nx * tz));
+  sz = 0.5 * ((tz - nz * nt) + cot * (nx * ty - ny * tx));
+  sinHalf2 = sinHalf * sinHalf;
+  return sinHalf >= minSinHalf ? 1.0 : 0.0;
+}
+
+// The sums the mean helical axis needs for one weighting, from the pairs in pair order, split
+// over two interleaved accumulators (even and odd pairs, added at the end) so that the compiler
+// can keep them in one SIMD register each. P = sum w (I - n n^T) = (sum w) I - sum w n n^T.
 template <bool kWeighted>
-void accumulate(HelicalSums& sums, const HelicalAxis& h) {
-  const double w = kWeighted ? h.sinHalf2 : 1.0;
-  sums.nn.noalias() += w * h.n * h.n.transpose();
-  sums.P.noalias() -= (w * h.n) * h.n.transpose();
-  sums.P.diagonal().array() += w;
-  sums.v.noalias() += w * (h.s - h.n * h.n.dot(h.s));
-  sums.s2 += w * h.s.squaredNorm();
-  sums.w += w;
+HelicalSums helicalSums(const std::vector<HelicalAxis>& axes) {
+  const std::size_t n = axes.size();
+  double acc[2][11] = {};  // xx xy xz yy yz zz, v (3), s2, w
+  auto add = [&](std::size_t k, double* c) {
+    const HelicalAxis& h = axes[k];
+    const double w = kWeighted ? h.sinHalf2 : 1.0;
+    const double nx = h.n.x(), ny = h.n.y(), nz = h.n.z(), sx = h.s.x(), sy = h.s.y(), sz = h.s.z();
+    const double wx = w * nx, wy = w * ny, wz = w * nz;
+    const double ns = nx * sx + ny * sy + nz * sz;
+    c[0] += wx * nx; c[1] += wx * ny; c[2] += wx * nz;
+    c[3] += wy * ny; c[4] += wy * nz; c[5] += wz * nz;
+    c[6] += w * (sx - nx * ns); c[7] += w * (sy - ny * ns); c[8] += w * (sz - nz * ns);
+    c[9] += w * (sx * sx + sy * sy + sz * sz);
+    c[10] += w;
+  };
+  std::size_t k = 0;
+  for (; k + 1 < n; k += 2) {
+    add(k, acc[0]);
+    add(k + 1, acc[1]);
+  }
+  if (k < n) add(k, acc[0]);
+  double t[11];
+  for (int i = 0; i < 11; ++i) t[i] = acc[0][i] + acc[1][i];
+  HelicalSums sums;
+  sums.nn << t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5];
+  sums.P = t[10] * Eigen::Matrix3d::Identity() - sums.nn;
+  sums.v = Eigen::Vector3d(t[6], t[7], t[8]);
+  sums.s2 = t[9];
+  sums.w = t[10];
+  return sums;
 }
 
 }  // namespace
@@ -74,35 +130,53 @@ void accumulate(HelicalSums& sums, const HelicalAxis& h) {
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
   HelicalPairs out;
   out.minPairAngleDeg = o.minPairAngleDeg;
-  long long* pairsConsidered = &out.considered;
   std::vector<HelicalAxis>& axes = out.axes;
   const std::size_t n = sel.size();
-  std::vector<Eigen::Quaterniond> u(n);
-  std::vector<Eigen::Vector3d> q(n);
+  // Per selected frame: the unit quaternion and the translation of the relative pose, as arrays.
+  std::vector<double> uw(n), ux(n), uy(n), uz(n), qx(n), qy(n), qz(n);
   for (std::size_t k = 0; k < n; ++k) {
-    u[k] = Eigen::Quaterniond(data.Q(sel[k])).normalized();
-    q[k] = data.q(sel[k]);
+    const Eigen::Quaterniond u = Eigen::Quaterniond(data.Q(sel[k])).normalized();
+    const Eigen::Vector3d q = data.q(sel[k]);
+    uw[k] = u.w(); ux[k] = u.x(); uy[k] = u.y(); uz[k] = u.z();
+    qx[k] = q.x(); qy[k] = q.y(); qz[k] = q.z();
   }
   const double minSinHalf = std::sin(0.5 * std::max(rad(o.minPairAngleDeg), kMinDefinedAngle));
-  auto add = [&](std::size_t i, std::size_t j) {
-    Eigen::Quaterniond rel = u[j] * u[i].conjugate();
-    if (rel.w() < 0) rel.coeffs() = -rel.coeffs();
-    const double sinHalf = rel.vec().norm();
-    if (!(sinHalf >= minSinHalf)) return;
-    HelicalAxis h;
-    h.n = rel.vec() / sinHalf;
-    const Eigen::Vector3d t = q[j] - rel * q[i];
-    const Eigen::Vector3d tPerp = t - h.n * h.n.dot(t);
-    h.s = 0.5 * (tPerp + (rel.w() / sinHalf) * h.n.cross(t));
-    h.sinHalf2 = sinHalf * sinHalf;
-    axes.push_back(h);
-  };
   const long long total = static_cast<long long>(n) * (static_cast<long long>(n) - 1) / 2;
   if (total <= o.maxPairs) {
-    axes.reserve(static_cast<std::size_t>(total));
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = i + 1; j < n; ++j) add(i, j);
-    *pairsConsidered = total;
+    axes.resize(static_cast<std::size_t>(total));
+    // Row i (pairs (i, j > i)): computed for every j in one branch-free loop into row buffers,
+    // then the pairs at or above the minimum angle are packed into the output in order.
+    std::vector<double> row(8 * n);
+    double *rx = row.data(), *ry = rx + n, *rz = ry + n, *rsx = rz + n, *rsy = rsx + n, *rsz = rsy + n,
+           *rsh = rsz + n, *rok = rsh + n;
+    std::size_t m = 0;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      const std::size_t len = n - i - 1;
+      const double iw = uw[i], ix = ux[i], iy = uy[i], iz = uz[i], qix = qx[i], qiy = qy[i], qiz = qz[i];
+      const double *jw = &uw[i + 1], *jx = &ux[i + 1], *jy = &uy[i + 1], *jz = &uz[i + 1];
+      const double *qjx = &qx[i + 1], *qjy = &qy[i + 1], *qjz = &qz[i + 1];
+      double* __restrict ox = rx;
+      double* __restrict oy = ry;
+      double* __restrict oz = rz;
+      double* __restrict osx = rsx;
+      double* __restrict osy = rsy;
+      double* __restrict osz = rsz;
+      double* __restrict osh = rsh;
+      double* __restrict ook = rok;
+      for (std::size_t j = 0; j < len; ++j)
+        ook[j] = pairAxis(iw, ix, iy, iz, jw[j], jx[j], jy[j], jz[j], qix, qiy, qiz, qjx[j], qjy[j], qjz[j], minSinHalf,
+                          ox[j], oy[j], oz[j], osx[j], osy[j], osz[j], osh[j]);
+      HelicalAxis* pa = axes.data();
+      for (std::size_t j = 0; j < len; ++j) {  // branch-free packing: a dropped pair is overwritten
+        HelicalAxis& h = pa[m];
+        h.n = Eigen::Vector3d(rx[j], ry[j], rz[j]);
+        h.s = Eigen::Vector3d(rsx[j], rsy[j], rsz[j]);
+        h.sinHalf2 = rsh[j];
+        m += rok[j] != 0.0;
+      }
+    }
+    axes.resize(m);
+    out.considered = total;
   } else {
     Rng rng(mixSeed(o.pairSeed, 0x6865'6c69'6361'6cULL));
     axes.reserve(static_cast<std::size_t>(o.maxPairs));
@@ -110,19 +184,22 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
     for (int k = 0; k < o.maxPairs; ++k) {
       std::uint32_t i = rng.below(m), j = rng.below(m - 1);
       if (j >= i) ++j;
-      add(std::min(i, j), std::max(i, j));
+      const std::uint32_t a = std::min(i, j), b = std::max(i, j);
+      double v[7];
+      if (pairAxis(uw[a], ux[a], uy[a], uz[a], uw[b], ux[b], uy[b], uz[b], qx[a], qy[a], qz[a], qx[b], qy[b], qz[b],
+                   minSinHalf, v[0], v[1], v[2], v[3], v[4], v[5], v[6]) != 0.0) {
+        HelicalAxis h;
+        h.n = Eigen::Vector3d(v[0], v[1], v[2]);
+        h.s = Eigen::Vector3d(v[3], v[4], v[5]);
+        h.sinHalf2 = v[6];
+        axes.push_back(h);
+      }
     }
-    *pairsConsidered = o.maxPairs;
+    out.considered = o.maxPairs;
   }
   out.schwartzOrigin = schwartzOriginPoint(data, sel, o);
-  // Both weightings' sums in one pass (in pair order), in locals the compiler keeps in registers.
-  HelicalSums weighted, unweighted;
-  for (const HelicalAxis& h : axes) {
-    accumulate<true>(weighted, h);
-    accumulate<false>(unweighted, h);
-  }
-  out.weighted = weighted;
-  out.unweighted = unweighted;
+  out.weighted = helicalSums<true>(axes);
+  out.unweighted = helicalSums<false>(axes);
   return out;
 }
 
@@ -217,7 +294,6 @@ inline int binIndex(double d, double h, double r) {
 struct AveragingScratch {
   std::vector<double> candidates;      // the median's candidates
   std::vector<int> fdCount;            // the mode's Freedman-Diaconis histogram
-  std::vector<std::uint32_t> picked;   // the samples near the mode's peak
 };
 
 // The median and the mode of a sample v[0..n) with histogram `hist` (spread; bucketOf[k] is
@@ -280,15 +356,15 @@ void medianAndMode(const double* v, const std::uint16_t* bucketOf, std::size_t n
   }
   const double centre = lo + (best + 0.5) * h;
   // The samples within h of the centre, summed in sample order. Which ones they are is a coin
-  // toss to the branch predictor, so their indices are gathered without branches first.
-  ws.picked.resize(n);
+  // toss to the branch predictor, so nothing branches: a sample outside adds 0.0, which leaves
+  // the sum unchanged (x + 0.0 == x), so the sum is that of the picked samples in order.
+  double sum = 0.0;
   std::size_t m = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    ws.picked[m] = static_cast<std::uint32_t>(k);
-    m += std::abs(v[k] - centre) <= h;
+    const bool near = std::abs(v[k] - centre) <= h;
+    sum += near ? v[k] : 0.0;
+    m += near;
   }
-  double sum = 0.0;
-  for (std::size_t j = 0; j < m; ++j) sum += v[ws.picked[j]];
   mode = m > 0 ? sum / static_cast<int>(m) : centre;
 }
 }  // namespace
@@ -335,8 +411,9 @@ Method schwartzMethod(Averaging a) {
   return a == Averaging::Mean ? Method::SchwartzMean : a == Averaging::Median ? Method::SchwartzMedian : Method::SchwartzMode;
 }
 
-// The Schwartz averages `which[0..count)` from one pass over the pairs: the sign alignment and
-// the component arrays are shared by all of them.
+// The Schwartz averages `which[0..count)`: the sign alignment and the six component arrays
+// are computed once, in one branch-free (vectorisable) pass over the pairs, and shared by all of
+// them; the median and the mode then read each component's array.
 void schwartzAverages(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
                       const Averaging* which, int count, Result* out, bool residuals) {
   const std::vector<HelicalAxis>& axes = pairs.axes;
@@ -346,52 +423,61 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   }
   // Sign-align the directions to their principal direction before averaging.
   const Eigen::Vector3d ref = principalDirection(pairs.unweighted);
-  // The six components (direction, then point) of the pairs: their sums (for the mean) and
-  // ranges (for the histograms) in one pass; each component's array is filled in turn below.
   const std::size_t n = axes.size();
-  // sign[k] = -1 flips pair k's direction (an exact negation; a multiplication, because the
-  // flips are as random as the order of the two frames' angles, i.e. unpredictable branches).
-  // Points: the pair axis's point nearest the origin O, relative to O: s + n (n.O) - O.
-  const Eigen::Vector3d& O = pairs.schwartzOrigin;
-  auto component = [&](const HelicalAxis& h, double sign, int c) {
-    return c < 3 ? sign * h.n[c] : h.s[c - 3] + h.n[c - 3] * h.n.dot(O) - O[c - 3];
-  };
-  std::vector<double> sign(n);
-  double sum[6], vmin[6], vmax[6];
-  sign[0] = axes[0].n.dot(ref) < 0 ? -1.0 : 1.0;
-  for (int c = 0; c < 6; ++c) sum[c] = 0.0, vmin[c] = vmax[c] = component(axes[0], sign[0], c);
-  for (std::size_t k = 0; k < n; ++k) {
-    const HelicalAxis& h = axes[k];
-    sign[k] = h.n.dot(ref) < 0 ? -1.0 : 1.0;
-    for (int c = 0; c < 6; ++c) {
-      const double x = component(h, sign[k], c);
-      sum[c] += x;
-      vmin[c] = std::min(vmin[c], x);
-      vmax[c] = std::max(vmax[c], x);
-    }
-  }
   bool wantMedian = false, wantMode = false;
   for (int w = 0; w < count; ++w) {
     wantMedian |= which[w] != Averaging::Mean;
     wantMode |= which[w] == Averaging::Mode;
   }
-  std::vector<double> comp(wantMedian ? n : 0);
-  std::vector<std::uint16_t> bucketOf(comp.size());
+  // The six components of pair k: the direction flipped to ref's side (sign = -1 when
+  // n.ref < 0; an exact negation, done as a multiplication because the flips are as random as
+  // the order of the two frames' angles), then the pair axis's point nearest the origin O,
+  // relative to O: s + n (n.O) - O. Their sums (for the mean) and ranges (for the histograms)
+  // in the same pass, split over even and odd pairs (two accumulators, added at the end).
+  const Eigen::Vector3d& O = pairs.schwartzOrigin;
+  const double Ox = O.x(), Oy = O.y(), Oz = O.z(), rx = ref.x(), ry = ref.y(), rz = ref.z();
+  const HelicalAxis* ax = axes.data();
+  std::vector<double> comp(wantMedian ? 6 * n : 0);
+  double* c0 = comp.data();
+  double sum[2][6] = {}, vmin[2][6], vmax[2][6];
+  for (int l = 0; l < 2; ++l)
+    for (int c = 0; c < 6; ++c) vmin[l][c] = std::numeric_limits<double>::infinity(), vmax[l][c] = -vmin[l][c];
+  auto one = [&](std::size_t k, int l, bool store) {
+    const double nx = ax[k].n.x(), ny = ax[k].n.y(), nz = ax[k].n.z();
+    const double sign = nx * rx + ny * ry + nz * rz < 0 ? -1.0 : 1.0;
+    const double nO = nx * Ox + ny * Oy + nz * Oz;
+    const double x[6] = {sign * nx, sign * ny, sign * nz,
+                         ax[k].s.x() + nx * nO - Ox, ax[k].s.y() + ny * nO - Oy, ax[k].s.z() + nz * nO - Oz};
+    for (int c = 0; c < 6; ++c) {
+      sum[l][c] += x[c];
+      vmin[l][c] = std::min(vmin[l][c], x[c]);
+      vmax[l][c] = std::max(vmax[l][c], x[c]);
+      if (store) c0[c * n + k] = x[c];
+    }
+  };
+  std::size_t k = 0;
+  if (wantMedian) {
+    for (; k + 1 < n; k += 2) one(k, 0, true), one(k + 1, 1, true);
+    if (k < n) one(k, 0, true);
+  } else {
+    for (; k + 1 < n; k += 2) one(k, 0, false), one(k + 1, 1, false);
+    if (k < n) one(k, 0, false);
+  }
+  std::vector<std::uint16_t> bucketOf(wantMedian ? n : 0);
   AveragingScratch scratch;
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
-    double median = vmin[c], mode = vmin[c];  // if all values are equal
-    CoarseHistogram hist(vmin[c], vmax[c]);
+    const double lo = std::min(vmin[0][c], vmin[1][c]), hi = std::max(vmax[0][c], vmax[1][c]);
+    double median = lo, mode = lo;  // if all values are equal
+    CoarseHistogram hist(lo, hi);
     if (wantMedian && hist.spread()) {
-      for (std::size_t k = 0; k < n; ++k) {
-        comp[k] = component(axes[k], sign[k], c);
-        bucketOf[k] = static_cast<std::uint16_t>(hist.add(comp[k]));
-      }
-      medianAndMode(comp.data(), bucketOf.data(), n, hist, wantMode, scratch, median, mode);
+      const double* v = c0 + c * n;
+      for (std::size_t k = 0; k < n; ++k) bucketOf[k] = static_cast<std::uint16_t>(hist.add(v[k]));
+      medianAndMode(v, bucketOf.data(), n, hist, wantMode, scratch, median, mode);
     }
+    const double mean = (sum[0][c] + sum[1][c]) / static_cast<double>(n);
     for (int w = 0; w < count; ++w) {
-      const double a = which[w] == Averaging::Mean ? sum[c] / static_cast<double>(n)
-                       : which[w] == Averaging::Median ? median : mode;
+      const double a = which[w] == Averaging::Mean ? mean : which[w] == Averaging::Median ? median : mode;
       (c < 3 ? dir[w][c] : point[w][c - 3]) = a;
     }
   }
@@ -407,11 +493,13 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   }
   // Sums of squared distances of each point to the pair axes, |v|^2 - (n.v)^2: one pass for all.
   double ss[3] = {0.0, 0.0, 0.0};
-  for (const auto& h : axes) {
-    for (int w = 0; w < count; ++w) {
-      if (!ok[w]) continue;
-      const Eigen::Vector3d v = out[w].axisRef.point - h.s;
-      ss[w] += v.squaredNorm() - std::pow(h.n.dot(v), 2);
+  for (int w = 0; w < count; ++w) {
+    if (!ok[w]) continue;
+    const Eigen::Vector3d& p = out[w].axisRef.point;
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d v = p - ax[k].s;
+      const double nv = ax[k].n.dot(v);
+      ss[w] += v.squaredNorm() - nv * nv;
     }
   }
   for (int w = 0; w < count; ++w)

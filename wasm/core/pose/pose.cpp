@@ -189,51 +189,91 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     if (!maskCollinear.empty()) maskCollinear[m] = c ? 1 : 0;
     return c;
   };
-  // Hot loop: plain fixed-size arithmetic over the visible markers, no heap traffic.
-  std::vector<Eigen::Vector3d> labBuf(K), localBuf(K);
+  // Hot loop: plain fixed-size arithmetic over the visible markers, no heap traffic. Frames with
+  // every marker visible (the usual case) take a fast path: the reference shape's centred
+  // columns and their sum of squares are the same in every such frame, so they are computed
+  // once, and the markers are read straight from the trial with no gather.
+  std::vector<Eigen::Vector3d> labBuf(K), localBuf(K), shapeCentred(K);
   std::vector<int> idx(K);
   std::vector<double> maxima;
   maxima.reserve(static_cast<std::size_t>(last - first + 1));
   Eigen::Matrix3Xd localN(3, K), labN(3, K);
+  const Eigen::Vector3d shapeMean = shape.rowwise().mean();
+  double shapeSs = 0.0;
+  for (int k = 0; k < K; ++k) {
+    shapeCentred[k] = shape.col(k) - shapeMean;
+    shapeSs += shapeCentred[k].squaredNorm();
+  }
+  const double* xyz = trial.xyz.data();
+  const std::size_t rowStride = static_cast<std::size_t>(trial.markers) * 3;
   for (int f = first; f <= last; ++f) {
     const std::uint64_t m = mask[f];
     const int n = out.visibleCount[f];
-    if (n < 3) { out.issue[f] = FrameIssue::TooFewMarkers; continue; }
-    if (m != full && subsetCollinear(m)) { out.issue[f] = FrameIssue::Collinear; continue; }
-    Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
-    int j = 0;
-    for (int k = 0; k < K; ++k)
-      if (m & (1ULL << k)) {
-        idx[j] = k;
-        localBuf[j] = shape.col(k);
-        labBuf[j] = trial.at(f, markers[k]);
-        ca += localBuf[j];
-        cb += labBuf[j];
-        ++j;
-      }
-    ca /= n;
-    cb /= n;
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    double G = 0.0;
-    for (int c = 0; c < n; ++c) {
-      const Eigen::Vector3d a = localBuf[c] - ca, b = labBuf[c] - cb;
-      H.noalias() += a * b.transpose();
-      G += a.squaredNorm() + b.squaredNorm();
-    }
     Eigen::Matrix3d R;
     Eigen::Vector3d t;
-    if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
-      t = cb - R * ca;
-    } else {
-      for (int c = 0; c < n; ++c) { localN.col(c) = localBuf[c]; labN.col(c) = labBuf[c]; }
-      umeyamaRotation(localN.leftCols(n), labN.leftCols(n), R, t);
-    }
     double ss = 0.0, worst = -1.0;
     int worstK = -1;
-    for (int c = 0; c < n; ++c) {
-      const double r2 = (R * localBuf[c] + t - labBuf[c]).squaredNorm();
-      ss += r2;
-      if (r2 > worst) { worst = r2; worstK = idx[c]; }
+    if (m == full) {
+      const double* row = xyz + static_cast<std::size_t>(f) * rowStride;
+      Eigen::Vector3d cb = Eigen::Vector3d::Zero();
+      for (int k = 0; k < K; ++k) {
+        const double* p = row + 3 * markers[k];
+        labBuf[k] = Eigen::Vector3d(p[0], p[1], p[2]);
+        cb += labBuf[k];
+      }
+      cb /= K;
+      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+      double G = shapeSs;
+      for (int k = 0; k < K; ++k) {
+        const Eigen::Vector3d b = labBuf[k] - cb;
+        H.noalias() += shapeCentred[k] * b.transpose();
+        G += b.squaredNorm();
+      }
+      if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
+        t = cb - R * shapeMean;
+      } else {
+        for (int k = 0; k < K; ++k) labN.col(k) = labBuf[k];
+        umeyamaRotation(shape, labN, R, t);
+      }
+      for (int k = 0; k < K; ++k) {
+        const double r2 = (R * shape.col(k) + t - labBuf[k]).squaredNorm();
+        ss += r2;
+        if (r2 > worst) { worst = r2; worstK = k; }
+      }
+    } else {
+      if (n < 3) { out.issue[f] = FrameIssue::TooFewMarkers; continue; }
+      if (subsetCollinear(m)) { out.issue[f] = FrameIssue::Collinear; continue; }
+      Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+      int j = 0;
+      for (int k = 0; k < K; ++k)
+        if (m & (1ULL << k)) {
+          idx[j] = k;
+          localBuf[j] = shape.col(k);
+          labBuf[j] = trial.at(f, markers[k]);
+          ca += localBuf[j];
+          cb += labBuf[j];
+          ++j;
+        }
+      ca /= n;
+      cb /= n;
+      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+      double G = 0.0;
+      for (int c = 0; c < n; ++c) {
+        const Eigen::Vector3d a = localBuf[c] - ca, b = labBuf[c] - cb;
+        H.noalias() += a * b.transpose();
+        G += a.squaredNorm() + b.squaredNorm();
+      }
+      if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
+        t = cb - R * ca;
+      } else {
+        for (int c = 0; c < n; ++c) { localN.col(c) = localBuf[c]; labN.col(c) = labBuf[c]; }
+        umeyamaRotation(localN.leftCols(n), labN.leftCols(n), R, t);
+      }
+      for (int c = 0; c < n; ++c) {
+        const double r2 = (R * localBuf[c] + t - labBuf[c]).squaredNorm();
+        ss += r2;
+        if (r2 > worst) { worst = r2; worstK = idx[c]; }
+      }
     }
     out.R[f] = R;
     out.t[f] = t;
@@ -248,6 +288,8 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   std::vector<double> dev(maxima.size());
   for (std::size_t s = 0; s < maxima.size(); ++s) dev[s] = std::abs(maxima[s] - med);
   out.rigidityThresholdMm = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * median(dev));
+  // One pass: the frames' classification, and the noise from the full frames that keep a pose.
+  double noiseSs = 0, noiseDof = 0;
   for (int f = first; f <= last; ++f) {
     switch (out.issue[f]) {
       case FrameIssue::None:
@@ -257,6 +299,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
           if (!options.keepNonRigid) { out.issue[f] = FrameIssue::NonRigid; break; }
         }
         ++out.framesWithPose;
+        if (out.visibleCount[f] == K) {
+          noiseSs += K * out.rmsResidualMm[f] * out.rmsResidualMm[f];
+          noiseDof += 3.0 * K - 6.0;
+        }
         break;
       case FrameIssue::TooFewMarkers: ++out.framesTooFewMarkers; break;
       case FrameIssue::Collinear: ++out.framesCollinear; break;
@@ -273,13 +319,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   // spread test (collinearToleranceMm) cannot see this: 5 mm off a 150 mm line is fine at
   // 0.1 mm noise and several degrees per frame at 1 mm.
   {
-    double ss = 0, dof = 0;
-    for (int f = first; f <= last; ++f)
-      if (out.issue[f] == FrameIssue::None && out.visibleCount[f] == K) {
-        ss += K * out.rmsResidualMm[f] * out.rmsResidualMm[f];
-        dof += 3.0 * K - 6.0;
-      }
-    out.noiseMm = dof > 0 ? std::sqrt(ss / dof) : 0.0;
+    out.noiseMm = noiseDof > 0 ? std::sqrt(noiseSs / noiseDof) : 0.0;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(shape * shape.transpose(), Eigen::EigenvaluesOnly);
     const double perp = std::max(0.0, es.eigenvalues()[0] + es.eigenvalues()[1]);
     out.offLineMm = std::sqrt(perp / K);
