@@ -31,6 +31,23 @@ for (const frames of quick ? [1000, 10000, 100000] : [1000, 10000, 100000, 10000
   });
   out({ bench: 'sara', frames, median_s: s, frames_per_s: frames / s });
 }
+// The same SARA on a trial kept in the module (openTrial): no copy of the marker data per
+// estimate, as the page's worker runs it. (The trial goes in once as CSV text.)
+if (jf.openTrial) {
+  const frames = 100000;
+  const sim = await jf.simulate({ scenario: 'B', noise: 'combined', romDeg: 45, frames, seed: 42 });
+  const csv = await jf.convert(sim.value.trial, 'csv');
+  const kept = await jf.openTrial(new TextEncoder().encode(csv.value), 'sim.csv');
+  if (!kept.ok) throw new Error(kept.error.message);
+  const t = kept.value.trial;
+  const meta = { handle: t.handle, frames: t.frames, markers: t.markers, labels: t.labels, firstFrame: t.firstFrame };
+  const s = await median(5, async () => {
+    const r = await jf.estimate(meta, seg);
+    if (!r.ok || r.value.results[0].status !== 'ok') throw new Error('sara failed');
+  });
+  await jf.releaseTrial(t.handle);
+  out({ bench: 'sara-kept', frames, median_s: s, frames_per_s: frames / s });
+}
 {
   const sim = await jf.simulate({ scenario: 'B', noise: 'combined', romDeg: 45, frames: 10000, seed: 42 });
   const s = await median(3, () => jf.estimate(sim.value.trial, { ...seg, bootstrap: 200 }));

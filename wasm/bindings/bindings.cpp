@@ -11,6 +11,8 @@
 
 #include <exception>
 #include <limits>
+#include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -300,12 +302,8 @@ val methods() {
   return a;
 }
 
-val readFile(val bytes, std::string fileName) {
-  return guarded([&] {
-    const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
-    const ReadOutcome r = readAny(b.data(), b.size(), fileName);
-    if (!r.ok) return error(r.error.code, r.error.message);
-    const Recording& rec = r.recording;
+// What readFile returns for a decoded recording (also openTrial, with the handle added).
+val recordingValue(const Recording& rec) {
     val o = val::object();
     o.set("format", rec.format);
     o.set("trial", trialObject(rec.trial));
@@ -330,16 +328,35 @@ val readFile(val bytes, std::string fileName) {
     o.set("modelOutputKinds", strings(rec.modelOutputKinds));
     o.set("analogChannels", rec.analogChannels);
     o.set("analogRateHz", rec.analogRateHz);
-    return okValue(o);
+    return o;
+}
+
+val readFile(val bytes, std::string fileName) {
+  return guarded([&] {
+    const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
+    const ReadOutcome r = readAny(b.data(), b.size(), fileName);
+    if (!r.ok) return error(r.error.code, r.error.message);
+    return okValue(recordingValue(r.recording));
   });
 }
+
+val analyseOn(const Trial& t, val request, val onProgress);
 
 val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
   return guarded([&] {
     Trial t;
     const std::string bad = makeTrial(xyz, frames, markers, labels, t);
     if (!bad.empty()) return error("invalid-input", bad);
+    return analyseOn(t, request, val::undefined());
+  });
+}
+
+// analyse() on a trial already in the module; onProgress (a function, or undefined) is called
+// as onProgress(done, total, stage) before each method's step (AnalysisRequest::progress).
+val analyseOn(const Trial& t, val request, val onProgress) {
     AnalysisRequest q;
+    if (onProgress.typeOf().as<std::string>() == "function")
+      q.progress = [&onProgress](int done, int total, const std::string& stage) { onProgress(done, total, stage); };
     q.reference = indices(request["reference"]);
     q.moving = indices(request["moving"]);
     q.first = static_cast<int>(num(request, "first", -1));
@@ -378,7 +395,6 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
     o.set("droppedMarkers", markerMotions(a.droppedMarkers, t));
     o.set("segmentWarnings", strings(a.segmentWarnings));
     return okValue(o);
-  });
 }
 
 SimulationOptions simulationOptions(const val& o) {
@@ -547,11 +563,18 @@ val writeText(val xyz, int frames, int markers, val labels, double rateHz, int f
   });
 }
 
+val segmentsOf(const Trial& t);
+
 val segments(val xyz, int frames, int markers, val labels) {
   return guarded([&] {
     Trial t;
     const std::string bad = makeTrial(xyz, frames, markers, labels, t);
     if (!bad.empty()) return error("invalid-input", bad);
+    return segmentsOf(t);
+  });
+}
+
+val segmentsOf(const Trial& t) {
     const SegmentSuggestion s = suggestSegments(t);
     val o = val::object();
     o.set("ok", s.ok);
@@ -570,6 +593,70 @@ val segments(val xyz, int frames, int markers, val labels) {
     o.set("moving", s.moving);
     o.set("relativeRomDeg", s.relativeRomDeg);
     return okValue(o);
+}
+
+// ---- trials kept in the module: decoded once, referred to by a handle -------------------
+// The worker keeps the file it decoded here for the session, so that estimates, segment
+// suggestions and exports do not copy the trial in again. releaseTrial frees it.
+
+std::map<int, std::unique_ptr<const Recording>>& keptTrials() {
+  static std::map<int, std::unique_ptr<const Recording>> trials;
+  return trials;
+}
+
+const Recording* keptTrial(int handle) {
+  const auto it = keptTrials().find(handle);
+  return it == keptTrials().end() ? nullptr : it->second.get();
+}
+
+val noTrial(int handle) {
+  return error("no-trial", "trial handle " + std::to_string(handle) + " is not open (released, or the worker was restarted): load the file again");
+}
+
+// readFile's answer plus { handle }; the decoded recording stays in the module.
+val openTrial(val bytes, std::string fileName) {
+  return guarded([&] {
+    std::unique_ptr<Recording> rec;
+    {
+      const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
+      ReadOutcome r = readAny(b.data(), b.size(), fileName);
+      if (!r.ok) return error(r.error.code, r.error.message);
+      rec = std::make_unique<Recording>(std::move(r.recording));
+    }
+    static int nextHandle = 1;
+    const int handle = nextHandle++;
+    val o = recordingValue(*rec);
+    o.set("handle", handle);
+    keptTrials()[handle] = std::move(rec);
+    return okValue(o);
+  });
+}
+
+val releaseTrial(int handle) { return okValue(val(keptTrials().erase(handle) > 0)); }
+
+val analyseKept(int handle, val request, val onProgress) {
+  return guarded([&] {
+    const Recording* rec = keptTrial(handle);
+    if (!rec) return noTrial(handle);
+    return analyseOn(rec->trial, request, onProgress);
+  });
+}
+
+val suggestSegmentsKept(int handle) {
+  return guarded([&] {
+    const Recording* rec = keptTrial(handle);
+    if (!rec) return noTrial(handle);
+    return segmentsOf(rec->trial);
+  });
+}
+
+val writeTextKept(int handle, std::string format) {
+  return guarded([&] {
+    const Recording* rec = keptTrial(handle);
+    if (!rec) return noTrial(handle);
+    if (format == "csv") return okValue(val(writeCsv(rec->trial)));
+    if (format == "trc") return okValue(val(writeTrc(rec->trial)));
+    return error("invalid-input", "format must be csv or trc");
   });
 }
 
@@ -590,4 +677,9 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("writeText", &writeText);
   emscripten::function("suggestSegments", &segments);
   emscripten::function("memoryInUse", &memoryInUse);
+  emscripten::function("openTrial", &openTrial);
+  emscripten::function("releaseTrial", &releaseTrial);
+  emscripten::function("analyseKept", &analyseKept);
+  emscripten::function("suggestSegmentsKept", &suggestSegmentsKept);
+  emscripten::function("writeTextKept", &writeTextKept);
 }

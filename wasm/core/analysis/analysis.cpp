@@ -108,12 +108,19 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   a.atFrame = a.data.frames[a.atIndex];
   const int i = a.atIndex;
   const Eigen::Vector3d midpoint = 0.5 * (a.data.t[i] + a.data.d[i]);
-  for (Method m : q.methods) {
+  const int steps = q.estimate.accuracy > 0 ? 2 : 1, totalSteps = steps * static_cast<int>(q.methods.size());
+  for (std::size_t k = 0; k < q.methods.size(); ++k) {
+    const Method m = q.methods[k];
+    if (q.progress) q.progress(steps * static_cast<int>(k), totalSteps, methodName(m));
     MethodOutput out;
     out.result = estimate(m, a.data, q.estimate);
     out.result.warnings.insert(out.result.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
-    if (q.estimate.accuracy > 0 && out.result.ok())
+    if (q.estimate.accuracy > 0 && out.result.ok()) {
+      if (q.progress)
+        q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +
+                                                                   std::to_string(q.estimate.accuracy) + " simulated trials)");
       out.result.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose);
+    }
     if (out.result.ok()) {
       if (out.result.isAxis) out.labAxis = labAxisAt(out.result, a.data, i, midpoint);
       else out.labCentre = labCentreAt(out.result, a.data, i);

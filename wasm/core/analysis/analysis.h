@@ -2,6 +2,8 @@
 // Trial + segments + methods -> poses, the relative motion, and every method's Result with the
 // axis (or centre) also placed in the lab at one frame. Stateless.
 #pragma once
+#include <functional>
+#include <string>
 #include <vector>
 
 #include "estimators/estimators.h"
@@ -21,6 +23,10 @@ struct AnalysisRequest {
   /// left out of it, where >= 3 markers remain.
   bool dropNonRigid = false;
   MarkerRigidityOptions rigidity;
+  /// Called before each step of the methods' loop with (steps done, steps in all, stage): one
+  /// step per method (stage = its name), two with the expected error (then "<name>: expected
+  /// error (N simulated trials)"). The poses are computed once for all of them. May be empty.
+  std::function<void(int, int, const std::string&)> progress;
 };
 
 /// A marker that is not rigid with its segment (see pose/marker_rigidity.h).

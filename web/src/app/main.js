@@ -92,13 +92,17 @@ async function loadFile(file) {
   if (token === ui.loadToken) await loadBytes(buffer, file.name, token);
 }
 
+// The trial as the worker keeps it (openTrial): its handle and shape, not its marker data.
+const kept = (t) => (Number.isInteger(t.handle)
+  ? { handle: t.handle, frames: t.frames, markers: t.markers, labels: t.labels, firstFrame: t.firstFrame, rateHz: t.rateHz } : t);
+
 const keptNote = () => (store.recording ? ` — ${store.recording.fileName} is still loaded.` : '');
 
 async function loadBytes(buffer, name, token = ++ui.loadToken) {
   progress($('load-progress'), 0, 0);
   status(`Decoding ${name}…`);
   busy(true);
-  const r = await core.call('readTrial', { bytes: buffer, fileName: name }, { transfer: true });
+  const r = await core.call('openTrial', { bytes: buffer, fileName: name }, { transfer: true });
   if (token !== ui.loadToken) return;
   if (!r.ok) {
     busy(false);
@@ -108,7 +112,7 @@ async function loadBytes(buffer, name, token = ++ui.loadToken) {
   const rec = r.value;
   rec.fileName = name;
   status(`Looking for rigid marker clusters in ${name}…`);
-  const s = await core.call('detectSegments', { trial: rec.trial });
+  const s = await core.call('detectSegments', { trial: kept(rec.trial) });
   busy(false);
   $('load-progress').hidden = true;
   if (token !== ui.loadToken) return;
@@ -208,7 +212,7 @@ async function estimate() {
   $('run').disabled = true;
   progress($('estimate-progress'), 0, 0);
   status('Estimating…');
-  const r = await core.call('estimate', { trial: rec.trial, request }, {
+  const r = await core.call('estimate', { trial: kept(rec.trial), request }, {
     onProgress: (done, total, stage) => {
       if (token !== ui.token) return;
       progress($('estimate-progress'), done, total);

@@ -65,6 +65,33 @@ export async function readTrial(bytes, fileName = '') {
   return r;
 }
 
+/**
+ * Reads a file like readTrial and keeps the decoded trial in the module's memory for the
+ * session: the value is readTrial's plus `handle`. Pass { handle, frames, markers, labels,
+ * firstFrame } (or value.trial with `handle` set, as here) to estimate, detectSegments and convert
+ * instead of the whole trial: nothing is copied in again. releaseTrial(handle) frees it.
+ */
+export async function openTrial(bytes, fileName = '') {
+  if (!(bytes instanceof Uint8Array)) {
+    if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
+    else return fail('invalid-input', 'openTrial expects the file bytes as a Uint8Array or ArrayBuffer');
+  }
+  if (bytes.length === 0) return fail('empty', `${fileName || 'the file'} is empty (0 bytes)`);
+  const r = await call((M) => M.openTrial(bytes, String(fileName)));
+  if (!r.ok) return r;
+  r.value.fileName = fileName;
+  r.value.gaps = Array.from(r.value.gaps);
+  r.value.trial.handle = r.value.handle;
+  return r;
+}
+
+/** Frees a trial kept by openTrial; value: whether it was open. */
+export function releaseTrial(handle) {
+  return call((M) => M.releaseTrial(handle));
+}
+
+const isKept = (trial) => Number.isInteger(trial?.handle);
+
 // ---- estimation ---------------------------------------------------------------------------
 
 function resolveMarkers(trial, list, role) {
@@ -113,8 +140,8 @@ export const MAX_ACCURACY_TRIALS = 10000;
  *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer),
  *                   dropNonRigid (re-estimate without the markers that are not rigid with their segment) }
  */
-export async function estimate(trial, request = {}) {
-  if (!trial || !(trial.xyz instanceof Float64Array)) return fail('invalid-input', 'estimate needs a trial with Float64Array xyz');
+export async function estimate(trial, request = {}, onProgress = undefined) {
+  if (!trial || !(isKept(trial) || trial.xyz instanceof Float64Array)) return fail('invalid-input', 'estimate needs a trial with Float64Array xyz (or the handle of one kept by openTrial)');
   const ref = resolveMarkers(trial, request.reference, 'reference');
   if (ref.error) return fail('invalid-input', ref.error);
   const mov = resolveMarkers(trial, request.moving, 'moving');
@@ -144,9 +171,12 @@ export async function estimate(trial, request = {}) {
     return fail('invalid-input', `accuracy trials must be an integer from 0 to ${MAX_ACCURACY_TRIALS}, got ${options.accuracy}`);
   for (const [k, v] of Object.entries(options))
     if (typeof v === 'number' && !Number.isFinite(v)) return fail('invalid-input', `option ${k} is not a finite number`);
-  const r = await call((M) => M.analyse(trial.xyz, trial.frames, trial.markers, trial.labels,
-    { reference: ref.indices, moving: mov.indices, first: range.first, last: range.last, atFrame, methods, options,
-      perFrame: Boolean(request.perFrame), dropNonRigid: Boolean(request.dropNonRigid) }));
+  const args = { reference: ref.indices, moving: mov.indices, first: range.first, last: range.last, atFrame, methods, options,
+    perFrame: Boolean(request.perFrame), dropNonRigid: Boolean(request.dropNonRigid) };
+  // A kept trial: one call for every method, the poses computed once, onProgress(done, total,
+  // stage) called from inside it before each method (and before each expected error).
+  const r = await call((M) => (isKept(trial) ? M.analyseKept(trial.handle, args, onProgress)
+    : M.analyse(trial.xyz, trial.frames, trial.markers, trial.labels, args)));
   if (!r.ok) return r;
   // Trial indices -> the file's frame numbers.
   const v = r.value;
@@ -169,7 +199,8 @@ export async function estimate(trial, request = {}) {
 
 /** Suggested rigid clusters and the two segments of the joint, with labels. */
 export async function detectSegments(trial) {
-  const r = await call((M) => M.suggestSegments(trial.xyz, trial.frames, trial.markers, trial.labels));
+  const r = await call((M) => (isKept(trial) ? M.suggestSegmentsKept(trial.handle)
+    : M.suggestSegments(trial.xyz, trial.frames, trial.markers, trial.labels)));
   if (!r.ok) return r;
   const v = r.value;
   for (const c of v.clusters) c.labels = Array.from(c.markers, (i) => trial.labels[i]);
@@ -237,6 +268,7 @@ export async function reproduce(options = {}, onProgress = () => {}) {
 
 /** The trial's markers as Vicon-style CSV or OpenSim TRC text (mm, missing samples empty). */
 export function convert(trial, format) {
+  if (isKept(trial)) return call((M) => M.writeTextKept(trial.handle, format));
   return call((M) => M.writeText(trial.xyz, trial.frames, trial.markers, trial.labels, trial.rateHz ?? 0,
     trial.firstFrame ?? 1, format));
 }

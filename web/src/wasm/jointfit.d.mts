@@ -10,7 +10,11 @@ export interface TrialData {
   frames: number; markers: number; labels: string[]; rateHz: number; firstFrame: number;
   /** frames x markers x 3, mm, NaN = missing */
   xyz: Float64Array;
+  /** set by openTrial (web/src/lib/jointfit.js): the trial is kept in the module under this handle */
+  handle?: number;
 }
+/** A trial kept in the module (openTrial): its handle and shape, without the marker data. */
+export interface KeptTrial { handle: number; frames: number; markers: number; labels: string[]; firstFrame: number; rateHz?: number }
 export interface Event { label: string; context: string; timeS: number; frame: number }
 export interface RecordingData {
   format: 'c3d' | 'vicon-csv' | 'qualisys-tsv' | 'motion-analysis-csv' | 'optitrack-csv' | 'trc' | 'csv';
@@ -120,6 +124,13 @@ export interface JointfitModule {
   suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[]): Outcome<SegmentSuggestionData>;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
+  /** readFile, keeping the decoded trial in the module under `handle` (until releaseTrial) */
+  openTrial(bytes: Uint8Array, fileName: string): Outcome<RecordingData & { handle: number }>;
+  releaseTrial(handle: number): Outcome<boolean>;
+  /** analyse on a kept trial; onProgress(done, total, stage) before each method (and expected error) */
+  analyseKept(handle: number, request: AnalyseRequest, onProgress?: (done: number, total: number, stage: string) => void): Outcome<AnalysisData>;
+  suggestSegmentsKept(handle: number): Outcome<SegmentSuggestionData>;
+  writeTextKept(handle: number, format: 'csv' | 'trc'): Outcome<string>;
   HEAP8: Int8Array;
 }
 

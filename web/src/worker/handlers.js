@@ -6,10 +6,28 @@ import * as jf from '../lib/jointfit.js';
 import { buffersOf } from './transfer.js';
 import { liveTrial } from '../teach/live-trial.js';
 
-// Estimating one method at a time lets the page show progress over "all methods"; the results
-// are the same as one call with every method (each method sees the same poses).
-async function* estimate({ trial, request }) {
+// The trial this worker keeps in its module (openTrial): one per worker, released when the next
+// file replaces it. The page then sends { handle, frames, markers, labels, firstFrame } instead
+// of the trial's marker data.
+let keptHandle = null;
+
+async function openTrial({ bytes, fileName }) {
+  if (keptHandle !== null) {
+    await jf.releaseTrial(keptHandle);
+    keptHandle = null;
+  }
+  const r = await jf.openTrial(new Uint8Array(bytes), fileName);
+  if (r.ok) keptHandle = r.value.handle;
+  return r;
+}
+
+// A kept trial: every method in one call (the poses computed once), with progress per method
+// reported from inside it. A trial sent whole (stateless): one method at a time, so that the page
+// still sees progress; the results are the same (each method sees the same poses).
+async function* estimate({ trial, request }, progress) {
   if (!trial || !request) return { ok: false, error: { code: 'invalid-input', message: 'estimate needs { trial, request }' } };
+  if (Number.isInteger(trial.handle))
+    return jf.estimate(trial, request, (done, total, stage) => progress?.({ done, total, stage }));
   const methods = request.method === 'all' ? jf.ALL_METHODS : request.method === 'axes' ? jf.AXIS_METHODS
     : request.method === 'centres' ? jf.CENTRE_METHODS : Array.isArray(request.method) ? request.method : [request.method ?? 'sara'];
   // The expected error (request.accuracy simulated trials) is a second step per method, so that
@@ -35,7 +53,8 @@ async function* estimate({ trial, request }) {
 
 const simple = {
   readTrial: ({ bytes, fileName }) => jf.readTrial(new Uint8Array(bytes), fileName),
-  detectSegments: ({ trial }) => (trial?.xyz instanceof Float64Array ? jf.detectSegments(trial)
+  openTrial,
+  detectSegments: ({ trial }) => (trial?.xyz instanceof Float64Array || Number.isInteger(trial?.handle) ? jf.detectSegments(trial)
     : { ok: false, error: { code: 'invalid-input', message: 'detectSegments needs a trial with Float64Array xyz' } }),
   simulate: ({ options }) => jf.simulate(options),
   reproductionGrid: () => jf.reproductionGrid(),
@@ -48,9 +67,12 @@ const simple = {
   ping: async () => { await jf.loadModule(); return { ok: true, value: 'ready' }; },
 };
 
-/** Runs one request; yields progress objects and returns the outcome. */
-export async function* handle(type, data) {
-  if (type === 'estimate') return yield* estimate(data);
+/**
+ * Runs one request; yields progress objects and returns the outcome. progress({ done, total,
+ * stage }), when given, receives the progress a request reports from inside one core call.
+ */
+export async function* handle(type, data, progress = undefined) {
+  if (type === 'estimate') return yield* estimate(data, progress);
   const fn = simple[type];
   if (!fn) return { ok: false, error: { code: 'invalid-input', message: `unknown worker request "${type}"` } };
   return await fn(data ?? {});
@@ -62,7 +84,7 @@ export function serve(port) {
     const { id, type, data } = msg ?? {};
     let outcome;
     try {
-      const it = handle(type, data);
+      const it = handle(type, data, (p) => port.postMessage({ id, type: 'progress', ...p }));
       for (;;) {
         const step = await it.next();
         if (step.done) { outcome = step.value; break; }

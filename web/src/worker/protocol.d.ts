@@ -3,7 +3,7 @@
 // Buffers are transferred where the sender gives them up (readTrial's bytes, every reply's typed
 // arrays). A reply with `fatal` means the core trapped: the page replaces the worker.
 import type {
-  AnalysisData, CellRow, GridCell, JointfitError, RecordingData, ReproductionOptions, SegmentSuggestionData,
+  AnalysisData, CellRow, GridCell, JointfitError, KeptTrial, RecordingData, ReproductionOptions, SegmentSuggestionData,
   SimulationData, SimulationOptions, TrialData,
 } from '../wasm/jointfit.d.mts';
 
@@ -20,9 +20,12 @@ export interface EstimateRequest {
 export type Requests = {
   ping: { data: undefined; value: 'ready' };
   readTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[] } };
-  detectSegments: { data: { trial: TrialData }; value: SegmentSuggestionData & { referenceLabels: string[]; movingLabels: string[] } };
-  /** one method per step (two with accuracy: the method, then its expected error), progress { done, total, stage } */
-  estimate: { data: { trial: TrialData; request: EstimateRequest }; value: AnalysisData };
+  /** readTrial, keeping the decoded trial in the worker's module (the previous one is released) */
+  openTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[]; handle: number } };
+  detectSegments: { data: { trial: TrialData | KeptTrial }; value: SegmentSuggestionData & { referenceLabels: string[]; movingLabels: string[] } };
+  /** one method per step (two with accuracy: the method, then its expected error), progress { done, total, stage };
+   *  a KeptTrial: all methods in one core call, its progress reported from inside it */
+  estimate: { data: { trial: TrialData | KeptTrial; request: EstimateRequest }; value: AnalysisData };
   simulate: { data: { options: SimulationOptions }; value: SimulationData };
   reproductionGrid: { data: undefined; value: { cells: GridCell[]; methods: string[] } };
   reproduceCell: { data: { options: ReproductionOptions; cell: number; begin: number; end: number }; value: Float64Array };

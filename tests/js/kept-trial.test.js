@@ -1,0 +1,104 @@
+// The trial kept in the module (openTrial / releaseTrial): decoded once, referred to by a handle,
+// every estimate on it the same as on the trial sent whole; "all methods" in one core call with
+// progress per method from inside it; released when the worker's next file replaces it.
+import { describe, it, expect } from 'vitest';
+import { readFileSync } from 'node:fs';
+import * as jf from '../../web/src/lib/jointfit.js';
+import { handle } from '../../web/src/worker/handlers.js';
+import { bundledFile } from './support/data.js';
+
+const KNEE = bundledFile('c3d/right_knee.c3d');
+const SEG = { reference: ['RTHI1', 'RTHI2', 'RTHI3'], moving: ['RLEG1', 'RLEG2', 'RLEG3'] };
+const bytes = () => new Uint8Array(readFileSync(KNEE));
+// What the page sends for a kept trial: no marker data.
+const meta = (t) => ({ handle: t.handle, frames: t.frames, markers: t.markers, labels: t.labels, firstFrame: t.firstFrame });
+
+async function runAll(gen) {
+  const progress = [];
+  let step;
+  while (!(step = await gen.next()).done) progress.push(step.value.progress);
+  return { outcome: step.value, progress };
+}
+
+describe('a trial kept in the module', () => {
+  it('gives every method the same answer as the trial sent whole, with progress per method from one call', async () => {
+    const whole = await jf.readTrial(bytes(), 'right_knee.c3d');
+    const kept = await jf.openTrial(bytes(), 'right_knee.c3d');
+    expect(whole.ok && kept.ok).toBe(true);
+    expect(Number.isInteger(kept.value.handle)).toBe(true);
+    expect(kept.value.trial.frames).toBe(whole.value.trial.frames);
+    expect(kept.value.gaps).toEqual(whole.value.gaps);
+    const calls = [];
+    const request = { ...SEG, method: 'all', frames: undefined, bootstrap: 20, perFrame: true };
+    const a = await jf.estimate(whole.value.trial, request);
+    const b = await jf.estimate(meta(kept.value.trial), request, (done, total, stage) => calls.push([done, total, stage]));
+    expect(a.ok && b.ok).toBe(true);
+    expect(b.value.results.map((r) => r.method)).toEqual(jf.ALL_METHODS);
+    // Same numbers, bit for bit: the same core code on the same data.
+    expect(JSON.stringify(b.value.results)).toBe(JSON.stringify(a.value.results));
+    expect(Array.from(b.value.poses.reference.transforms)).toEqual(Array.from(a.value.poses.reference.transforms));
+    // One progress call per method, in order, before it runs.
+    expect(calls).toEqual(jf.ALL_METHODS.map((m, i) => [i, jf.ALL_METHODS.length, m]));
+    expect((await jf.releaseTrial(kept.value.handle)).value).toBe(true);
+  });
+
+  it('reports the expected error as a second step of each method that gave an answer', async () => {
+    const kept = await jf.openTrial(bytes(), 'right_knee.c3d');
+    const calls = [];
+    const r = await jf.estimate(meta(kept.value.trial), { ...SEG, method: ['sara', 'score'], accuracy: 5 }, (...c) => calls.push(c));
+    expect(r.ok).toBe(true);
+    const okMethods = r.value.results.filter((x) => x.status === 'ok').map((x) => x.method);
+    expect(okMethods).toContain('sara');
+    expect(r.value.results.find((x) => x.method === 'sara').accuracy.trials).toBe(5);
+    const expected = [];
+    ['sara', 'score'].forEach((m, i) => {
+      expected.push([2 * i, 4, m]);
+      if (okMethods.includes(m)) expected.push([2 * i + 1, 4, `${m}: expected error (5 simulated trials)`]);
+    });
+    expect(calls).toEqual(expected);
+    await jf.releaseTrial(kept.value.handle);
+  });
+
+  it('suggests segments and converts from the handle as from the whole trial', async () => {
+    const whole = await jf.readTrial(bytes(), 'right_knee.c3d');
+    const kept = await jf.openTrial(bytes(), 'right_knee.c3d');
+    const s1 = await jf.detectSegments(whole.value.trial), s2 = await jf.detectSegments(meta(kept.value.trial));
+    expect(s2.ok).toBe(true);
+    expect(s2.value.referenceLabels).toEqual(s1.value.referenceLabels);
+    expect(s2.value.movingLabels).toEqual(s1.value.movingLabels);
+    const c1 = await jf.convert(whole.value.trial, 'trc'), c2 = await jf.convert(meta(kept.value.trial), 'trc');
+    expect(c2.ok).toBe(true);
+    expect(c2.value).toBe(c1.value);
+    await jf.releaseTrial(kept.value.handle);
+  });
+
+  it('is gone after releaseTrial: a specific error, and the memory is given back', async () => {
+    const M = await jf.loadModule();
+    const before = M.memoryInUse();
+    const kept = await jf.openTrial(bytes(), 'right_knee.c3d');
+    expect(M.memoryInUse()).toBeGreaterThan(before + 8 * 3 * kept.value.trial.frames * kept.value.trial.markers);
+    expect((await jf.releaseTrial(kept.value.handle)).value).toBe(true);
+    expect(M.memoryInUse()).toBeLessThan(before + 64 * 1024);
+    expect((await jf.releaseTrial(kept.value.handle)).value).toBe(false);
+    const r = await jf.estimate(meta(kept.value.trial), { ...SEG, method: 'sara' });
+    expect(r.ok).toBe(false);
+    expect(r.error.code).toBe('no-trial');
+    expect(r.error.message).toMatch(/not open/);
+  });
+
+  it('is replaced in the worker by the next file, and estimates there post progress from inside one call', async () => {
+    const first = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));
+    const second = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));
+    expect(first.outcome.ok && second.outcome.ok).toBe(true);
+    const posted = [];
+    const onFirst = handle('estimate', { trial: meta(first.outcome.value.trial), request: { ...SEG, method: 'sara' } }, (p) => posted.push(p));
+    const gone = await runAll(onFirst);
+    expect(gone.outcome.error.code).toBe('no-trial');  // released when the second file came
+    const onSecond = await runAll(handle('estimate', { trial: meta(second.outcome.value.trial), request: { ...SEG, method: 'axes' } },
+      (p) => posted.push(p)));
+    expect(onSecond.outcome.ok).toBe(true);
+    expect(onSecond.outcome.value.results.length).toBe(jf.AXIS_METHODS.length);
+    expect(onSecond.progress).toEqual([]);  // nothing yielded: progress came through the callback
+    expect(posted).toEqual(jf.AXIS_METHODS.map((m, i) => ({ done: i, total: jf.AXIS_METHODS.length, stage: m })));
+  });
+});
