@@ -26,6 +26,16 @@ export class Store extends EventTarget {
   emit(name, detail) { this.dispatchEvent(new CustomEvent(name, { detail })); }
   on(name, fn) { this.addEventListener(name, (e) => fn(e.detail)); }
 
+  /**
+   * The loaded trial as the core worker keeps it (openTrial): its handle and shape, not its
+   * marker data; a trial the worker does not keep (a session's) is sent whole.
+   */
+  coreTrial() {
+    const t = this.recording?.trial;
+    return t && Number.isInteger(t.handle)
+      ? { handle: t.handle, frames: t.frames, markers: t.markers, labels: t.labels, firstFrame: t.firstFrame, rateHz: t.rateHz } : t;
+  }
+
   setRecording(recording, suggestion) {
     this.recording = recording;
     this.suggestion = suggestion;

@@ -31,7 +31,7 @@ export function mountEstimate(app) {
     $('run').disabled = true;
     progress($('estimate-progress'), 0, 0);
     status('Estimating…');
-    const r = await core.call('estimate', { trial: rec.trial, request }, {
+    const r = await core.call('estimate', { trial: store.coreTrial(), request }, {
       onProgress: (done, total, stage) => {
         if (token !== state.token) return;
         progress($('estimate-progress'), done, total);

@@ -41,7 +41,7 @@ export function mountLoad(app) {
     // The original bytes stay with the trial (the worker gets its own copy): the C3D export writes
     // them back unchanged with the virtual markers added.
     const original = buffer.slice(0);
-    const r = await core.call('readTrial', { bytes: buffer, fileName: name }, { transfer: true });
+    const r = await core.call('openTrial', { bytes: buffer, fileName: name }, { transfer: true });
     if (token !== state.loadToken) return;
     if (!r.ok) {
       busy(false);
@@ -52,7 +52,8 @@ export function mountLoad(app) {
     rec.fileName = name;
     rec.bytes = original;
     status(`Looking for rigid marker clusters in ${name}…`);
-    const s = await core.call('detectSegments', { trial: rec.trial, options: { fileName: name } });
+    const kept = { handle: rec.trial.handle, frames: rec.trial.frames, markers: rec.trial.markers, labels: rec.trial.labels, firstFrame: rec.trial.firstFrame };
+    const s = await core.call('detectSegments', { trial: Number.isInteger(kept.handle) ? kept : rec.trial, options: { fileName: name } });
     busy(false);
     $('load-progress').hidden = true;
     if (token !== state.loadToken) return;
