@@ -2,6 +2,7 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <vector>
 
 #include "readers/reader_util.h"
 #include "readers/recording.h"
@@ -47,6 +48,42 @@ ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::stri
       return out;
     }
     return readText(reinterpret_cast<const char*>(bytes), size, fileName, progress);
+  } catch (const std::bad_alloc&) {
+    return readers_detail::fail("too-large", "out of memory while reading the file", 0);
+  } catch (...) {
+    return readers_detail::fail("internal", "unexpected error while reading the file", 0);
+  }
+}
+
+ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const ProgressFn& progress,
+                    const ReadOptions& options) {
+  try {
+    const std::size_t size = source.size();
+    if (size == 0) return readers_detail::fail("empty", "the file is empty (0 bytes)", 0);
+    // The bytes the C3D test looks at: the first block and the parameter section's first word.
+    std::vector<std::uint8_t> head(size < 512 ? size : 512);
+    source.copy(0, head.size(), head.data());
+    const std::size_t pstart = head[0] ? (static_cast<std::size_t>(head[0]) - 1) * 512 : 0;
+    if (pstart + 4 > head.size() && pstart + 4 <= size) {
+      const std::size_t have = head.size();
+      head.resize(pstart + 4);
+      source.copy(have, head.size() - have, head.data() + have);
+    }
+    std::string lower;
+    for (char c : fileName) lower.push_back(readers_detail::lower(c));
+    const bool c3dName = lower.size() >= 4 && lower.compare(lower.size() - 4, 4, ".c3d") == 0;
+    if (looksLikeC3d(head.data(), size))  // reads bytes < 512 and [pstart, pstart + 4) only
+      return readC3d(source, progress, options);
+    if (c3dName && hasBinaryBytes(head.data(), head.size())) {
+      ReadOutcome out = readC3d(source, progress, options);
+      if (!out.ok && out.error.code == "not-c3d")
+        out.error.message += " (the name ends in .c3d but the content is not C3D)";
+      return out;
+    }
+    std::vector<std::uint8_t> bytes(size);
+    source.copy(0, size, bytes.data());
+    head.clear();
+    return readText(reinterpret_cast<const char*>(bytes.data()), size, fileName, progress);
   } catch (const std::bad_alloc&) {
     return readers_detail::fail("too-large", "out of memory while reading the file", 0);
   } catch (...) {

@@ -11,6 +11,9 @@
 #include <string_view>
 #include <unordered_set>
 #include <vector>
+#if defined(__linux__) && !defined(__EMSCRIPTEN__)
+#include <sys/mman.h>
+#endif
 
 #include "readers/recording.h"
 
@@ -106,6 +109,26 @@ inline std::string cleanText(std::string_view raw, std::size_t maxLen = 256) {  
   }
   std::string_view t = trim(out);
   return std::string(t);
+}
+
+/// Sizes v to n elements that the caller then overwrites all of: the trial's final storage. On
+/// Linux a large buffer is advised onto transparent huge pages first, so that the first touch of
+/// fresh memory costs one page fault per 2 MB instead of one per 4 kB (most of a cold read's
+/// time otherwise: a 200 MB C3D decodes to ~300 MB of coordinates).
+template <class T>
+void allocateForOverwrite(std::vector<T>& v, std::size_t n) {
+  v.clear();
+  v.reserve(n);
+#if defined(__linux__) && !defined(__EMSCRIPTEN__) && defined(MADV_HUGEPAGE)
+  constexpr std::size_t kHugeAdviceBytes = std::size_t(8) << 20;
+  const std::size_t bytes = n * sizeof(T);
+  if (bytes >= kHugeAdviceBytes) {
+    const std::uintptr_t b = reinterpret_cast<std::uintptr_t>(v.data());
+    const std::uintptr_t a = (b + 4095) & ~std::uintptr_t(4095), e = (b + bytes) & ~std::uintptr_t(4095);
+    if (e > a) madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);  // advice only: errors ignored
+  }
+#endif
+  v.resize(n);
 }
 
 /// Short quoted excerpt of a cell for error messages.

@@ -80,7 +80,30 @@ struct ReadOutcome {
 /// Called with a fraction in [0, 1], at most ~100 times per read; may be empty.
 using ProgressFn = std::function<void(double)>;
 
+/// What a read keeps besides the markers.
+struct ReadOptions {
+  /// C3D: fill Recording::residual and cameraMask (frames x markers each). The page does not
+  /// use them and leaves them out, which saves 5 bytes per sample of memory and time.
+  bool sampleExtras = true;
+};
+
+/// The bytes of a file that need not all be in memory at once. The binding implements it over
+/// the page's buffer, so that a large C3D file is decoded from a small window into the trial
+/// and never copied whole into the wasm heap.
+class ByteSource {
+ public:
+  virtual ~ByteSource() = default;
+  virtual std::size_t size() const = 0;
+  /// Copies bytes [offset, offset + length) of the file, a range inside it, to dst.
+  virtual void copy(std::size_t offset, std::size_t length, std::uint8_t* dst) const = 0;
+};
+
 ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress = {});
+ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress,
+                    const ReadOptions& options);
+/// The same result as readC3d on the whole file, holding only its header, parameter section
+/// and a window of a few MB of frames at a time.
+ReadOutcome readC3d(const ByteSource& source, const ProgressFn& progress = {}, const ReadOptions& options = {});
 /// Detects which text format from the content (fileName is only a hint for error messages).
 ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fileName,
                      const ProgressFn& progress = {});
@@ -88,6 +111,10 @@ ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fil
 /// 84..86, including the Qualisys/Sample08 parameter header with bytes 0-1 = 0), else text.
 ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::string& fileName,
                     const ProgressFn& progress = {});
+/// readAny over a source: C3D is decoded through the source's window; a text file is copied in
+/// whole (the text readers work on the whole byte span). Same result as readAny on the bytes.
+ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const ProgressFn& progress = {},
+                    const ReadOptions& options = {});
 /// True when the bytes look like a C3D file (the test readAny uses).
 bool looksLikeC3d(const std::uint8_t* bytes, std::size_t size);
 
