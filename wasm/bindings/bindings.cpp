@@ -22,6 +22,7 @@
 #include "readers/recording.h"
 #include "simulation/reproduction.h"
 #include "simulation/virtual_joint.h"
+#include "trial/gaps.h"
 
 using emscripten::val;
 using namespace jointfit;
@@ -286,6 +287,22 @@ val markerMotions(const std::vector<NonRigidMarker>& v, const Trial& t) {
   return a;
 }
 
+// The bytes of a JavaScript Uint8Array (or array of byte values), copied piece by piece.
+class JsBytes : public ByteSource {
+ public:
+  explicit JsBytes(const val& bytes)
+      : bytes_(bytes.instanceof(val::global("Uint8Array")) ? bytes : val::global("Uint8Array").new_(bytes)),
+        size_(bytes_["length"].as<std::size_t>()) {}
+  std::size_t size() const override { return size_; }
+  void copy(std::size_t offset, std::size_t length, std::uint8_t* dst) const override {
+    val(emscripten::typed_memory_view(length, dst)).call<void>("set", bytes_.call<val>("subarray", offset, offset + length));
+  }
+
+ private:
+  val bytes_;
+  std::size_t size_;
+};
+
 // ---- bound calls ---------------------------------------------------------------------------
 
 val methods() {
@@ -302,17 +319,18 @@ val methods() {
 
 val readFile(val bytes, std::string fileName) {
   return guarded([&] {
-    const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
-    const ReadOutcome r = readAny(b.data(), b.size(), fileName);
+    // The reader pulls the file through a window (C3D) instead of a whole copy in the heap, and
+    // leaves out the per-sample residuals the page does not use.
+    const JsBytes source(bytes);
+    ReadOptions options;
+    options.sampleExtras = false;
+    const ReadOutcome r = readAny(source, fileName, {}, options);
     if (!r.ok) return error(r.error.code, r.error.message);
     const Recording& rec = r.recording;
     val o = val::object();
     o.set("format", rec.format);
     o.set("trial", trialObject(rec.trial));
-    std::vector<int> gaps(static_cast<std::size_t>(rec.trial.markers), 0);  // missing samples per marker
-    for (int f = 0; f < rec.trial.frames; ++f)
-      for (int m = 0; m < rec.trial.markers; ++m) gaps[static_cast<std::size_t>(m)] += !rec.trial.visible(f, m);
-    o.set("gaps", i32(gaps));
+    o.set("gaps", i32(gapSummary(rec.trial)));  // missing samples per marker
     o.set("sourceUnits", rec.sourceUnits);
     o.set("subjects", strings(rec.subjects));
     o.set("notes", strings(rec.notes));

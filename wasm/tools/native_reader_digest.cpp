@@ -6,6 +6,8 @@
 // leaves their output unchanged: build the old and the new readers, run both over a corpus, diff.
 //   jointfit_native_reader_digest FILE...
 // With --fuzz-seeds N, also digests N truncations and byte flips of each file (the error paths).
+// With --via-source, reads through a ByteSource (the page's path: readAny over windows) instead
+// of the byte span (--window BYTES: its window, default 4 MB); the lines must be the same.
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -85,8 +87,23 @@ std::uint64_t digest(const ReadOutcome& r) {
   return h.h;
 }
 
+class MemorySource : public ByteSource {
+ public:
+  explicit MemorySource(const std::vector<std::uint8_t>& b) : b_(b) {}
+  std::size_t size() const override { return b_.size(); }
+  void copy(std::size_t offset, std::size_t length, std::uint8_t* dst) const override {
+    if (length) std::memcpy(dst, b_.data() + offset, length);
+  }
+
+ private:
+  const std::vector<std::uint8_t>& b_;
+};
+
+bool viaSource = false;
+ReadOptions sourceOptions;
+
 void print(const std::vector<std::uint8_t>& bytes, const std::string& name, const std::string& tag) {
-  const ReadOutcome r = readAny(bytes.data(), bytes.size(), name);
+  const ReadOutcome r = viaSource ? readAny(MemorySource(bytes), name, {}, sourceOptions) : readAny(bytes.data(), bytes.size(), name);
   std::printf("%016llx %s %s%s\n", static_cast<unsigned long long>(digest(r)),
               r.ok ? r.recording.format.c_str() : r.error.code.c_str(), name.c_str(), tag.c_str());
 }
@@ -96,6 +113,14 @@ void print(const std::vector<std::uint8_t>& bytes, const std::string& name, cons
 int main(int argc, char** argv) {
   int variants = 0;
   for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--via-source")) {
+      viaSource = true;
+      continue;
+    }
+    if (!std::strcmp(argv[i], "--window") && i + 1 < argc) {
+      sourceOptions.windowBytes = static_cast<std::size_t>(std::atoll(argv[++i]));
+      continue;
+    }
     if (!std::strcmp(argv[i], "--fuzz-seeds") && i + 1 < argc) {
       variants = std::atoi(argv[++i]);
       continue;

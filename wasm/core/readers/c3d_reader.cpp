@@ -141,9 +141,6 @@ struct Storage {
   }
 };
 
-/// Bytes per window when the data come from a ByteSource (a few hundred frames of a large file).
-constexpr std::size_t kWindowBytes = std::size_t(4) << 20;
-
 class C3dReader {
  public:
   C3dReader(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress, const ReadOptions& options)
@@ -840,7 +837,7 @@ void C3dReader::readData(Recording& rec) {
   // Runs of frames end at each progress report (about 100 per read) and, with a source, when the
   // window is full.
   const std::size_t progressStep = frames / 100 + 1;
-  const std::size_t windowFrames = std::max<std::size_t>(1, kWindowBytes / stride_);
+  const std::size_t windowFrames = std::max<std::size_t>(1, std::max<std::size_t>(options_.windowBytes, 1) / stride_);
   std::vector<std::uint8_t> window;
   if (source_) window.resize(std::min(frames, windowFrames) * stride_);
   std::size_t f = 0;

@@ -80,10 +80,7 @@ ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const
         out.error.message += " (the name ends in .c3d but the content is not C3D)";
       return out;
     }
-    std::vector<std::uint8_t> bytes(size);
-    source.copy(0, size, bytes.data());
-    head.clear();
-    return readText(reinterpret_cast<const char*>(bytes.data()), size, fileName, progress);
+    return readText(source, fileName, progress, options);
   } catch (const std::bad_alloc&) {
     return readers_detail::fail("too-large", "out of memory while reading the file", 0);
   } catch (...) {

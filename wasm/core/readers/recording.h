@@ -85,6 +85,9 @@ struct ReadOptions {
   /// C3D: fill Recording::residual and cameraMask (frames x markers each). The page does not
   /// use them and leaves them out, which saves 5 bytes per sample of memory and time.
   bool sampleExtras = true;
+  /// Reading through a ByteSource: bytes per window (C3D frames; text data rows). Small windows
+  /// are for the tests and fuzzers, which check that the result never depends on it.
+  std::size_t windowBytes = std::size_t(4) << 20;
 };
 
 /// The bytes of a file that need not all be in memory at once. The binding implements it over
@@ -111,8 +114,12 @@ ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fil
 /// 84..86, including the Qualisys/Sample08 parameter header with bytes 0-1 = 0), else text.
 ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::string& fileName,
                     const ProgressFn& progress = {});
-/// readAny over a source: C3D is decoded through the source's window; a text file is copied in
-/// whole (the text readers work on the whole byte span). Same result as readAny on the bytes.
+/// The same as readText on the whole file, through windows of a few MB (the header's lines are
+/// kept until the data rows start; then only the window being parsed).
+ReadOutcome readText(const ByteSource& source, const std::string& fileName, const ProgressFn& progress = {},
+                     const ReadOptions& options = {});
+/// readAny over a source: the same result as readAny on the bytes, holding the file's header
+/// and a window of it at a time, never the whole file.
 ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const ProgressFn& progress = {},
                     const ReadOptions& options = {});
 /// True when the bytes look like a C3D file (the test readAny uses).
