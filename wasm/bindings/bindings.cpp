@@ -319,7 +319,7 @@ val methods() {
 
 val readFile(val bytes, std::string fileName) {
   return guarded([&] {
-    // The reader pulls the file through a window (C3D) instead of a whole copy in the heap, and
+    // The reader pulls the file through 4 MB windows instead of a whole copy in the heap, and
     // leaves out the per-sample residuals the page does not use.
     const JsBytes source(bytes);
     ReadOptions options;
