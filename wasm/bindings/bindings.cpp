@@ -25,6 +25,7 @@
 #include "readers/recording.h"
 #include "simulation/reproduction.h"
 #include "simulation/virtual_joint.h"
+#include "trial/gaps.h"
 
 using emscripten::val;
 using namespace jointfit;
@@ -289,6 +290,22 @@ val markerMotions(const std::vector<NonRigidMarker>& v, const Trial& t) {
   return a;
 }
 
+// The bytes of a JavaScript Uint8Array (or array of byte values), copied piece by piece.
+class JsBytes : public ByteSource {
+ public:
+  explicit JsBytes(const val& bytes)
+      : bytes_(bytes.instanceof(val::global("Uint8Array")) ? bytes : val::global("Uint8Array").new_(bytes)),
+        size_(bytes_["length"].as<std::size_t>()) {}
+  std::size_t size() const override { return size_; }
+  void copy(std::size_t offset, std::size_t length, std::uint8_t* dst) const override {
+    val(emscripten::typed_memory_view(length, dst)).call<void>("set", bytes_.call<val>("subarray", offset, offset + length));
+  }
+
+ private:
+  val bytes_;
+  std::size_t size_;
+};
+
 // ---- bound calls ---------------------------------------------------------------------------
 
 val methods() {
@@ -308,10 +325,7 @@ val recordingValue(const Recording& rec) {
     val o = val::object();
     o.set("format", rec.format);
     o.set("trial", trialObject(rec.trial));
-    std::vector<int> gaps(static_cast<std::size_t>(rec.trial.markers), 0);  // missing samples per marker
-    for (int f = 0; f < rec.trial.frames; ++f)
-      for (int m = 0; m < rec.trial.markers; ++m) gaps[static_cast<std::size_t>(m)] += !rec.trial.visible(f, m);
-    o.set("gaps", i32(gaps));
+    o.set("gaps", i32(gapSummary(rec.trial)));  // missing samples per marker
     o.set("sourceUnits", rec.sourceUnits);
     o.set("subjects", strings(rec.subjects));
     o.set("notes", strings(rec.notes));
@@ -332,10 +346,18 @@ val recordingValue(const Recording& rec) {
     return o;
 }
 
+// The reader pulls the file through 4 MB windows instead of a whole copy in the heap, and
+// leaves out the per-sample residuals the page does not use.
+ReadOutcome readPulled(const val& bytes, const std::string& fileName) {
+  const JsBytes source(bytes);
+  ReadOptions options;
+  options.sampleExtras = false;
+  return readAny(source, fileName, {}, options);
+}
+
 val readFile(val bytes, std::string fileName) {
   return guarded([&] {
-    const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
-    const ReadOutcome r = readAny(b.data(), b.size(), fileName);
+    const ReadOutcome r = readPulled(bytes, fileName);
     if (!r.ok) return error(r.error.code, r.error.message);
     return okValue(recordingValue(r.recording));
   });
@@ -733,8 +755,7 @@ val openTrial(val bytes, std::string fileName) {
   return guarded([&] {
     std::unique_ptr<Recording> rec;
     {
-      const std::vector<std::uint8_t> b = emscripten::convertJSArrayToNumberVector<std::uint8_t>(bytes);
-      ReadOutcome r = readAny(b.data(), b.size(), fileName);
+      ReadOutcome r = readPulled(bytes, fileName);
       if (!r.ok) return error(r.error.code, r.error.message);
       rec = std::make_unique<Recording>(std::move(r.recording));
     }

@@ -80,7 +80,33 @@ struct ReadOutcome {
 /// Called with a fraction in [0, 1], at most ~100 times per read; may be empty.
 using ProgressFn = std::function<void(double)>;
 
+/// What a read keeps besides the markers.
+struct ReadOptions {
+  /// C3D: fill Recording::residual and cameraMask (frames x markers each). The page does not
+  /// use them and leaves them out, which saves 5 bytes per sample of memory and time.
+  bool sampleExtras = true;
+  /// Reading through a ByteSource: bytes per window (C3D frames; text data rows). Small windows
+  /// are for the tests and fuzzers, which check that the result never depends on it.
+  std::size_t windowBytes = std::size_t(4) << 20;
+};
+
+/// The bytes of a file that need not all be in memory at once. The binding implements it over
+/// the page's buffer, so that a large C3D file is decoded from a small window into the trial
+/// and never copied whole into the wasm heap.
+class ByteSource {
+ public:
+  virtual ~ByteSource() = default;
+  virtual std::size_t size() const = 0;
+  /// Copies bytes [offset, offset + length) of the file, a range inside it, to dst.
+  virtual void copy(std::size_t offset, std::size_t length, std::uint8_t* dst) const = 0;
+};
+
 ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress = {});
+ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress,
+                    const ReadOptions& options);
+/// The same result as readC3d on the whole file, holding only its header, parameter section
+/// and a window of a few MB of frames at a time.
+ReadOutcome readC3d(const ByteSource& source, const ProgressFn& progress = {}, const ReadOptions& options = {});
 /// Detects which text format from the content (fileName is only a hint for error messages).
 ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fileName,
                      const ProgressFn& progress = {});
@@ -88,6 +114,14 @@ ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fil
 /// 84..86, including the Qualisys/Sample08 parameter header with bytes 0-1 = 0), else text.
 ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::string& fileName,
                     const ProgressFn& progress = {});
+/// The same as readText on the whole file, through windows of a few MB (the header's lines are
+/// kept until the data rows start; then only the window being parsed).
+ReadOutcome readText(const ByteSource& source, const std::string& fileName, const ProgressFn& progress = {},
+                     const ReadOptions& options = {});
+/// readAny over a source: the same result as readAny on the bytes, holding the file's header
+/// and a window of it at a time, never the whole file.
+ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const ProgressFn& progress = {},
+                    const ReadOptions& options = {});
 /// True when the bytes look like a C3D file (the test readAny uses).
 bool looksLikeC3d(const std::uint8_t* bytes, std::size_t size);
 
