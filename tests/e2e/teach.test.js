@@ -8,6 +8,7 @@ import { existsSync, mkdirSync, mkdtempSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { spawnSync } from 'node:child_process';
+import { AXIS_METHODS } from '../../web/src/lib/results.js';
 
 const HTML = resolve(process.env.JOINTFIT_HTML ?? 'dist/jointfit.html');
 const SHOTS = 'build-native/reports';
@@ -35,7 +36,7 @@ describe.skipIf(!existsSync(HTML))('teaching mode from file://', () => {
 
   it('shows the live trial with an Eq. 3 error (or an explicit failure) for every axis method', async () => {
     const cells = await page.$$eval('#teach-errors tbody tr[data-method]', (trs) => trs.map((tr) => [tr.dataset.method, tr.querySelector('.err').textContent]));
-    expect(cells.map((c) => c[0])).toEqual(['sara', 'att', 'mha', 'mha-unweighted', 'schwartz-mean', 'schwartz-median', 'schwartz-mode', 'geometric', 'cylinder', 'algebraic']);
+    expect(cells.map((c) => c[0])).toEqual(AXIS_METHODS);
     for (const [m, text] of cells) expect(text, m).toMatch(/^(\d[\d.e+]* (mm|cm|m)(off the view)?|failed: .+)$/);
     expect(await page.textContent('#teach-live-status')).toMatch(/collective noise 1\.0 mm, angles in ±5°.*computed in \d+ ms/);
     // Default: A, collective, 5° — SARA within millimetres, the cylinder fit far off.

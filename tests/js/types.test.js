@@ -16,7 +16,7 @@ describe('type declarations', () => {
     const M = await createJointfit();
     const dts = readFileSync('web/src/wasm/jointfit.d.mts', 'utf8');
     const declared = [...dts.matchAll(/^\s+(\w+)\(/gm)].map((m) => m[1]);
-    for (const name of ['methods', 'readFile', 'analyse', 'simulate', 'scoreInDesign', 'reproductionGrid', 'reproduceCell', 'summariseCell', 'writeText', 'suggestSegments', 'memoryInUse']) {
+    for (const name of ['methods', 'errorCodes', 'readFile', 'analyse', 'simulate', 'scoreInDesign', 'reproductionGrid', 'reproduceCell', 'summariseCell', 'writeText', 'suggestSegments', 'memoryInUse']) {
       expect(typeof M[name]).toBe('function');
       expect(declared).toContain(name);
     }

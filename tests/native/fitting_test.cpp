@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "eigen_near.h"
+#include "fit_test_support.h"
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "pose/pose.h"
@@ -21,13 +22,8 @@ namespace {
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using namespace jointfit_test;
 
-using FitFn = std::function<Result(const JointData&, const std::vector<int>&, const EstimateOptions&)>;
-struct NamedFit {
-  const char* name;
-  Method method;
-  FitFn fit;
-};
 const std::vector<NamedFit>& axisFits() {
   static const std::vector<NamedFit> fits = {
       {"algebraic", Method::AlgebraicAxis, algebraicAxisFit},
@@ -35,11 +31,6 @@ const std::vector<NamedFit>& axisFits() {
       {"cylinder", Method::CylinderAxis, cylinderAxisFit},
   };
   return fits;
-}
-
-Matrix3d randomRotation(Rng& rng) {
-  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
-  return q.normalized().toRotationMatrix();
 }
 
 struct HingeOptions {
@@ -60,13 +51,6 @@ struct Hinge {
   std::vector<Eigen::Matrix3Xd> markersLab;  ///< moving markers in the lab, NaN where missing
   Line axisRef, axisMov;                     ///< the exact axis, points nearest jointRef / jointMov
 };
-
-/// Fills movingInRef from the lab markers and the reference poses: R^T (x - t).
-void refreshMovingInRef(JointData& d, const std::vector<Eigen::Matrix3Xd>& markersLab) {
-  d.movingInRef.resize(d.frames.size());
-  for (std::size_t i = 0; i < d.frames.size(); ++i)
-    d.movingInRef[i] = d.R[i].transpose() * (markersLab[i].colwise() - d.t[i]);
-}
 
 Hinge makeHinge(const HingeOptions& o) {
   Rng rng(o.seed);
@@ -147,18 +131,6 @@ double eq3Distance(const Line& estimate, const Vector3d& centre, const Vector3d&
 
 double eq3Distance(const Result& r, const Hinge& h) {
   return eq3Distance(r.axisRef, h.axisRef.point, h.axisRef.direction);
-}
-
-std::vector<int> everyFrame(const JointData& d) {
-  std::vector<int> sel(d.size());
-  for (int i = 0; i < d.size(); ++i) sel[i] = i;
-  return sel;
-}
-
-bool allOutputsFinite(const Result& r) {
-  return r.axisRef.point.allFinite() && r.axisRef.direction.allFinite() && r.axisMov.point.allFinite() &&
-         r.axisMov.direction.allFinite() && r.centreRef.allFinite() && r.centreMov.allFinite() &&
-         std::isfinite(r.residualRmsMm) && r.singularValues.allFinite();
 }
 
 /// The same line direction up to sign.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "eigen_near.h"
+#include "fit_test_support.h"
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "util/rng.h"
@@ -18,13 +19,8 @@ namespace {
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using namespace jointfit_test;
 
-using FitFn = std::function<Result(const JointData&, const std::vector<int>&, const EstimateOptions&)>;
-struct NamedFit {
-  const char* name;
-  Method method;
-  FitFn fit;
-};
 const std::vector<NamedFit>& sphereFits() {
   static const std::vector<NamedFit> fits = {
       {"algebraic", Method::SphereAlgebraic, sphereFitAlgebraic},
@@ -32,11 +28,6 @@ const std::vector<NamedFit>& sphereFits() {
       {"geometric", Method::SphereGeometric, sphereFitGeometric},
   };
   return fits;
-}
-
-Matrix3d randomRotation(Rng& rng) {
-  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
-  return q.normalized().toRotationMatrix();
 }
 
 struct BallOptions {
@@ -57,19 +48,6 @@ struct Ball {
   std::vector<Eigen::Matrix3Xd> markersLab;  ///< moving markers in the lab, NaN where missing
   Vector3d centreRef, centreMov;             ///< the exact centre
 };
-
-std::vector<int> everyFrame(const JointData& d) {
-  std::vector<int> sel(d.size());
-  for (int i = 0; i < d.size(); ++i) sel[i] = i;
-  return sel;
-}
-
-/// Fills movingInRef from the lab markers and the reference poses: R^T (x - t).
-void refreshMovingInRef(JointData& d, const std::vector<Eigen::Matrix3Xd>& markersLab) {
-  d.movingInRef.resize(d.frames.size());
-  for (std::size_t i = 0; i < d.frames.size(); ++i)
-    d.movingInRef[i] = d.R[i].transpose() * (markersLab[i].colwise() - d.t[i]);
-}
 
 Ball makeBall(const BallOptions& o) {
   Rng rng(o.seed);
@@ -119,12 +97,6 @@ Ball makeBall(const BallOptions& o) {
   b.centreRef = c;
   b.centreMov = Q0.transpose() * (c - q0);
   return b;
-}
-
-bool allOutputsFinite(const Result& r) {
-  return r.axisRef.point.allFinite() && r.axisRef.direction.allFinite() && r.axisMov.point.allFinite() &&
-         r.axisMov.direction.allFinite() && r.centreRef.allFinite() && r.centreMov.allFinite() &&
-         std::isfinite(r.residualRmsMm) && r.singularValues.allFinite();
 }
 
 void expectRecoversExactCentre(const NamedFit& f) {

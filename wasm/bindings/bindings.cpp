@@ -17,11 +17,13 @@
 
 #include "analysis/analysis.h"
 #include "estimators/block_bootstrap.h"
+#include "estimators/method_registry.h"
 #include "pose/rigid_fit.h"
 #include "pose/segments.h"
 #include "readers/recording.h"
 #include "simulation/reproduction.h"
 #include "simulation/virtual_joint.h"
+#include "util/error_codes.h"
 
 using emscripten::val;
 using namespace jointfit;
@@ -53,10 +55,10 @@ val guarded(F&& f) {
     return error("invalid-input", e.what());
   } catch (const std::bad_alloc&) {
     return error("out-of-memory", "the data does not fit in memory");
-  } catch (const std::exception& e) {
-    return error("internal", std::string("internal error: ") + e.what());
+  } catch (const std::exception& e) {  // a bug, caught: the module is still usable ("internal" is for traps)
+    return error("unexpected-error", std::string("unexpected error in the core: ") + e.what());
   } catch (...) {
-    return error("internal", "internal error");
+    return error("unexpected-error", "unexpected error in the core");
   }
 }
 
@@ -127,7 +129,8 @@ EstimateOptions estimateOptions(const val& o) {
   e.warnRomDeg = num(o, "warnRomDeg", e.warnRomDeg);
   e.bootstrap = static_cast<int>(num(o, "bootstrap", e.bootstrap));
   e.bootstrapSeed = static_cast<std::uint64_t>(num(o, "bootstrapSeed", static_cast<double>(e.bootstrapSeed)));
-  if (has(o, "bootstrapMode")) bootstrapModeFromName(o["bootstrapMode"].as<std::string>(), e.bootstrapMode);
+  if (has(o, "bootstrapMode") && !bootstrapModeFromName(o["bootstrapMode"].as<std::string>(), e.bootstrapMode))
+    throw std::invalid_argument("bootstrapMode must be block or frames");
   e.bootstrapBlockLength = static_cast<int>(num(o, "bootstrapBlockLength", e.bootstrapBlockLength));
   e.accuracy = static_cast<int>(num(o, "accuracy", e.accuracy));
   e.accuracySeed = static_cast<std::uint64_t>(num(o, "accuracySeed", static_cast<double>(e.accuracySeed)));
@@ -288,13 +291,32 @@ val markerMotions(const std::vector<NonRigidMarker>& v, const Trial& t) {
 
 // ---- bound calls ---------------------------------------------------------------------------
 
+// The method registry (estimators/method_registry.h), field for field as
+// web/src/generated/methods.json (wasm/tools/native_methods_json.cpp).
 val methods() {
   val a = val::array();
-  for (int k = 0; k < kMethodCount; ++k) {
-    const Method m = static_cast<Method>(k);
+  for (const MethodInfo& m : methodRegistry()) {
     val o = val::object();
-    o.set("name", std::string(methodName(m)));
-    o.set("kind", std::string(isAxisMethod(m) ? "axis" : "centre"));
+    o.set("id", std::string(m.id));
+    o.set("kind", std::string(m.axis ? "axis" : "centre"));
+    o.set("family", std::string(methodFamilyName(m.family)));
+    o.set("needsMarkers", m.needsMarkers);
+    o.set("name", std::string(m.name));
+    o.set("short", std::string(m.shortName));
+    o.set("colour", std::string(m.colour));
+    a.call<void>("push", o);
+  }
+  return a;
+}
+
+// The error codes (util/error_codes.h), field for field as web/src/generated/error-codes.json.
+val errorCodes() {
+  val a = val::array();
+  for (const ErrorCodeInfo& c : kErrorCodes) {
+    val o = val::object();
+    o.set("code", std::string(c.code));
+    o.set("source", std::string(errorSourceName(c.source)));
+    o.set("meaning", std::string(c.meaning));
     a.call<void>("push", o);
   }
   return a;
@@ -384,16 +406,17 @@ val analyseTrial(val xyz, int frames, int markers, val labels, val request) {
 SimulationOptions simulationOptions(const val& o) {
   SimulationOptions s;
   if (o.isUndefined() || o.isNull()) return s;
-  if (has(o, "scenario")) s.scenario = o["scenario"].as<std::string>() == "B" ? Scenario::B : Scenario::A;
-  if (has(o, "noise")) {
-    const std::string n = o["noise"].as<std::string>();
-    s.noise = n == "collective" ? Noise::Collective : n == "combined" ? Noise::Combined : Noise::Independent;
-  }
+  if (has(o, "scenario") && !scenarioFromName(o["scenario"].as<std::string>(), s.scenario))
+    throw std::invalid_argument("scenario must be A or B");
+  if (has(o, "noise") && !noiseFromName(o["noise"].as<std::string>(), s.noise))
+    throw std::invalid_argument("noise must be independent, collective or combined");
   s.romDeg = num(o, "romDeg", s.romDeg);
   s.frames = static_cast<int>(num(o, "frames", s.frames));
   s.noiseSdMm = num(o, "noiseSdMm", s.noiseSdMm);
-  if (has(o, "angleLaw")) s.angleLaw = o["angleLaw"].as<std::string>() == "one-sided" ? AngleLaw::OneSided : AngleLaw::Symmetric;
-  if (has(o, "layout")) s.layout = o["layout"].as<std::string>() == "angled" ? Layout::Angled : Layout::Opposite;
+  if (has(o, "angleLaw") && !angleLawFromName(o["angleLaw"].as<std::string>(), s.angleLaw))
+    throw std::invalid_argument("angleLaw must be symmetric or one-sided");
+  if (has(o, "layout") && !layoutFromName(o["layout"].as<std::string>(), s.layout))
+    throw std::invalid_argument("layout must be opposite or angled");
   s.globalTranslationMm = num(o, "globalTranslationMm", s.globalTranslationMm);
   s.globalRotationDeg = num(o, "globalRotationDeg", s.globalRotationDeg);
   s.ball = flag(o, "ball", false);
@@ -433,8 +456,10 @@ ReproductionOptions reproductionOptions(const val& o) {
   r.seed = static_cast<std::uint64_t>(num(o, "seed", static_cast<double>(r.seed)));
   r.frames = static_cast<int>(num(o, "frames", r.frames));
   r.noiseSdMm = num(o, "noiseSdMm", r.noiseSdMm);
-  if (has(o, "angleLaw")) r.angleLaw = o["angleLaw"].as<std::string>() == "one-sided" ? AngleLaw::OneSided : AngleLaw::Symmetric;
-  if (has(o, "layout")) r.layout = o["layout"].as<std::string>() == "angled" ? Layout::Angled : Layout::Opposite;
+  if (has(o, "angleLaw") && !angleLawFromName(o["angleLaw"].as<std::string>(), r.angleLaw))
+    throw std::invalid_argument("angleLaw must be symmetric or one-sided");
+  if (has(o, "layout") && !layoutFromName(o["layout"].as<std::string>(), r.layout))
+    throw std::invalid_argument("layout must be opposite or angled");
   r.globalTranslationMm = num(o, "globalTranslationMm", r.globalTranslationMm);
   r.globalRotationDeg = num(o, "globalRotationDeg", r.globalRotationDeg);
   r.estimate = estimateOptions(o);
@@ -553,9 +578,6 @@ val segments(val xyz, int frames, int markers, val labels) {
     const std::string bad = makeTrial(xyz, frames, markers, labels, t);
     if (!bad.empty()) return error("invalid-input", bad);
     const SegmentSuggestion s = suggestSegments(t);
-    val o = val::object();
-    o.set("ok", s.ok);
-    o.set("message", s.message);
     val cs = val::array();
     for (const auto& c : s.clusters) {
       val co = val::object();
@@ -565,6 +587,13 @@ val segments(val xyz, int frames, int markers, val labels) {
       co.set("subject", c.subject);
       cs.call<void>("push", co);
     }
+    if (!s.ok) {  // an error, with the clusters that were found (the page offers them as segments)
+      val e = error("no-suggestion", s.message);
+      e["error"].set("clusters", cs);
+      return e;
+    }
+    val o = val::object();
+    o.set("message", s.message);
     o.set("clusters", cs);
     o.set("reference", s.reference);
     o.set("moving", s.moving);
@@ -580,6 +609,7 @@ double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
 
 EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("methods", &methods);
+  emscripten::function("errorCodes", &errorCodes);
   emscripten::function("readFile", &readFile);
   emscripten::function("analyse", &analyseTrial);
   emscripten::function("simulate", &simulate);

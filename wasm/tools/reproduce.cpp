@@ -37,13 +37,9 @@ int main(int argc, char** argv) {
     else if (a == "--out" && (v = value())) out = v;
     else if (a == "--threads" && (v = value())) threads = std::atoi(v);
     else if (a == "--angle-law" && (v = value())) {
-      if (!std::strcmp(v, "symmetric")) o.angleLaw = AngleLaw::Symmetric;
-      else if (!std::strcmp(v, "one-sided")) o.angleLaw = AngleLaw::OneSided;
-      else return usage("--angle-law must be symmetric or one-sided");
+      if (!angleLawFromName(v, o.angleLaw)) return usage("--angle-law must be symmetric or one-sided");
     } else if (a == "--layout" && (v = value())) {
-      if (!std::strcmp(v, "opposite")) o.layout = Layout::Opposite;
-      else if (!std::strcmp(v, "angled")) o.layout = Layout::Angled;
-      else return usage("--layout must be opposite or angled");
+      if (!layoutFromName(v, o.layout)) return usage("--layout must be opposite or angled");
     } else if (a == "--global-translation" && (v = value())) o.globalTranslationMm = std::atof(v);
     else if (a == "--global-rotation" && (v = value())) o.globalRotationDeg = std::atof(v);
     else if (a == "--min-pair-angle" && (v = value())) o.estimate.minPairAngleDeg = std::atof(v);

@@ -172,8 +172,10 @@ async function main(argv) {
       const r = await load(files[0]);
       if (!r.ok) { process.stderr.write(`${files[0]}: ${r.error.message} [${r.error.code}]\n`); return 1; }
       const s = await jf.detectSegments(r.value.trial);
-      if (!s.ok) { process.stderr.write(`${files[0]}: ${s.error.message} [${s.error.code}]\n`); return 1; }
-      const v = s.value;
+      const none = !s.ok && s.error.code === 'no-suggestion';  // clusters found, no joint among them
+      if (!s.ok && !none) { process.stderr.write(`${files[0]}: ${s.error.message} [${s.error.code}]\n`); return 1; }
+      const v = s.ok ? { ...s.value, ok: true } : { ok: false, message: s.error.message, clusters: s.error.clusters, reference: -1, moving: -1,
+        referenceLabels: [], movingLabels: [], relativeRomDeg: 0 };
       if (opts.json) {
         process.stdout.write(JSON.stringify({ file: files[0], ok: v.ok, message: v.message, reference: v.referenceLabels, moving: v.movingLabels,
           relativeRomDeg: v.relativeRomDeg, clusters: v.clusters.map((c) => ({ labels: c.labels, rigidityMm: c.rigidityMm, visibleFraction: c.visibleFraction, subject: c.subject })) }) + '\n');

@@ -11,27 +11,7 @@
 
 namespace jointfit {
 
-Result runMethod(Method method, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  if (needsMarkers(method) && data.movingInRef.size() != data.frames.size())
-    return failed(method, Status::InvalidInput, "this fit needs the moving markers (JointData built without them)");
-  switch (method) {
-    case Method::Sara: return sara(data, sel, o);
-    case Method::Att: return att(data, sel, o);
-    case Method::Mha: return meanHelicalAxis(data, sel, true, o);
-    case Method::MhaUnweighted: return meanHelicalAxis(data, sel, false, o);
-    case Method::SchwartzMean: return schwartz(data, sel, Averaging::Mean, o);
-    case Method::SchwartzMedian: return schwartz(data, sel, Averaging::Median, o);
-    case Method::SchwartzMode: return schwartz(data, sel, Averaging::Mode, o);
-    case Method::GeometricAxis: return geometricAxisFit(data, sel, o);
-    case Method::CylinderAxis: return cylinderAxisFit(data, sel, o);
-    case Method::AlgebraicAxis: return algebraicAxisFit(data, sel, o);
-    case Method::Score: return score(data, sel, o);
-    case Method::SphereAlgebraic: return sphereFitAlgebraic(data, sel, o);
-    case Method::SphereBiasCompensated: return sphereFitBiasCompensated(data, sel, o);
-    case Method::SphereGeometric: return sphereFitGeometric(data, sel, o);
-  }
-  return failed(method, Status::InvalidInput, "unknown method");
-}
+// runMethod: method_registry.cpp (the registry holds each method's function).
 
 namespace {
 

@@ -59,6 +59,15 @@ struct EstimateOptions {
 std::vector<int> allFrames(const JointData& data);
 
 // Transformation techniques (METHODS §2).
+/// The normal equations of Eq. (2) over the selected frames, A^T A x = A^T b with x = (c1; c2):
+///   N = [ n I, -sum R_i^T S_i ; -sum S_i^T R_i, n I ],  g = [ sum R_i^T (d_i - t_i) ; -sum S_i^T (d_i - t_i) ],
+/// accumulated in one pass. SARA and SCoRE decompose it (transformation.cpp); the segment
+/// suggestion solves it, regularised, for the point fixed in both segments.
+struct NormalEquations {
+  Eigen::Matrix<double, 6, 6> N;
+  Eigen::Matrix<double, 6, 1> g;
+};
+NormalEquations normalEquations(const JointData& data, const std::vector<int>& sel);
 Result sara(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result att(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result score(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});

@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "estimators/damped_newton.h"
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "estimators/marker_samples.h"
@@ -48,22 +49,7 @@ constexpr double kNoMotionVarianceMm2 = 0.5 * 0.5;
 /// Second eigenvalue of sum_k C_k/n_k below this fraction of the largest: every marker moved
 /// along one line (a translation), the plane of the circles is undefined, IllConditioned.
 constexpr double kFlatScatterRatio = 1e-12;
-/// An LM step smaller than this (radians for the direction, relative to the data's RMS radius for
-/// the point) changes nothing representable: the fit has converged.
-constexpr double kRelativeStepTolerance = 1e-12;
-/// With a cost decrease below the tolerance, the accepted step must also be below this (relative).
-constexpr double kConvergedStep = 1e-10;
-/// Relative cost difference that counts as equal at the round-off floor.
-constexpr double kCostRoundOff = 1e-13;
-/// Marquardt damping above this without a cost decrease: no representable step decreases the
-/// cost any more, i.e. the fit sits at the minimum to round-off.
-constexpr double kMaxDamping = 1e16;
-constexpr double kInitialDamping = 1e-3;
-/// An accepted, (nearly) undamped Gauss-Newton step that lowered the cost by more than this
-/// times the model's promise is extrapolated: the model is too pessimistic there.
-constexpr double kPessimisticModel = 2.0;
-/// Damping at or below this counts as undamped (for the extrapolation test).
-constexpr double kUndampedLambda = 1e-9;
+// The LM driver and its tolerances: damped_newton.h.
 /// A sample this close to the axis has no defined radial direction; its radial derivatives are
 /// taken as zero.
 constexpr double kTinyRadiusMm = 1e-9;
@@ -76,30 +62,6 @@ std::string num(double x) {
 }
 
 
-/// sum_k C_k / n_k and sum_k B_k / n_k (Eq. F1-F3, without the factor 2 of A).
-void scatter(const MarkerSamples& s, Eigen::Matrix3d& M, Eigen::Vector3d& b) {
-  M.setZero();
-  b.setZero();
-  for (int k = 0; k < s.markers(); ++k) {
-    const int b0 = s.begin[k], b1 = s.begin[k + 1];
-    const double n = b1 - b0;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int i = b0; i < b1; ++i) mean += s.p[i];
-    mean /= n;
-    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d B = Eigen::Vector3d::Zero();
-    for (int i = b0; i < b1; ++i) {
-      const Eigen::Vector3d y = s.p[i] - mean;
-      C.noalias() += y * y.transpose();  // Eq. (F1)
-      B += y * y.squaredNorm();
-    }
-    // Eq. (F2) without cancellation: |p|^2 = |y|^2 + 2 y.m + |m|^2 and sum_i y = 0.
-    B += 2.0 * C * mean;
-    M += C / n;  // Eq. (F3)
-    b += B / n;
-  }
-}
-
 /// An axis in the samples' centred coordinates: p0 is its point nearest the samples' centroid.
 struct Axis {
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
@@ -108,9 +70,9 @@ struct Axis {
 
 /// Closed-form axis (Eq. F5, F6); on degenerate input returns false and sets `fail`.
 bool algebraicAxis(const MarkerSamples& s, Method m, Axis& axis, Result& fail) {
-  Eigen::Matrix3d M;
-  Eigen::Vector3d b;
-  scatter(s, M, b);
+  const MarkerScatter sc = markerScatter(s);  // Eq. (F1)-(F3): M = sum_k C_k / n_k = A / 2
+  const Eigen::Matrix3d& M = sc.C;
+  const Eigen::Vector3d& b = sc.B;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);  // eigenvalues ascending
   if (es.info() != Eigen::Success || !es.eigenvalues().allFinite()) {
     fail = failed(m, Status::IllConditioned, "eigen-decomposition of the marker scatter failed");
@@ -143,13 +105,8 @@ void tangentBasis(const Eigen::Vector3d& n, Eigen::Vector3d& u1, Eigen::Vector3d
   u2 = n.cross(u1);
 }
 
-/// The local quadratic model of the projected cost at an axis.
-struct AxisModel {
-  double cost = 0;                                  ///< Eq. (F8) or (F10)
-  Eigen::Vector4d g = Eigen::Vector4d::Zero();      ///< J^T e
-  Eigen::Matrix4d gaussNewton = Eigen::Matrix4d::Zero();  ///< J^T J
-  Eigen::Matrix4d newton = Eigen::Matrix4d::Zero();       ///< J^T J + sum_i e_i Hess(f_i)
-};
+/// The local quadratic model of the projected cost (Eq. F8 or F10) at an axis.
+using AxisModel = QuadraticModel<4>;
 
 /// Evaluates the projected cost (Eq. F8 or F10, with r_k and h_k from Eq. F9) at `axis`, with its
 /// gradient and Hessian in the local parameters x = (alpha1, alpha2, gamma1, gamma2) of the chart
@@ -319,6 +276,30 @@ struct LmOutcome {
   double lastDecrease = 0;
 };
 
+/// The chart about an axis: the axis and an orthonormal basis of the plane normal to it.
+struct AxisChart {
+  Axis axis;
+  Eigen::Vector3d u1, u2;
+};
+/// The axis fit as a damped_newton.h problem over the chart coordinates (alpha1, alpha2, gamma1, gamma2).
+template <bool kPlaneTerm>
+struct AxisProblem {
+  using State = AxisChart;
+  static constexpr bool kExtrapolateCreep = true;
+  const MarkerSamples& s;
+  double scale;
+  std::vector<double> scratch;
+  void evaluate(const AxisChart& c, AxisModel& model) { evaluateAxis<kPlaneTerm>(s, c.axis, c.u1, c.u2, model, scratch); }
+  AxisChart step(const AxisChart& c, const Eigen::Vector4d& dx) const {
+    AxisChart next;
+    next.axis = stepAxis(c.axis, c.u1, c.u2, dx);
+    tangentBasis(next.axis.n, next.u1, next.u2);
+    return next;
+  }
+  /// Radians for the direction, relative to the data's RMS radius for the point.
+  double relativeStep(const Eigen::Vector4d& dx) const { return dx.head<2>().norm() + dx.tail<2>().norm() / scale; }
+};
+
 /// Levenberg-Marquardt on the 4 axis parameters with the per-marker radii (and plane offsets)
 /// projected out, from `start`. The model Hessian is the exact one (Eq. F13)
 /// when it is positive definite with the damping added, else the Gauss-Newton J^T J: with the
@@ -327,99 +308,22 @@ struct LmOutcome {
 /// Marquardt's scaling uses diag(J^T J). Where the exact Hessian is indefinite the cost surface
 /// is saddle-like (the cylinder fit on short arcs lives there) and undamped Gauss-Newton steps
 /// creep, each gaining several times what the model promised; such a step is extrapolated by
-/// doubling it while the cost keeps falling (every evaluation counts as an iteration).
+/// doubling it while the cost keeps falling (every evaluation counts as an iteration). The driver
+/// and its tolerances: damped_newton.h.
 /// `scale`: RMS distance of the samples from their centroid, for the step tolerance.
 template <bool kPlaneTerm>
 LmOutcome minimiseAxis(const MarkerSamples& s, const Axis& start, double scale, const EstimateOptions& o) {
-  Axis axis = start;
-  Eigen::Vector3d u1, u2;
-  tangentBasis(axis.n, u1, u2);
-  AxisModel model, trialModel, extraModel;
-  std::vector<double> scratch;
-  evaluateAxis<kPlaneTerm>(s, axis, u1, u2, model, scratch);
-  double lambda = kInitialDamping, lastDecrease = std::numeric_limits<double>::infinity();
-  bool converged = !(model.cost > 0);  // an exact fit (or a non-finite cost, caught below)
-  int it = 0;
-  while (!converged && it < o.maxIterations) {
-    ++it;
-    const double floor = 1e-12 * std::max(model.gaussNewton.diagonal().maxCoeff(), 1e-300);
-    const Eigen::Vector4d damping = lambda * model.gaussNewton.diagonal().cwiseMax(floor);
-    const Eigen::Matrix4d* H = &model.newton;
-    Eigen::Matrix4d Hd = *H;
-    Hd.diagonal() += damping;
-    Eigen::LDLT<Eigen::Matrix4d> ldlt(Hd);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
-      H = &model.gaussNewton;  // the exact Hessian is indefinite here: fall back to Gauss-Newton
-      Hd = *H;
-      Hd.diagonal() += damping;
-      ldlt.compute(Hd);
-    }
-    const Eigen::Vector4d dx = ldlt.solve(-model.g);
-    if (!dx.allFinite()) break;
-    // Decrease the (undamped) quadratic model promises for this step.
-    const double predicted = -(model.g.dot(dx) + 0.5 * dx.dot(*H * dx));
-    if (dx.head<2>().norm() + dx.tail<2>().norm() / scale <= kRelativeStepTolerance) {
-      converged = true;
-      break;
-    }
-    Axis trial = stepAxis(axis, u1, u2, dx);
-    Eigen::Vector3d t1, t2;
-    tangentBasis(trial.n, t1, t2);
-    evaluateAxis<kPlaneTerm>(s, trial, t1, t2, trialModel, scratch);
-    if (trialModel.cost < model.cost) {
-      const double before = model.cost;
-      // An undamped Gauss-Newton step (indefinite exact Hessian) gained much more than its model
-      // promised: it creeps along a saddle-like valley. Extrapolate along the step (doubling it)
-      // while the cost keeps falling; each evaluation counts as an iteration.
-      if (H == &model.gaussNewton && lambda <= kUndampedLambda &&
-          before - trialModel.cost > kPessimisticModel * predicted) {
-        for (double f = 2; it < o.maxIterations; f *= 2) {
-          ++it;
-          const Axis further = stepAxis(axis, u1, u2, f * dx);
-          Eigen::Vector3d f1, f2;
-          tangentBasis(further.n, f1, f2);
-          evaluateAxis<kPlaneTerm>(s, further, f1, f2, extraModel, scratch);
-          if (!(extraModel.cost < trialModel.cost)) break;
-          trial = further;
-          t1 = f1;
-          t2 = f2;
-          trialModel = extraModel;
-        }
-      }
-      lastDecrease = (before - trialModel.cost) / before;
-      axis = trial;
-      u1 = t1;
-      u2 = t2;
-      model = trialModel;
-      lambda = std::max(lambda * 0.1, 1e-15);
-      // A small cost decrease alone leaves flat directions unsettled (to ~sqrt(tolerance)); also
-      // require a small step, so the answer is reproducible to round-off on every platform.
-      if ((lastDecrease <= o.relativeTolerance && dx.head<2>().norm() + dx.tail<2>().norm() / scale <= kConvergedStep) || !(model.cost > 0))
-        converged = true;
-    } else {
-      // Not lower, although the model promised less than the tolerance: the cost sits at its
-      // round-off floor and cannot tell the points apart, but the gradient still can. Take the
-      // step if the cost is equal to round-off (it is the Newton step of a converged iteration).
-      if (predicted <= o.relativeTolerance * model.cost) {
-        converged = true;
-        if (trialModel.cost <= model.cost * (1 + kCostRoundOff)) {
-          axis = trial;
-          u1 = t1;
-          u2 = t2;
-          model = trialModel;
-        }
-        break;
-      }
-      lambda *= 10;
-      if (lambda > kMaxDamping) converged = true;  // no representable step lowers the cost
-    }
-  }
+  AxisProblem<kPlaneTerm> problem{s, scale, {}};
+  AxisChart chart;
+  chart.axis = start;
+  tangentBasis(start.n, chart.u1, chart.u2);
+  const DampedNewtonOutcome<AxisChart> end = minimiseDampedNewton<4>(problem, chart, o.maxIterations, o.relativeTolerance);
   LmOutcome out;
-  out.axis = axis;
-  out.cost = model.cost;
-  out.iterations = it;
-  out.converged = converged;
-  out.lastDecrease = lastDecrease;
+  out.axis = end.state.axis;
+  out.cost = end.cost;
+  out.iterations = end.iterations;
+  out.converged = end.converged;
+  out.lastDecrease = end.lastDecrease;
   return out;
 }
 
@@ -458,9 +362,7 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
   Axis algebraic;
   if (!algebraicAxis(s, m, algebraic, fail)) return fail;
 
-  double scale = 0;  // RMS distance of the samples from their centroid, for the step tolerance
-  for (const auto& x : s.p) scale += x.squaredNorm();
-  scale = std::sqrt(scale / s.count());
+  const double scale = rmsRadius(s);  // for the step tolerance
 
   struct Start { const char* from; Axis axis; };
   std::vector<Start> starts;

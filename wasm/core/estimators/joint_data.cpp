@@ -11,16 +11,6 @@
 
 namespace jointfit {
 
-bool needsMarkers(Method m) {
-  switch (m) {
-    case Method::GeometricAxis: case Method::CylinderAxis: case Method::AlgebraicAxis:
-    case Method::SphereAlgebraic: case Method::SphereBiasCompensated: case Method::SphereGeometric:
-      return true;
-    default:
-      return false;
-  }
-}
-
 JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
                         bool withMarkers) {
   JointData data;

@@ -1,5 +1,6 @@
 #include "estimators/marker_samples.h"
 
+#include <cmath>
 #include <string>
 
 #include "estimators/geometry.h"
@@ -53,6 +54,36 @@ bool gatherSamples(const JointData& data, const std::vector<int>& sel, Method m,
   s.origin = sum / static_cast<double>(s.count());
   for (auto& x : s.p) x -= s.origin;
   return true;
+}
+
+MarkerScatter markerScatter(const MarkerSamples& s) {
+  MarkerScatter out;
+  for (int k = 0; k < s.markers(); ++k) {
+    const int b0 = s.begin[k], b1 = s.begin[k + 1];
+    const double n = b1 - b0;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int i = b0; i < b1; ++i) mean += s.p[i];
+    mean /= n;
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d B = Eigen::Vector3d::Zero();
+    for (int i = b0; i < b1; ++i) {
+      const Eigen::Vector3d y = s.p[i] - mean;
+      C.noalias() += y * y.transpose();  // Eq. (F1) / (S1)
+      B += y * y.squaredNorm();
+    }
+    B += 2.0 * C * mean;  // Eq. (F2) / (S2) without cancellation
+    out.C += C / n;       // Eq. (F3) / (S3), without the factor 2 of A
+    out.B += B / n;
+    out.w += (n - 1) / n;
+    out.wm += (n - 1) / n * mean;
+  }
+  return out;
+}
+
+double rmsRadius(const MarkerSamples& s) {
+  double scale = 0;
+  for (const auto& x : s.p) scale += x.squaredNorm();
+  return std::sqrt(scale / s.count());
 }
 
 }  // namespace jointfit

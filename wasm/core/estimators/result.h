@@ -17,6 +17,7 @@ enum class Method {
 };
 constexpr int kMethodCount = 14;
 
+/// The lookups below read the method registry (method_registry.h).
 const char* methodName(Method m);              ///< "sara", "mha-unweighted", "sphere-geometric", ...
 bool methodFromName(const std::string& name, Method& m);
 bool isAxisMethod(Method m);

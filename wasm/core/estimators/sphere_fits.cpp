@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "estimators/damped_newton.h"
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "estimators/marker_samples.h"
@@ -59,15 +60,7 @@ constexpr double kBiasSigmaTolerance = 1e-6;
 /// Bias compensation: sigma^2 is clamped so that the compensated matrix keeps at least this
 /// fraction of A's smallest eigenvalue (stays positive definite).
 constexpr double kBiasKeepFraction = 0.5;
-/// LM: step below this relative to the data's RMS radius changes nothing representable.
-constexpr double kRelativeStepTolerance = 1e-12;
-/// With a cost decrease below the tolerance, the accepted step must also be below this (relative).
-constexpr double kConvergedStep = 1e-10;
-/// Relative cost difference that counts as equal at the round-off floor.
-constexpr double kCostRoundOff = 1e-13;
-/// LM: damping above this without a cost decrease means the cost sits at its round-off floor.
-constexpr double kMaxDamping = 1e16;
-constexpr double kInitialDamping = 1e-3;
+// The LM driver of the geometric fit and its tolerances: damped_newton.h.
 /// A sample this close to the centre has no defined radial direction; derivatives set to zero.
 constexpr double kTinyRadiusMm = 1e-9;
 
@@ -89,26 +82,12 @@ struct SphereSystem {
 };
 
 SphereSystem sphereSystem(const MarkerSamples& s) {
+  const MarkerScatter sc = markerScatter(s);  // Eq. (S1)-(S2)
   SphereSystem sys;
-  for (int k = 0; k < s.markers(); ++k) {
-    const int b0 = s.begin[k], b1 = s.begin[k + 1];
-    const double n = b1 - b0;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int i = b0; i < b1; ++i) mean += s.p[i];
-    mean /= n;
-    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d B = Eigen::Vector3d::Zero();
-    for (int i = b0; i < b1; ++i) {
-      const Eigen::Vector3d y = s.p[i] - mean;
-      C.noalias() += y * y.transpose();  // Eq. (S1)
-      B += y * y.squaredNorm();
-    }
-    B += 2.0 * C * mean;  // Eq. (S2) without cancellation (|p|^2 = |y|^2 + 2 y.m + |m|^2, sum y = 0)
-    sys.A += 2.0 * C / n;  // Eq. (S3)
-    sys.b += B / n;
-    sys.w += (n - 1) / n;
-    sys.wm += (n - 1) / n * mean;
-  }
+  sys.A = 2.0 * sc.C;  // Eq. (S3)
+  sys.b = sc.B;
+  sys.w = sc.w;
+  sys.wm = sc.wm;
   return sys;
 }
 
@@ -153,12 +132,7 @@ double radialCost(const MarkerSamples& s, const Eigen::Vector3d& c) {
 }
 
 /// The local quadratic model of the projected cost at a centre.
-struct SphereModel {
-  double cost = 0;                                        ///< Eq. (S9)
-  Eigen::Vector3d g = Eigen::Vector3d::Zero();            ///< J^T e
-  Eigen::Matrix3d gaussNewton = Eigen::Matrix3d::Zero();  ///< J^T J
-  Eigen::Matrix3d newton = Eigen::Matrix3d::Zero();       ///< J^T J + sum_i e_i Hess(f_i)
-};
+using SphereModel = QuadraticModel<3>;  ///< of Eq. (S9) at a centre
 
 /// Evaluates the projected cost (Eq. S9) at c with its gradient and Hessian. Per sample,
 /// f = |p - c|, grad f = -u with u = (p - c)/f, Hess f = (I - u u^T)/f                   (S10)
@@ -288,6 +262,18 @@ Result sphereFitBiasCompensated(const JointData& data, const std::vector<int>& s
   return r;
 }
 
+/// The geometric sphere fit as a damped_newton.h problem over the centre.
+struct SphereProblem {
+  using State = Eigen::Vector3d;
+  static constexpr bool kExtrapolateCreep = false;
+  const MarkerSamples& s;
+  double scale;  ///< RMS distance of the samples from their centroid
+  std::vector<double> scratch;
+  void evaluate(const Eigen::Vector3d& c, SphereModel& model) { evaluateSphere(s, c, model, scratch); }
+  Eigen::Vector3d step(const Eigen::Vector3d& c, const Eigen::Vector3d& dc) const { return c + dc; }
+  double relativeStep(const Eigen::Vector3d& dc) const { return dc.norm() / scale; }
+};
+
 /// Geometric sphere fit: the centre minimising the radial distances to one sphere per marker.
 ///
 /// Minimises Eq. (S9), sum_k sum_i (|p_ik - c| - r_k)^2, with the radii projected out
@@ -309,66 +295,12 @@ Result sphereFitGeometric(const JointData& data, const std::vector<int>& sel, co
   if (!checkSystem(s, m, sys, fail)) return fail;
   Eigen::Vector3d c = sys.A.ldlt().solve(sys.b);  // start: Eq. (S4)
 
-  double scale = 0;
-  for (const auto& x : s.p) scale += x.squaredNorm();
-  scale = std::sqrt(scale / s.count());
-
-  SphereModel model, trialModel;
-  std::vector<double> distScratch;
-  evaluateSphere(s, c, model, distScratch);
-  double lambda = kInitialDamping, lastDecrease = std::numeric_limits<double>::infinity();
-  bool converged = !(model.cost > 0);
-  int it = 0;
-  while (!converged && it < o.maxIterations) {
-    ++it;
-    const double floor = 1e-12 * std::max(model.gaussNewton.diagonal().maxCoeff(), 1e-300);
-    const Eigen::Vector3d damping = lambda * model.gaussNewton.diagonal().cwiseMax(floor);
-    const Eigen::Matrix3d* H = &model.newton;
-    Eigen::Matrix3d Hd = *H;
-    Hd.diagonal() += damping;
-    Eigen::LDLT<Eigen::Matrix3d> ldlt(Hd);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
-      H = &model.gaussNewton;  // the exact Hessian is indefinite here: fall back to Gauss-Newton
-      Hd = *H;
-      Hd.diagonal() += damping;
-      ldlt.compute(Hd);
-    }
-    const Eigen::Vector3d dc = ldlt.solve(-model.g);
-    if (!dc.allFinite()) break;
-    // Decrease the (undamped) quadratic model promises for this step.
-    const double predicted = -(model.g.dot(dc) + 0.5 * dc.dot(*H * dc));
-    if (dc.norm() <= kRelativeStepTolerance * scale) {
-      converged = true;
-      break;
-    }
-    const Eigen::Vector3d trial = c + dc;
-    evaluateSphere(s, trial, trialModel, distScratch);
-    if (trialModel.cost < model.cost) {
-      lastDecrease = (model.cost - trialModel.cost) / model.cost;
-      c = trial;
-      model = trialModel;
-      lambda = std::max(lambda * 0.1, 1e-15);
-      // A small cost decrease alone leaves flat directions unsettled (to ~sqrt(tolerance)); also
-      // require a small step, so the answer is reproducible to round-off on every platform.
-      if ((lastDecrease <= o.relativeTolerance && dc.norm() / scale <= kConvergedStep) || !(model.cost > 0))
-        converged = true;
-    } else {
-      // Not lower, although the model promised less than the tolerance: the cost sits at its
-      // round-off floor and cannot tell the points apart, but the gradient still can. Take the
-      // step if the cost is equal to round-off (it is the Newton step of a converged iteration).
-      if (predicted <= o.relativeTolerance * model.cost) {
-        converged = true;
-        if (trialModel.cost <= model.cost * (1 + kCostRoundOff)) {
-        c = trial;
-        model = trialModel;
-        }
-        break;
-      }
-      lambda *= 10;
-      if (lambda > kMaxDamping) converged = true;  // no representable step lowers the cost
-    }
-  }
-  const double cost = model.cost;
+  SphereProblem problem{s, rmsRadius(s), {}};
+  const DampedNewtonOutcome<Eigen::Vector3d> end = minimiseDampedNewton<3>(problem, c, o.maxIterations, o.relativeTolerance);
+  c = end.state;
+  const double cost = end.cost, lastDecrease = end.lastDecrease;
+  const int it = end.iterations;
+  const bool converged = end.converged;
   Result r = centreResult(m, data, sel, s, c, cost, it);
   if (r.ok() && !converged) {
     r.status = Status::NotConverged;

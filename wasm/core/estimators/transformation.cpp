@@ -44,21 +44,9 @@ struct Decomposition {
 };
 
 Decomposition decomposeNormal(const JointData& data, const std::vector<int>& sel) {
-  Eigen::Matrix3d sumQ = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d g1 = Eigen::Vector3d::Zero(), g2 = Eigen::Vector3d::Zero();
-  for (int i : sel) {
-    const Eigen::Matrix3d& R = data.R[i];
-    const Eigen::Matrix3d& S = data.S[i];
-    const Eigen::Vector3d b = data.d[i] - data.t[i];
-    sumQ.noalias() += R.transpose() * S;
-    g1.noalias() += R.transpose() * b;
-    g2.noalias() -= S.transpose() * b;
-  }
-  const double n = static_cast<double>(sel.size());
-  Matrix6d N;
-  N << n * Eigen::Matrix3d::Identity(), -sumQ, -sumQ.transpose(), n * Eigen::Matrix3d::Identity();
-  Vector6d g;
-  g << g1, g2;
+  const NormalEquations ne = normalEquations(data, sel);
+  const Matrix6d& N = ne.N;
+  const Vector6d& g = ne.g;
   Eigen::SelfAdjointEigenSolver<Matrix6d> es(N);
   Decomposition dec;
   dec.n = static_cast<int>(sel.size());
@@ -149,6 +137,24 @@ Result axisFromDecomposition(Method method, const JointData& data, const std::ve
 }
 
 }  // namespace
+
+NormalEquations normalEquations(const JointData& data, const std::vector<int>& sel) {
+  Eigen::Matrix3d sumQ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d g1 = Eigen::Vector3d::Zero(), g2 = Eigen::Vector3d::Zero();
+  for (int i : sel) {
+    const Eigen::Matrix3d& R = data.R[i];
+    const Eigen::Matrix3d& S = data.S[i];
+    const Eigen::Vector3d b = data.d[i] - data.t[i];
+    sumQ.noalias() += R.transpose() * S;
+    g1.noalias() += R.transpose() * b;
+    g2.noalias() -= S.transpose() * b;
+  }
+  const double n = static_cast<double>(sel.size());
+  NormalEquations ne;
+  ne.N << n * Eigen::Matrix3d::Identity(), -sumQ, -sumQ.transpose(), n * Eigen::Matrix3d::Identity();
+  ne.g << g1, g2;
+  return ne;
+}
 
 std::vector<int> allFrames(const JointData& data) {
   std::vector<int> sel(data.frames.size());

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <limits>
 
-#include "estimators/joint_data.h"
+#include "estimators/estimators.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
 
@@ -66,18 +66,10 @@ JointFit fitJoint(const JointData& jd, const SegmentPoses& ref, const SegmentPos
   JointFit out;
   const int n = jd.size();
   if (n == 0) return out;
-  Eigen::Matrix<double, 6, 6> N = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Matrix3d Q = jd.Q(i);
-    const Eigen::Vector3d q = jd.q(i);
-    N.topRightCorner<3, 3>() -= Q;
-    rhs.head<3>() += q;
-    rhs.tail<3>() -= Q.transpose() * q;
-  }
-  N.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * n;
-  N.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * n;
-  N.bottomLeftCorner<3, 3>() = N.topRightCorner<3, 3>().transpose();
+  // SCoRE's normal equations (Eq. 2 of Ehrig et al. 2007), regularised below.
+  const NormalEquations ne = normalEquations(jd, allFrames(jd));
+  Eigen::Matrix<double, 6, 6> N = ne.N;
+  Eigen::Matrix<double, 6, 1> rhs = ne.g;
   const double lambda = kJointPrior * n;
   N.diagonal().array() += lambda;
   rhs.head<3>() += lambda * jd.jointRef;

@@ -760,15 +760,15 @@ ReadOutcome C3dReader::read() {
 
 ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress) {
   try {
-    if (!bytes && size) return fail("internal", "null byte pointer", 0);
+    if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
     C3dReader reader(bytes, size, progress);
     return reader.read();
   } catch (const std::bad_alloc&) {
-    return fail("too-large", "out of memory while reading the C3D file", 0);
+    return fail("out-of-memory", "out of memory while reading the C3D file", 0);
   } catch (const std::exception& e) {
-    return fail("internal", std::string("unexpected error while reading the C3D file: ") + e.what(), 0);
+    return fail("unexpected-error", std::string("unexpected error while reading the C3D file: ") + e.what(), 0);
   } catch (...) {
-    return fail("internal", "unexpected error while reading the C3D file", 0);
+    return fail("unexpected-error", "unexpected error while reading the C3D file", 0);
   }
 }
 

@@ -32,7 +32,7 @@ ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::stri
                     const ProgressFn& progress) {
   try {
     if (size == 0) return readers_detail::fail("empty", "the file is empty (0 bytes)", 0);
-    if (!bytes) return readers_detail::fail("internal", "null byte pointer", 0);
+    if (!bytes) return readers_detail::fail("invalid-input", "null byte pointer", 0);
     // C3D: header byte 1 is the key 0x50 and the parameter section (header byte 0 gives its
     // block) has processor byte 84..86 with its own key 0x50, or zeros in its bytes 0-1
     // (Qualisys, c3d.org Sample08). Truncated files whose header is binary go to the C3D reader
@@ -48,9 +48,9 @@ ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::stri
     }
     return readText(reinterpret_cast<const char*>(bytes), size, fileName, progress);
   } catch (const std::bad_alloc&) {
-    return readers_detail::fail("too-large", "out of memory while reading the file", 0);
+    return readers_detail::fail("out-of-memory", "out of memory while reading the file", 0);
   } catch (...) {
-    return readers_detail::fail("internal", "unexpected error while reading the file", 0);
+    return readers_detail::fail("unexpected-error", "unexpected error while reading the file", 0);
   }
 }
 

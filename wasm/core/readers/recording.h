@@ -62,8 +62,9 @@ struct Recording {
   double analogRateHz = 0;
 };
 
-/// Stable machine-readable codes: "empty", "truncated", "not-c3d", "bad-header", "too-large",
-/// "no-markers", "unknown-format", "bad-number", and "internal" (a reader bug; never expected).
+/// Stable machine-readable codes (the list: util/error_codes.h): "empty", "truncated", "not-c3d",
+/// "bad-header", "too-large", "no-markers", "unknown-format", "bad-number", "out-of-memory",
+/// "invalid-input" (a null byte pointer) and "unexpected-error" (a reader bug; never expected).
 /// A malformed C3D parameter is not fatal: it is skipped with a note.
 struct ReadError {
   std::string code;

@@ -1048,15 +1048,15 @@ ReadOutcome TextReader::read() {
 
 ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fileName, const ProgressFn& progress) {
   try {
-    if (!bytes && size) return fail("internal", "null byte pointer", 0);
+    if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
     TextReader reader(bytes, size, fileName, progress);
     return reader.read();
   } catch (const std::bad_alloc&) {
-    return fail("too-large", "out of memory while reading the text file", 0);
+    return fail("out-of-memory", "out of memory while reading the text file", 0);
   } catch (const std::exception& e) {
-    return fail("internal", std::string("unexpected error while reading the text file: ") + e.what(), 0);
+    return fail("unexpected-error", std::string("unexpected error while reading the text file: ") + e.what(), 0);
   } catch (...) {
-    return fail("internal", "unexpected error while reading the text file", 0);
+    return fail("unexpected-error", "unexpected error while reading the text file", 0);
   }
 }
 

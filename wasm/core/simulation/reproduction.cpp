@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "estimators/geometry.h"
+#include "estimators/method_registry.h"
 #include "pose/rigid_fit.h"
 #include "util/rng.h"
 
@@ -118,14 +119,6 @@ std::string reproductionCsv(const std::vector<CellSummary>& rows) {
   return s;
 }
 
-namespace {
-
-// Colour and dash per method, the same in every panel.
-const char* kColours[] = {"#d62728", "#ff7f0e", "#2ca02c", "#98df8a", "#9467bd",
-                          "#8c564b", "#e377c2", "#1f77b4", "#7f7f7f", "#bcbd22"};
-
-}  // namespace
-
 std::string reproductionSvg(const std::vector<CellSummary>& rows, const ReproductionOptions& o) {
   const int panelW = 360, panelH = 260, left = 70, top = 60, gapX = 40, gapY = 70;
   const int W = left + 3 * panelW + 2 * gapX + 190, H = top + 2 * panelH + gapY + 60;
@@ -191,7 +184,7 @@ std::string reproductionSvg(const std::vector<CellSummary>& rows, const Reproduc
             }
         if (path.empty()) continue;
         std::snprintf(buf, sizeof buf, "<path d=\"%s\" fill=\"none\" stroke=\"%s\" stroke-width=\"%s\"/>\n", path.c_str(),
-                      kColours[m], m < 2 ? "2.5" : "1.5");
+                      methodInfo(methods[m]).colour, m < 2 ? "2.5" : "1.5");
         s += buf;
       }
     }
@@ -201,7 +194,7 @@ std::string reproductionSvg(const std::vector<CellSummary>& rows, const Reproduc
     std::snprintf(buf, sizeof buf,
                   "<line x1=\"%d\" x2=\"%d\" y1=\"%zu\" y2=\"%zu\" stroke=\"%s\" stroke-width=\"2.5\"/>"
                   "<text x=\"%d\" y=\"%zu\">%s</text>\n",
-                  lx, lx + 24, top + 10 + 20 * m, top + 10 + 20 * m, kColours[m], lx + 30, top + 14 + 20 * m,
+                  lx, lx + 24, top + 10 + 20 * m, top + 10 + 20 * m, methodInfo(methods[m]).colour, lx + 30, top + 14 + 20 * m,
                   methodName(methods[m]));
     s += buf;
   }

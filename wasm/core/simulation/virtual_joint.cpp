@@ -9,15 +9,42 @@
 
 namespace jointfit {
 
-const char* scenarioName(Scenario s) { return s == Scenario::A ? "A" : "B"; }
-const char* noiseName(Noise n) {
-  switch (n) {
-    case Noise::Independent: return "independent";
-    case Noise::Collective: return "collective";
-    case Noise::Combined: return "combined";
-  }
+namespace {
+
+template <class E>
+struct EnumName {
+  E value;
+  const char* name;
+};
+constexpr EnumName<Scenario> kScenarios[] = {{Scenario::A, "A"}, {Scenario::B, "B"}};
+constexpr EnumName<Noise> kNoises[] = {
+    {Noise::Independent, "independent"}, {Noise::Collective, "collective"}, {Noise::Combined, "combined"}};
+constexpr EnumName<AngleLaw> kAngleLaws[] = {{AngleLaw::Symmetric, "symmetric"}, {AngleLaw::OneSided, "one-sided"}};
+constexpr EnumName<Layout> kLayouts[] = {{Layout::Opposite, "opposite"}, {Layout::Angled, "angled"}};
+
+template <class E, std::size_t N>
+const char* nameOf(const EnumName<E> (&table)[N], E value) {
+  for (const auto& e : table)
+    if (e.value == value) return e.name;
   return "?";
 }
+template <class E, std::size_t N>
+bool valueOf(const EnumName<E> (&table)[N], const std::string& name, E& out) {
+  for (const auto& e : table)
+    if (name == e.name) { out = e.value; return true; }
+  return false;
+}
+
+}  // namespace
+
+const char* scenarioName(Scenario s) { return nameOf(kScenarios, s); }
+const char* noiseName(Noise n) { return nameOf(kNoises, n); }
+const char* angleLawName(AngleLaw a) { return nameOf(kAngleLaws, a); }
+const char* layoutName(Layout l) { return nameOf(kLayouts, l); }
+bool scenarioFromName(const std::string& name, Scenario& out) { return valueOf(kScenarios, name, out); }
+bool noiseFromName(const std::string& name, Noise& out) { return valueOf(kNoises, name, out); }
+bool angleLawFromName(const std::string& name, AngleLaw& out) { return valueOf(kAngleLaws, name, out); }
+bool layoutFromName(const std::string& name, Layout& out) { return valueOf(kLayouts, name, out); }
 
 namespace {
 

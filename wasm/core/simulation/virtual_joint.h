@@ -17,6 +17,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "estimators/result.h"
@@ -31,6 +32,14 @@ enum class Layout { Opposite, Angled };
 
 const char* scenarioName(Scenario s);  ///< "A", "B"
 const char* noiseName(Noise n);        ///< "independent", "collective", "combined"
+const char* angleLawName(AngleLaw a);  ///< "symmetric", "one-sided"
+const char* layoutName(Layout l);      ///< "opposite", "angled"
+/// Strict inverses of the names above: false (and `out` unchanged) for any other string, so that
+/// the binding and the reproduction program reject a misspelt option instead of defaulting.
+bool scenarioFromName(const std::string& name, Scenario& out);
+bool noiseFromName(const std::string& name, Noise& out);
+bool angleLawFromName(const std::string& name, AngleLaw& out);
+bool layoutFromName(const std::string& name, Layout& out);
 
 struct SimulationOptions {
   Scenario scenario = Scenario::A;

@@ -10,6 +10,7 @@ import {
   ALL_METHODS, AXIS_METHODS, METHOD_NAMES, METHOD_COLOURS, jsonResult, csvRow, CSV_HEADER, textReport, axisAngleDeg, lineDistanceMm,
   resultDistanceMm, hingeReading, describe,
 } from '../lib/results.js';
+import { labAt } from '../lib/placement.js';
 import exampleCsv from '../../../public/examples/virtual-knee.csv?raw';
 
 const $ = (id) => document.getElementById(id);
@@ -30,41 +31,6 @@ function busy(on) { $('busy').hidden = !on; }
 function progress(el, done, total) {
   el.hidden = false;
   if (total > 0) { el.max = total; el.value = done; } else el.removeAttribute('value');
-}
-
-// ---- geometry helpers (reference-segment frame -> lab at a frame) -------------------------
-
-function poseAt(T, i) {
-  const o = 12 * i;
-  if (!T || !Number.isFinite(T[o])) return null;
-  return { R: T.subarray(o, o + 9), t: T.subarray(o + 9, o + 12) };
-}
-const apply = (P, p) => [0, 1, 2].map((r) => P.R[3 * r] * p[0] + P.R[3 * r + 1] * p[1] + P.R[3 * r + 2] * p[2] + P.t[r]);
-const rotate = (P, d) => [0, 1, 2].map((r) => P.R[3 * r] * d[0] + P.R[3 * r + 1] * d[1] + P.R[3 * r + 2] * d[2]);
-
-/** The point of a line nearest q. */
-function nearest(line, q) {
-  const d = line.direction, p = line.point;
-  const k = ((q[0] - p[0]) * d[0] + (q[1] - p[1]) * d[1] + (q[2] - p[2]) * d[2]) / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-  return [p[0] + k * d[0], p[1] + k * d[1], p[2] + k * d[2]];
-}
-
-/**
- * What a method found, in the lab at trial frame i, as the core reports it at its frame
- * (estimators/estimate.cpp labAxisAt / labCentreAt): the axis carried by the reference segment,
- * with its point nearest the midpoint of the two segments' origins; a centre as the mean of where
- * the two segments put it.
- */
-function labAt(result, analysis, i) {
-  const P = poseAt(analysis.poses.reference.transforms, i), Q = poseAt(analysis.poses.moving.transforms, i);
-  if (!P || !Q) return null;
-  if (result.axis) {
-    const direction = rotate(P, result.axis.reference.direction);
-    const mid = [0, 1, 2].map((k) => 0.5 * (P.t[k] + Q.t[k]));
-    return { point: nearest({ point: apply(P, result.axis.reference.point), direction }, mid), direction };
-  }
-  const a = apply(P, result.centre.reference), b = apply(Q, result.centre.moving);
-  return { centre: [0, 1, 2].map((k) => 0.5 * (a[k] + b[k])) };
 }
 
 // ---- loading ------------------------------------------------------------------------------
@@ -112,14 +78,15 @@ async function loadBytes(buffer, name, token = ++ui.loadToken) {
   busy(false);
   $('load-progress').hidden = true;
   if (token !== ui.loadToken) return;
-  store.setRecording(rec, s.ok ? s.value : null);
-  const sug = s.ok && s.value.ok ? s.value : null;
+  const none = !s.ok && s.error.code === 'no-suggestion';  // clusters found, but no joint among them
+  store.setRecording(rec, s.ok ? s.value : none ? { clusters: s.error.clusters } : null);
+  const sug = s.ok ? s.value : null;
   store.setSegments(sug ? sug.referenceLabels : [], sug ? sug.movingLabels : []);
   if (sug) {
     status(`Loaded ${name}. Suggested segments: reference ${sug.referenceLabels.join(', ')}; moving ${sug.movingLabels.join(', ')}. Estimating…`);
     await estimate();
   } else {
-    status(`Loaded ${name}. ${s.ok ? `No segments suggested (${s.value.message}); ` : ''}choose the reference and moving markers (click them in the list or the view).`, s.ok ? 'info' : 'error');
+    status(`Loaded ${name}. ${none ? `No segments suggested (${s.error.message}); ` : ''}choose the reference and moving markers (click them in the list or the view).`, none ? 'info' : 'error');
   }
 }
 

@@ -32,7 +32,7 @@ export function loadModule() {
 export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, describe, formatG, reproductionCsv } from './results.js';
 import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS } from './results.js';
 
-const fail = (code, message) => ({ ok: false, error: { code, message } });
+import { failure as fail } from './errors.js';
 
 // Runs a bound call, turning a trap or an escaped exception into an error result.
 async function call(fn) {
@@ -167,12 +167,17 @@ export async function estimate(trial, request = {}) {
   return r;
 }
 
-/** Suggested rigid clusters and the two segments of the joint, with labels. */
+/**
+ * Suggested rigid clusters and the two segments of the joint, with labels. When no pair is found:
+ * the error 'no-suggestion', with the clusters found (labelled) in error.clusters.
+ */
 export async function detectSegments(trial) {
   const r = await call((M) => M.suggestSegments(trial.xyz, trial.frames, trial.markers, trial.labels));
-  if (!r.ok) return r;
+  const label = (clusters) => { for (const c of clusters ?? []) c.labels = Array.from(c.markers, (i) => trial.labels[i]); };
+  // No suggestion is an error ('no-suggestion') that still lists the clusters found.
+  if (!r.ok) { label(r.error.clusters); return r; }
   const v = r.value;
-  for (const c of v.clusters) c.labels = Array.from(c.markers, (i) => trial.labels[i]);
+  label(v.clusters);
   v.referenceLabels = v.reference >= 0 ? v.clusters[v.reference].labels : [];
   v.movingLabels = v.moving >= 0 ? v.clusters[v.moving].labels : [];
   return r;

@@ -4,9 +4,11 @@
 // where the reproduction agrees and where it does not (README §"The paper's experiment" has the
 // same comparison for N = 1000). Pure JavaScript, no DOM.
 
+import { METHODS } from '../lib/results.js';
+
 export const ROMS = [5, 10, 20, 30, 45, 90];
-const TRANSFORMATION = ['sara', 'att', 'mha', 'mha-unweighted', 'schwartz-mean', 'schwartz-median', 'schwartz-mode'];
-const ALL = [...TRANSFORMATION, 'geometric', 'cylinder', 'algebraic'];
+const AXES = METHODS.filter((m) => m.kind === 'axis');
+const ALL = AXES.map((m) => m.id);
 
 /** Lookup over result rows: rms(scenario, noise, rom, method) → cm, undefined while not computed, NaN if every trial failed. */
 export function indexRows(rows) {
@@ -20,10 +22,7 @@ export function indexRows(rows) {
 
 const f = (x) => (x == null ? '–' : !Number.isFinite(x) ? 'all failed' : x >= 100 ? x.toExponential(1).replace('e+', 'e') : x >= 1 ? x.toFixed(2) : x.toPrecision(2));
 const names = (ids) => ids.map((id) => SHORT[id] ?? id).join(', ');
-const SHORT = {
-  sara: 'SARA', att: 'ATT', mha: 'MHA', 'mha-unweighted': 'MHA-unw.', 'schwartz-mean': 'Schwartz-mean', 'schwartz-median': 'Schwartz-median',
-  'schwartz-mode': 'Schwartz-mode', geometric: 'geometric', cylinder: 'cylinder', algebraic: 'algebraic',
-};
+const SHORT = Object.fromEntries(AXES.map((m) => [m.id, m.short]));
 const waiting = (what = 'waiting for these cells') => ({ state: 'waiting', text: what });
 /** rms of every method at one RoM, or null if any is missing. */
 function atRom(ix, s, n, rom, methods = ALL) {

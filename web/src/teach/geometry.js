@@ -5,7 +5,6 @@
 /** Ehrig et al. 2007 §2.3: the two planes sit 1 cm either side of the joint centre. */
 export const EQ3_PLANE_OFFSET_MM = 10;
 
-const norm = (a) => Math.hypot(a[0], a[1], a[2]);
 
 /** R·p + t for row-major R. */
 export function applyRigid({ R, t }, p) {
@@ -14,8 +13,8 @@ export function applyRigid({ R, t }, p) {
 
 /** Angle (deg, 0..90) between a direction and the exact axis (design z). */
 export function angleToExactDeg(direction) {
-  const c = Math.abs(direction[2]) / norm(direction);
-  return (Math.acos(Math.min(1, c)) * 180) / Math.PI;
+  // atan2(|d x z|, |d . z|), as the core measures angles (exact near 0, unlike acos).
+  return (Math.atan2(Math.hypot(direction[0], direction[1]), Math.abs(direction[2])) * 180) / Math.PI;
 }
 
 /** The point where a line crosses the plane z = h (null when parallel to it). */

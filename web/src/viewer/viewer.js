@@ -7,6 +7,7 @@
 // file's up axis (Y or Z) is the screen's up; camera framing uses the data's bounding box.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { slideToMidpoint } from '../lib/placement.js';
 
 const ROLE_COLOURS = { reference: 0x2f6fd6, moving: 0xe07b00, none: 0x8a8f98 };
 const AXIS_HALF_LENGTH_MM = 100;
@@ -231,7 +232,7 @@ export class Viewer {
       const slide = new THREE.Group();
       slide.name = 'slide';
       group.add(slide);
-      m.slide = { group: slide, point: c.clone(), direction: d.clone() };
+      m.slide = { group: slide, direction: d.clone(), line: { point: c.toArray(), direction: d.toArray() } };
       const rod = new THREE.Mesh(new THREE.CylinderGeometry(1.6, 1.6, 2 * AXIS_HALF_LENGTH_MM, 12), material);
       rod.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), d);
       rod.position.copy(c);
@@ -301,18 +302,12 @@ export class Viewer {
       const axes = this.frameAxes[role];
       axes.visible = Boolean(this.poses) && setPose(axes.matrix, this.poses[role], f);
     }
-    const mid = new THREE.Vector3();
-    const Rt = new THREE.Matrix3();
     for (const m of this.methods) {
       m.group.visible = Boolean(this.poses) && setPose(m.group.matrix, this.poses.reference, f);
       if (!m.group.visible || !m.slide) continue;
-      // Midpoint of the two origins in the reference frame: R^T (t_moving - t_reference) / 2.
-      const T = this.poses.reference, Q = this.poses.moving, o = 12 * f;
-      if (!Number.isFinite(Q[o])) { m.group.visible = false; continue; }
-      mid.set((Q[o + 9] - T[o + 9]) / 2, (Q[o + 10] - T[o + 10]) / 2, (Q[o + 11] - T[o + 11]) / 2);
-      Rt.set(T[o], T[o + 3], T[o + 6], T[o + 1], T[o + 4], T[o + 7], T[o + 2], T[o + 5], T[o + 8]);
-      mid.applyMatrix3(Rt).sub(m.slide.point);
-      m.slide.group.position.copy(m.slide.direction).multiplyScalar(mid.dot(m.slide.direction));
+      const k = slideToMidpoint(m.slide.line, this.poses.reference, this.poses.moving, f);
+      if (k === null) { m.group.visible = false; continue; }
+      m.slide.group.position.copy(m.slide.direction).multiplyScalar(k);
     }
     this.requestRender();
   }

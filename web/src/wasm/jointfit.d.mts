@@ -100,11 +100,22 @@ export interface GridCell { scenario: 'A' | 'B'; noise: string; romDeg: number }
 export interface CellRow { scenario: string; noise: string; romDeg: number; method: string; rmsCm: number; trials: number; failures: number }
 export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string }
 export interface SegmentSuggestionData {
-  ok: boolean; message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
+  message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
+}
+/** suggestSegments found no pair: code 'no-suggestion', with the clusters it found. */
+export type NoSuggestion = { ok: false; error: JointfitError & { code: 'no-suggestion'; clusters: Cluster[] } };
+/** One line of the core's list of error codes (util/error_codes.h); web/src/generated/error-codes.json holds the same. */
+export interface ErrorCodeInfo { code: string; source: 'status' | 'reader' | 'binding' | 'js'; meaning: string }
+
+/** One line of the core's method registry (estimators/method_registry.h); web/src/generated/methods.json holds the same. */
+export interface MethodInfo {
+  id: string; kind: 'axis' | 'centre'; family: 'transformation' | 'fit'; needsMarkers: boolean;
+  name: string; short: string; colour: string;
 }
 
 export interface JointfitModule {
-  methods(): { name: string; kind: 'axis' | 'centre' }[];
+  methods(): MethodInfo[];
+  errorCodes(): ErrorCodeInfo[];
   readFile(bytes: Uint8Array, fileName: string): Outcome<RecordingData>;
   analyse(xyz: Float64Array, frames: number, markers: number, labels: string[], request: AnalyseRequest): Outcome<AnalysisData>;
   simulate(options: SimulationOptions): Outcome<SimulationData>;
@@ -117,7 +128,7 @@ export interface JointfitModule {
   summariseCell(cell: number, distances: Float64Array, trials: number): Outcome<CellRow[]>;
   writeText(xyz: Float64Array, frames: number, markers: number, labels: string[], rateHz: number, firstFrame: number,
             format: 'csv' | 'trc'): Outcome<string>;
-  suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[]): Outcome<SegmentSuggestionData>;
+  suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[]): Outcome<SegmentSuggestionData> | NoSuggestion;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
   HEAP8: Int8Array;

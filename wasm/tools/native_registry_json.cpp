@@ -1,0 +1,64 @@
+// Writes the core's two registries as JSON for JavaScript (scripts/build.sh runs it after every
+// native build; the generated files are committed so that vite and the tests work from a checkout):
+//   jointfit_native_registry_json methods      > web/src/generated/methods.json
+//       the method registry (estimators/method_registry.h): results.js, teaching mode and the CLI
+//       import it and keep no list of their own;
+//   jointfit_native_registry_json error-codes  > web/src/generated/error-codes.json
+//       the error codes (util/error_codes.h): web/src/lib/errors.js.
+// tests/js/methods.test.js and tests/js/errors.test.js hold them equal to the wasm module's bound
+// methods() and errorCodes().
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "estimators/method_registry.h"
+#include "util/error_codes.h"
+
+namespace {
+
+std::string quoted(const char* s) {
+  std::string q = "\"";
+  for (const char* c = s; *c; ++c) {
+    if (*c == '"' || *c == '\\') q += '\\';
+    q += *c;
+  }
+  return q + "\"";
+}
+
+void methods() {
+  using namespace jointfit;
+  const auto& registry = methodRegistry();
+  std::printf("[\n");
+  for (std::size_t k = 0; k < registry.size(); ++k) {
+    const MethodInfo& m = registry[k];
+    std::printf("  {\"id\": %s, \"kind\": %s, \"family\": %s, \"needsMarkers\": %s, \"name\": %s, \"short\": %s, \"colour\": %s}%s\n",
+                quoted(m.id).c_str(), m.axis ? "\"axis\"" : "\"centre\"", quoted(methodFamilyName(m.family)).c_str(),
+                m.needsMarkers ? "true" : "false", quoted(m.name).c_str(), quoted(m.shortName).c_str(),
+                quoted(m.colour).c_str(), k + 1 < registry.size() ? "," : "");
+  }
+  std::printf("]\n");
+}
+
+void errorCodes() {
+  using namespace jointfit;
+  const std::size_t n = sizeof kErrorCodes / sizeof kErrorCodes[0];
+  std::printf("[\n");
+  for (std::size_t k = 0; k < n; ++k) {
+    const ErrorCodeInfo& e = kErrorCodes[k];
+    std::printf("  {\"code\": %s, \"source\": %s, \"meaning\": %s}%s\n", quoted(e.code).c_str(),
+                quoted(errorSourceName(e.source)).c_str(), quoted(e.meaning).c_str(), k + 1 < n ? "," : "");
+  }
+  std::printf("]\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc == 2 && !std::strcmp(argv[1], "methods")) methods();
+  else if (argc == 2 && !std::strcmp(argv[1], "error-codes")) errorCodes();
+  else {
+    std::fprintf(stderr, "usage: jointfit_native_registry_json methods|error-codes\n");
+    return 2;
+  }
+  return 0;
+}
