@@ -30,7 +30,7 @@ describe('error codes', () => {
   });
 
   it('lists every code written in web/ (library, worker, CLI, app, teaching mode)', () => {
-    const patterns = [/code: '([a-z-]+)'/g, /\bfail(?:ure)?\('([a-z-]+)'/g, /\.code === '([a-z-]+)'/g, /\.status = '([a-z-]+)'/g];
+    const patterns = [/code: '([a-z][a-z0-9-]*)'/g, /\bfail(?:ure)?\('([a-z][a-z0-9-]*)'/g, /\.code === '([a-z][a-z0-9-]*)'/g, /\.status = '([a-z][a-z0-9-]*)'/g];
     const found = new Map();
     for (const file of [...sources('web/src'), ...sources('web/cli')]) {
       const text = readFileSync(file, 'utf8');

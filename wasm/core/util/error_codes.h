@@ -49,6 +49,8 @@ constexpr ErrorCodeInfo kErrorCodes[] = {
     {"module-load", ErrorSource::JavaScript, "the WebAssembly module could not be loaded"},
     {"io", ErrorSource::JavaScript, "the command line could not read or write a file"},
     {"busy", ErrorSource::JavaScript, "a reproduction grid is already running in this pool"},
+    {"cancelled", ErrorSource::JavaScript, "the caller cancelled the computation (worker or grid)"},
+    {"worker-crashed", ErrorSource::JavaScript, "the computation worker stopped (it is replaced)"},
     {"perpendicular", ErrorSource::JavaScript, "teaching mode's live trial: an estimate perpendicular to the true axis misses the Eq. 3 planes"},
 };
 
