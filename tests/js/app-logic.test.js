@@ -10,6 +10,8 @@ describe('geometry between methods', () => {
     expect(axisAngleDeg([1, 0, 0], [-1, 0, 0])).toBeCloseTo(0, 12);
     expect(axisAngleDeg([1, 0, 0], [0, 2, 0])).toBeCloseTo(90, 12);
     expect(axisAngleDeg([1, 0, 0], [1, 1, 0])).toBeCloseTo(45, 12);
+    // atan2, as the core: a 1e-9 rad angle is 5.73e-8 degrees, where acos of the dot product gives 0.
+    expect(axisAngleDeg([1, 0, 0], [1, 1e-9, 0])).toBeCloseTo((1e-9 * 180) / Math.PI, 20);
   });
   it('gives the common-perpendicular distance of skew lines and the separation of parallel ones', () => {
     expect(lineDistanceMm({ point: [0, 0, 0], direction: [1, 0, 0] }, { point: [5, 3, 7], direction: [0, 0, 1] })).toBeCloseTo(3, 12);
