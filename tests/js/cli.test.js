@@ -276,6 +276,7 @@ describe('jointfit CLI without a built module', () => {
     mkdirSync(join(dir, 'web/src/wasm'), { recursive: true });
     cpSync('web/cli', join(dir, 'web/cli'), { recursive: true });
     cpSync('web/src/lib', join(dir, 'web/src/lib'), { recursive: true });
+    cpSync('web/src/generated', join(dir, 'web/src/generated'), { recursive: true });  // the core's tables, committed
     writeFileSync(join(dir, 'package.json'), '{"type":"module"}');
     const r = spawnSync('node', [join(dir, 'web/cli/jointfit.mjs'), 'info', KNEE], { encoding: 'utf8', cwd: dir, timeout: 20000 });
     expect(r.status).toBe(2);
