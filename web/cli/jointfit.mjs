@@ -212,8 +212,10 @@ async function main(argv) {
       const r = await load(files[0]);
       if (!r.ok) { process.stderr.write(`${files[0]}: ${r.error.message} [${r.error.code}]\n`); return 1; }
       const s = await jf.detectSegments(r.value.trial, { fileName: basename(files[0]), side: opts.side, joint: opts.joint });
-      if (!s.ok) { process.stderr.write(`${files[0]}: ${s.error.message} [${s.error.code}]\n`); return 1; }
-      const v = s.value;
+      const none = !s.ok && s.error.code === 'no-suggestion';  // clusters found, no joint among them
+      if (!s.ok && !none) { process.stderr.write(`${files[0]}: ${s.error.message} [${s.error.code}]\n`); return 1; }
+      const v = s.ok ? { ...s.value, ok: true } : { ok: false, message: s.error.message, clusters: s.error.clusters, reference: -1, moving: -1,
+        referenceLabels: [], movingLabels: [], relativeRomDeg: 0, stillLabels: s.error.stillLabels ?? [], landmarkLabels: [] };
       if (opts.json) {
         process.stdout.write(JSON.stringify({ file: files[0], ok: v.ok, message: v.message, reference: v.referenceLabels, moving: v.movingLabels,
           relativeRomDeg: v.relativeRomDeg, side: v.side, sideSource: v.sideSource, joint: v.joint, jointSource: v.jointSource,
@@ -250,7 +252,7 @@ async function main(argv) {
       let sug = null;
       if (!opts.reference) {
         const s = await jf.detectSegments(trial, { fileName: basename(file), side: opts.side, joint: opts.joint });
-        if (!s.ok || !s.value.ok) { process.stderr.write(`${file}: no segments suggested (${s.ok ? s.value.message : s.error.message}); give --reference and --moving\n`); return 1; }
+        if (!s.ok) { process.stderr.write(`${file}: no segments suggested (${s.error.message}); give --reference and --moving\n`); return 1; }
         sug = s.value;
       }
       const reference = opts.reference ? split(opts.reference) : sug.referenceLabels, moving = opts.moving ? split(opts.moving) : sug.movingLabels;

@@ -60,14 +60,14 @@ ReadOutcome readTextInput(const TextInput& in) {
 
 ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fileName, const ProgressFn& progress) {
   try {
-    if (!bytes && size) return fail("internal", "null byte pointer", 0);
+    if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
     return readTextInput(TextInput{bytes, size, fileName, progress});
   } catch (const std::bad_alloc&) {
-    return fail("too-large", "out of memory while reading the text file", 0);
+    return fail("out-of-memory", "out of memory while reading the text file", 0);
   } catch (const std::exception& e) {
-    return fail("internal", std::string("unexpected error while reading the text file: ") + e.what(), 0);
+    return fail("unexpected-error", std::string("unexpected error while reading the text file: ") + e.what(), 0);
   } catch (...) {
-    return fail("internal", "unexpected error while reading the text file", 0);
+    return fail("unexpected-error", "unexpected error while reading the text file", 0);
   }
 }
 
@@ -76,11 +76,11 @@ ReadOutcome readText(const ByteSource& source, const std::string& fileName, cons
   try {
     return readTextInput(TextInput{nullptr, source.size(), fileName, progress, &source, options.windowBytes});
   } catch (const std::bad_alloc&) {
-    return fail("too-large", "out of memory while reading the text file", 0);
+    return fail("out-of-memory", "out of memory while reading the text file", 0);
   } catch (const std::exception& e) {
-    return fail("internal", std::string("unexpected error while reading the text file: ") + e.what(), 0);
+    return fail("unexpected-error", std::string("unexpected error while reading the text file: ") + e.what(), 0);
   } catch (...) {
-    return fail("internal", "unexpected error while reading the text file", 0);
+    return fail("unexpected-error", "unexpected error while reading the text file", 0);
   }
 }
 

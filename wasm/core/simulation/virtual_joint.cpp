@@ -9,28 +9,42 @@
 
 namespace jointfit {
 
-const char* scenarioName(Scenario s) { return s == Scenario::A ? "A" : "B"; }
-const char* noiseName(Noise n) {
-  switch (n) {
-    case Noise::Independent: return "independent";
-    case Noise::Collective: return "collective";
-    case Noise::Combined: return "combined";
-  }
+namespace {
+
+template <class E>
+struct EnumName {
+  E value;
+  const char* name;
+};
+constexpr EnumName<Scenario> kScenarios[] = {{Scenario::A, "A"}, {Scenario::B, "B"}};
+constexpr EnumName<Noise> kNoises[] = {
+    {Noise::Independent, "independent"}, {Noise::Collective, "collective"}, {Noise::Combined, "combined"}};
+constexpr EnumName<AngleLaw> kAngleLaws[] = {{AngleLaw::Symmetric, "symmetric"}, {AngleLaw::OneSided, "one-sided"}};
+constexpr EnumName<Layout> kLayouts[] = {{Layout::Opposite, "opposite"}, {Layout::Angled, "angled"}};
+
+template <class E, std::size_t N>
+const char* nameOf(const EnumName<E> (&table)[N], E value) {
+  for (const auto& e : table)
+    if (e.value == value) return e.name;
   return "?";
 }
-const char* angleLawName(AngleLaw a) { return a == AngleLaw::Symmetric ? "symmetric" : "one-sided"; }
-const char* layoutName(Layout l) { return l == Layout::Opposite ? "opposite" : "angled"; }
+template <class E, std::size_t N>
+bool valueOf(const EnumName<E> (&table)[N], const std::string& name, E& out) {
+  for (const auto& e : table)
+    if (name == e.name) { out = e.value; return true; }
+  return false;
+}
 
-bool angleLawFromName(const std::string& name, AngleLaw& out) {
-  for (AngleLaw a : {AngleLaw::Symmetric, AngleLaw::OneSided})
-    if (name == angleLawName(a)) { out = a; return true; }
-  return false;
-}
-bool layoutFromName(const std::string& name, Layout& out) {
-  for (Layout l : {Layout::Opposite, Layout::Angled})
-    if (name == layoutName(l)) { out = l; return true; }
-  return false;
-}
+}  // namespace
+
+const char* scenarioName(Scenario s) { return nameOf(kScenarios, s); }
+const char* noiseName(Noise n) { return nameOf(kNoises, n); }
+const char* angleLawName(AngleLaw a) { return nameOf(kAngleLaws, a); }
+const char* layoutName(Layout l) { return nameOf(kLayouts, l); }
+bool scenarioFromName(const std::string& name, Scenario& out) { return valueOf(kScenarios, name, out); }
+bool noiseFromName(const std::string& name, Noise& out) { return valueOf(kNoises, name, out); }
+bool angleLawFromName(const std::string& name, AngleLaw& out) { return valueOf(kAngleLaws, name, out); }
+bool layoutFromName(const std::string& name, Layout& out) { return valueOf(kLayouts, name, out); }
 
 Eigen::Vector3d movingDirectionAtZero(Layout l) {
   return l == Layout::Opposite ? Eigen::Vector3d(0, -1, 0) : Eigen::Vector3d(1, 0, 0);

@@ -34,7 +34,10 @@ const char* scenarioName(Scenario s);  ///< "A", "B"
 const char* noiseName(Noise n);        ///< "independent", "collective", "combined"
 const char* angleLawName(AngleLaw a);  ///< "symmetric", "one-sided"
 const char* layoutName(Layout l);      ///< "opposite", "angled"
-/// Strict inverses of the names above: false (and `out` untouched) for any other string.
+/// Strict inverses of the names above: false (and `out` unchanged) for any other string, so that
+/// the binding and the reproduction program reject a misspelt option instead of defaulting.
+bool scenarioFromName(const std::string& name, Scenario& out);
+bool noiseFromName(const std::string& name, Noise& out);
 bool angleLawFromName(const std::string& name, AngleLaw& out);
 bool layoutFromName(const std::string& name, Layout& out);
 

@@ -32,7 +32,7 @@ export function loadModule() {
 export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, describe, formatG, reproductionCsv } from './results.js';
 import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS, parseFrameRange } from './results.js';
 
-const fail = (code, message) => ({ ok: false, error: { code, message } });
+import { failure as fail } from './errors.js';
 
 // Runs a bound call, turning a trap or an escaped exception into an error result.
 async function call(fn) {
@@ -242,6 +242,8 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
 /**
  * Suggested rigid clusters and the two segments of the joint, with labels; also the side, joint,
  * default method and proposed landmarks (analysis/segments.h). options: { fileName, side, joint }.
+ * When no pair is found: the error 'no-suggestion', with the clusters (labelled) and the still
+ * markers found in error.clusters and error.stillLabels.
  */
 export async function detectSegments(trial, options = {}) {
   const o = {};
@@ -251,9 +253,15 @@ export async function detectSegments(trial, options = {}) {
   if (options.joint != null) o.joint = options.joint;
   const r = await call((M) => (isKept(trial) ? M.suggestSegmentsKept(trial.handle, o)
     : M.suggestSegments(trial.xyz, trial.frames, trial.markers, trial.labels, o)));
-  if (!r.ok) return r;
+  const label = (clusters) => { for (const c of clusters ?? []) c.labels = Array.from(c.markers, (i) => trial.labels[i]); };
+  // No suggestion is an error ('no-suggestion') that still lists the clusters found.
+  if (!r.ok) {
+    label(r.error.clusters);
+    if (r.error.stillMarkers) r.error.stillLabels = Array.from(r.error.stillMarkers, (i) => trial.labels[i]);
+    return r;
+  }
   const v = r.value;
-  for (const c of v.clusters) c.labels = Array.from(c.markers, (i) => trial.labels[i]);
+  label(v.clusters);
   v.landmarkLabels = Array.from(v.landmarks, (i) => trial.labels[i]);
   v.stillLabels = Array.from(v.stillMarkers, (i) => trial.labels[i]);
   v.referenceLabels = v.reference >= 0 ? v.clusters[v.reference].labels : [];

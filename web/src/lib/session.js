@@ -129,9 +129,9 @@ export async function runSession(api, files, options = {}) {
     progress(i, total, `${f.name}: finding the segments`);
     const s = await api.detectSegments(rec.value.trial, { fileName: f.name });
     t.suggestion = s.ok ? s.value : null;
-    const sug = s.ok && s.value.ok ? s.value : null;
+    const sug = s.ok ? s.value : null;
     t.identity = trialIdentity(f.name, null, sug);
-    if (!sug) { t.error = s.ok ? `no segments suggested: ${s.value.message}` : `${s.error.message} [${s.error.code}]`; continue; }
+    if (!sug) { t.error = s.error.code === 'no-suggestion' ? `no segments suggested: ${s.error.message}` : `${s.error.message} [${s.error.code}]`; continue; }
     t.method = options.method ?? defaultMethodFor(t.identity.joint, sug);
     t.request = { reference: sug.referenceLabels, moving: sug.movingLabels, method: t.method, fileName: f.name, perFrame: true,
       bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0 };

@@ -117,7 +117,7 @@ export interface CellRow { scenario: string; noise: string; romDeg: number; meth
   /** median over all trials, failures as infinite distances */ medianCm: number; trials: number; failures: number }
 export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string }
 export interface SegmentSuggestionData {
-  ok: boolean; message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
+  message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
   side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
   joint: 'knee' | 'hip' | null; jointSource: 'user' | 'labels' | 'file-name' | null;
   /** 'score' for a hip or a ball-like motion, 'sara' for a knee, a hinge or an unclear motion */
@@ -125,10 +125,21 @@ export interface SegmentSuggestionData {
   /** proposed lateral, medial landmark of a knee (marker indices), or empty */
   landmarks: Int32Array; stillMarkers: Int32Array; anatomical: boolean; jointLike: boolean; thresholdMm: number;
 }
+/** suggestSegments found no pair: code 'no-suggestion', with the clusters it found. */
+export type NoSuggestion = { ok: false; error: JointfitError & { code: 'no-suggestion'; clusters: Cluster[] } };
+/** One line of the core's list of error codes (util/error_codes.h); web/src/generated/error-codes.json holds the same. */
+export interface ErrorCodeInfo { code: string; source: 'status' | 'reader' | 'binding' | 'js'; meaning: string }
+
+/** One line of the core's method registry (estimators/method_registry.h); web/src/generated/methods.json holds the same. */
+export interface MethodInfo {
+  id: string; kind: 'axis' | 'centre'; family: 'transformation' | 'fit'; needsMarkers: boolean;
+  name: string; short: string; colour: string;
+}
 export interface SegmentOptions { fileName?: string; side?: 'left' | 'right'; joint?: 'knee' | 'hip' }
 
 export interface JointfitModule {
-  methods(): { name: string; kind: 'axis' | 'centre' }[];
+  methods(): MethodInfo[];
+  errorCodes(): ErrorCodeInfo[];
   readFile(bytes: Uint8Array, fileName: string): Outcome<RecordingData>;
   analyse(xyz: Float64Array, frames: number, markers: number, labels: string[], request: AnalyseRequest): Outcome<AnalysisData>;
   simulate(options: SimulationOptions): Outcome<SimulationData>;
@@ -141,7 +152,7 @@ export interface JointfitModule {
   summariseCell(cell: number, distances: Float64Array, trials: number): Outcome<CellRow[]>;
   writeText(xyz: Float64Array, frames: number, markers: number, labels: string[], rateHz: number, firstFrame: number,
             format: 'csv' | 'trc'): Outcome<string>;
-  suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[], options: SegmentOptions): Outcome<SegmentSuggestionData>;
+  suggestSegments(xyz: Float64Array, frames: number, markers: number, labels: string[], options: SegmentOptions): Outcome<SegmentSuggestionData> | NoSuggestion;
   /** the file with virtual markers added (analysis/virtual_markers.h); format 'c3d' | 'trc' | 'csv' */
   writeVirtualMarkers(bytes: Uint8Array, fileName: string, joints: object[], format: string):
     Outcome<{ bytes: Uint8Array; labels: string[]; missingFrames: Int32Array; frames: number }>;
@@ -152,7 +163,7 @@ export interface JointfitModule {
   releaseTrial(handle: number): Outcome<boolean>;
   /** analyse on a kept trial; onProgress(done, total, stage) before each method (and expected error) */
   analyseKept(handle: number, request: AnalyseRequest, onProgress?: (done: number, total: number, stage: string) => void): Outcome<AnalysisData>;
-  suggestSegmentsKept(handle: number, options: SegmentOptions): Outcome<SegmentSuggestionData>;
+  suggestSegmentsKept(handle: number, options: SegmentOptions): Outcome<SegmentSuggestionData> | NoSuggestion;
   writeTextKept(handle: number, format: 'csv' | 'trc'): Outcome<string>;
   HEAP8: Int8Array;
 }

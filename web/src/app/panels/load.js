@@ -57,8 +57,9 @@ export function mountLoad(app) {
     busy(false);
     $('load-progress').hidden = true;
     if (token !== state.loadToken) return;
-    store.setRecording(rec, s.ok ? s.value : null);
-    const sug = s.ok && s.value.ok ? s.value : null;
+    const none = !s.ok && s.error.code === 'no-suggestion';  // clusters found, but no joint among them
+    store.setRecording(rec, s.ok ? s.value : none ? { clusters: s.error.clusters, stillLabels: s.error.stillLabels ?? [] } : null);
+    const sug = s.ok ? s.value : null;
     store.setSegments(sug ? sug.referenceLabels : [], sug ? sug.movingLabels : []);
     // The default method follows the joint (SCoRE for a hip or ball-like motion, SARA for a knee), unless the user chose one.
     if (sug?.defaultMethod && !app.methodChosen) $('method').value = sug.defaultMethod;
@@ -66,7 +67,7 @@ export function mountLoad(app) {
       status(`Loaded ${name}. Suggested segments: reference ${sug.referenceLabels.join(', ')}; moving ${sug.movingLabels.join(', ')}. Estimating…`);
       await app.estimate();
     } else {
-      status(`Loaded ${name}. ${s.ok ? `No segments suggested (${s.value.message}); ` : ''}choose the reference and moving markers (click them in the list or the view).`, s.ok ? 'info' : 'error');
+      status(`Loaded ${name}. ${none ? `No segments suggested (${s.error.message}); ` : ''}choose the reference and moving markers (click them in the list or the view).`, none ? 'info' : 'error');
     }
   }
 

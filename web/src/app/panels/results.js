@@ -3,7 +3,7 @@
 // hinge-or-ball reading. Row clicks and ticks change the store's highlight and hidden methods.
 import { $, esc, fx, v3 } from '../dom.js';
 import { status } from '../status.js';
-import { labAt } from '../geometry.js';
+import { labAt } from '../../lib/placement.js';
 import { METHOD_NAMES, METHOD_COLOURS, axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading } from '../../lib/results.js';
 
 export const ACCURACY_WORDING = "simulated from this trial's own motion and noise; skin artefact that follows the joint angle exactly cannot be seen in the data and is not included";
