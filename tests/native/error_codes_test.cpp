@@ -40,7 +40,7 @@ TEST(ErrorCodes, ListEveryResultStatus) {
 // ReadError codes compared with ==. A new code must be added to the list to pass.
 TEST(ErrorCodes, ListEveryCodeTheCoreAndTheBindingWrite) {
   const std::filesystem::path root = std::filesystem::path(JOINTFIT_SOURCE_DIR) / "wasm";
-  const std::regex call(R"re(\b(?:fail|error)\("([a-z][a-z0-9-]*)")re"), compare(R"re(code == "([a-z][a-z0-9-]*)")re");
+  const std::regex call(R"re(\b(?:fail|error|failure|failWith|exportFailure)\("([a-z][a-z0-9-]*)")re"), compare(R"re(code == "([a-z][a-z0-9-]*)")re");
   const std::set<std::string> codes = listed();
   int seen = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(root)) {

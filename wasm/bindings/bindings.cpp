@@ -753,11 +753,6 @@ val writeVirtualMarkers(val bytes, std::string fileName, val joints, std::string
   });
 }
 
-// Bytes of the wasm heap in use by malloc (for the leak test and the memory benchmarks).
-double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
-
-}  // namespace
-
 // ---- trials kept in the module: decoded once, referred to by a handle -------------------
 // The worker keeps the file it decoded here for the session, so that estimates, segment
 // suggestions and exports do not copy the trial in again. releaseTrial frees it.

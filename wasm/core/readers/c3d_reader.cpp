@@ -970,30 +970,18 @@ ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressF
 
 ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress,
                     const ReadOptions& options) {
-  try {
+  return readers_detail::guardedRead("the C3D file", [&]() -> ReadOutcome {
     if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
     C3dReader reader(bytes, size, progress, options);
     return reader.read();
-  } catch (const std::bad_alloc&) {
-    return fail("out-of-memory", "out of memory while reading the C3D file", 0);
-  } catch (const std::exception& e) {
-    return fail("unexpected-error", std::string("unexpected error while reading the C3D file: ") + e.what(), 0);
-  } catch (...) {
-    return fail("unexpected-error", "unexpected error while reading the C3D file", 0);
-  }
+  });
 }
 
 ReadOutcome readC3d(const ByteSource& source, const ProgressFn& progress, const ReadOptions& options) {
-  try {
+  return readers_detail::guardedRead("the C3D file", [&]() -> ReadOutcome {
     C3dReader reader(source, progress, options);
     return reader.read();
-  } catch (const std::bad_alloc&) {
-    return fail("out-of-memory", "out of memory while reading the C3D file", 0);
-  } catch (const std::exception& e) {
-    return fail("unexpected-error", std::string("unexpected error while reading the C3D file: ") + e.what(), 0);
-  } catch (...) {
-    return fail("unexpected-error", "unexpected error while reading the C3D file", 0);
-  }
+  });
 }
 
 }  // namespace jointfit

@@ -31,7 +31,7 @@ bool looksLikeC3d(const std::uint8_t* bytes, std::size_t size) {
 
 ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::string& fileName,
                     const ProgressFn& progress) {
-  try {
+  return readers_detail::guardedRead("the file", [&]() -> ReadOutcome {
     if (size == 0) return readers_detail::fail("empty", "the file is empty (0 bytes)", 0);
     if (!bytes) return readers_detail::fail("invalid-input", "null byte pointer", 0);
     // C3D: header byte 1 is the key 0x50 and the parameter section (header byte 0 gives its
@@ -48,16 +48,12 @@ ReadOutcome readAny(const std::uint8_t* bytes, std::size_t size, const std::stri
       return out;
     }
     return readText(reinterpret_cast<const char*>(bytes), size, fileName, progress);
-  } catch (const std::bad_alloc&) {
-    return readers_detail::fail("out-of-memory", "out of memory while reading the file", 0);
-  } catch (...) {
-    return readers_detail::fail("unexpected-error", "unexpected error while reading the file", 0);
-  }
+  });
 }
 
 ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const ProgressFn& progress,
                     const ReadOptions& options) {
-  try {
+  return readers_detail::guardedRead("the file", [&]() -> ReadOutcome {
     const std::size_t size = source.size();
     if (size == 0) return readers_detail::fail("empty", "the file is empty (0 bytes)", 0);
     // The bytes the C3D test looks at: the first block and the parameter section's first word.
@@ -81,11 +77,7 @@ ReadOutcome readAny(const ByteSource& source, const std::string& fileName, const
       return out;
     }
     return readText(source, fileName, progress, options);
-  } catch (const std::bad_alloc&) {
-    return readers_detail::fail("out-of-memory", "out of memory while reading the file", 0);
-  } catch (...) {
-    return readers_detail::fail("unexpected-error", "unexpected error while reading the file", 0);
-  }
+  });
 }
 
 }  // namespace jointfit

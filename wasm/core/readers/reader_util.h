@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <new>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -47,6 +49,22 @@ inline ReadOutcome fail(const char* code, std::string message, std::size_t offse
   out.error.message = std::move(message);
   out.error.offset = offset;
   return out;
+}
+
+/// A reader's entry point: runs read() and turns what it throws into an error, never an escape:
+/// "out-of-memory" for std::bad_alloc, "unexpected-error" (a reader bug) for anything else.
+/// `what` names the input in the message ("the C3D file", "the text file", "the file").
+template <class Read>
+ReadOutcome guardedRead(const char* what, Read&& read) {
+  try {
+    return read();
+  } catch (const std::bad_alloc&) {
+    return fail("out-of-memory", std::string("out of memory while reading ") + what, 0);
+  } catch (const std::exception& e) {
+    return fail("unexpected-error", std::string("unexpected error while reading ") + what + ": " + e.what(), 0);
+  } catch (...) {
+    return fail("unexpected-error", std::string("unexpected error while reading ") + what, 0);
+  }
 }
 
 inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\0'; }

@@ -59,29 +59,17 @@ ReadOutcome readTextInput(const TextInput& in) {
 }  // namespace
 
 ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fileName, const ProgressFn& progress) {
-  try {
+  return readers_detail::guardedRead("the text file", [&]() -> ReadOutcome {
     if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
     return readTextInput(TextInput{bytes, size, fileName, progress});
-  } catch (const std::bad_alloc&) {
-    return fail("out-of-memory", "out of memory while reading the text file", 0);
-  } catch (const std::exception& e) {
-    return fail("unexpected-error", std::string("unexpected error while reading the text file: ") + e.what(), 0);
-  } catch (...) {
-    return fail("unexpected-error", "unexpected error while reading the text file", 0);
-  }
+  });
 }
 
 ReadOutcome readText(const ByteSource& source, const std::string& fileName, const ProgressFn& progress,
                      const ReadOptions& options) {
-  try {
+  return readers_detail::guardedRead("the text file", [&]() -> ReadOutcome {
     return readTextInput(TextInput{nullptr, source.size(), fileName, progress, &source, options.windowBytes});
-  } catch (const std::bad_alloc&) {
-    return fail("out-of-memory", "out of memory while reading the text file", 0);
-  } catch (const std::exception& e) {
-    return fail("unexpected-error", std::string("unexpected error while reading the text file: ") + e.what(), 0);
-  } catch (...) {
-    return fail("unexpected-error", "unexpected error while reading the text file", 0);
-  }
+  });
 }
 
 }  // namespace jointfit

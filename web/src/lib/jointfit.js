@@ -51,18 +51,24 @@ async function call(fn) {
 
 // ---- format detection and reading ----------------------------------------------------------
 
-/** Reads a C3D or text export (format detected from the content). */
-export async function readTrial(bytes, fileName = '') {
+// readFile and openTrial: the bytes checked, read by the core, the answer completed.
+async function readWith(bound, bytes, fileName) {
   if (!(bytes instanceof Uint8Array)) {
     if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
-    else return fail('invalid-input', 'readTrial expects the file bytes as a Uint8Array or ArrayBuffer');
+    else return fail('invalid-input', `${bound === 'readFile' ? 'readTrial' : bound} expects the file bytes as a Uint8Array or ArrayBuffer`);
   }
   if (bytes.length === 0) return fail('empty', `${fileName || 'the file'} is empty (0 bytes)`);
-  const r = await call((M) => M.readFile(bytes, String(fileName)));
+  const r = await call((M) => M[bound](bytes, String(fileName)));
   if (!r.ok) return r;
   r.value.fileName = fileName;
   r.value.gaps = Array.from(r.value.gaps);
+  if (Number.isInteger(r.value.handle)) r.value.trial.handle = r.value.handle;
   return r;
+}
+
+/** Reads a C3D or text export (format detected from the content). */
+export function readTrial(bytes, fileName = '') {
+  return readWith('readFile', bytes, fileName);
 }
 
 /**
@@ -71,18 +77,8 @@ export async function readTrial(bytes, fileName = '') {
  * firstFrame } (or value.trial with `handle` set, as here) to estimate, detectSegments and convert
  * instead of the whole trial: nothing is copied in again. releaseTrial(handle) frees it.
  */
-export async function openTrial(bytes, fileName = '') {
-  if (!(bytes instanceof Uint8Array)) {
-    if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
-    else return fail('invalid-input', 'openTrial expects the file bytes as a Uint8Array or ArrayBuffer');
-  }
-  if (bytes.length === 0) return fail('empty', `${fileName || 'the file'} is empty (0 bytes)`);
-  const r = await call((M) => M.openTrial(bytes, String(fileName)));
-  if (!r.ok) return r;
-  r.value.fileName = fileName;
-  r.value.gaps = Array.from(r.value.gaps);
-  r.value.trial.handle = r.value.handle;
-  return r;
+export function openTrial(bytes, fileName = '') {
+  return readWith('openTrial', bytes, fileName);
 }
 
 /** Frees a trial kept by openTrial; value: whether it was open. */
