@@ -172,11 +172,11 @@ function suite(name, target) {
 
     it('assigns markers by clicking them in the list and in the 3D view', async () => {
       await page.check('input[name=assign][value=moving]');
-      await page.click('#marker-list [data-m]:has-text("RLEG3")');
-      expect((await page.inputValue('#moving')).split(',')).toContain('RLEG3');
+      await page.click('#marker-list [data-m]:has-text("RTHI1")');
+      expect((await page.inputValue('#moving')).split(',')).toContain('RTHI1');
       expect(await page.textContent('#results')).toMatch(/segments changed since this estimate/);
-      // In the view: click where the viewer draws RLEG3, which removes it again.
-      const m = await page.evaluate(() => window.jointfit.store.recording.trial.labels.indexOf('RLEG3'));
+      // In the view: click where the viewer draws RTHI1, which removes it again.
+      const m = await page.evaluate(() => window.jointfit.store.recording.trial.labels.indexOf('RTHI1'));
       await page.locator('#viewer canvas').scrollIntoViewIfNeeded();
       const box = await page.locator('#viewer canvas').boundingBox();
       const [x, y] = await page.evaluate((i) => window.jointfit.viewer.markerScreenPosition(i), m);
@@ -188,7 +188,7 @@ function suite(name, target) {
       const under = await page.evaluate(([px, py]) => document.elementFromPoint(px, py)?.tagName, [box.x + x, box.y + y]);
       expect(under).toBe('CANVAS');
       await page.mouse.click(box.x + x, box.y + y);
-      expect((await page.inputValue('#moving')).split(',')).not.toContain('RLEG3');
+      expect((await page.inputValue('#moving')).split(',')).not.toContain('RTHI1');
       // Hiding the other markers leaves only the two segments' markers drawn.
       await page.uncheck('#show-others');
       const visible = await page.evaluate(() => Array.from(window.jointfit.viewer.visible).reduce((a, b) => a + b, 0));

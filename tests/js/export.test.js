@@ -37,8 +37,9 @@ describe('session identity (file-name fallback)', () => {
     expect(trialIdentity('Test_func_rknee.c3d', { side: 'left', joint: 'knee' }, null)).toMatchObject({ side: 'left', sideSource: 'result' });
     expect(trialIdentity('Test_func_rknee.c3d', null, { side: 'left', joint: 'hip' })).toMatchObject({ side: 'left', joint: 'hip', jointSource: 'suggestion' });
     expect(trialIdentity('Test_func_rknee.c3d', null, null)).toMatchObject({ side: 'right', joint: 'knee', sideSource: 'file name' });
-    expect(defaultMethodFor('hip')).toBe('score');
-    expect(defaultMethodFor('knee')).toBe('sara');
+    // The core's suggestion names the method; without one the library's 'auto' applies the same rule.
+    expect(defaultMethodFor('hip')).toBe('auto');
+    expect(defaultMethodFor('knee', { defaultMethod: 'score' })).toBe('score');
     expect(defaultMethodFor('knee', { defaultMethod: 'att' })).toBe('att');
   });
   it('writes a session row as one CSV line with the header\'s columns', () => {
@@ -118,7 +119,7 @@ describe('jointfit export', () => {
     expect(st.trial.labels.slice(-6)).toEqual(['RKJC', 'RKAX_LAT', 'RKAX_MED', 'RKJC_MOV', 'RKAX_LAT_MOV', 'RKAX_MED_MOV']);
     // The suggested thigh markers, and the centre's distance to each in both trials.
     const s = await jf.detectSegments(fn.trial);
-    expect(s.ok && s.value.ok).toBe(true);
+    expect(s.ok, s.error?.message).toBe(true);
     const e = await jf.estimate(fn.trial, { reference: s.value.referenceLabels, moving: s.value.movingLabels, method: 'sara', perFrame: true });
     const x = e.value.results[0];
     const at = (trial, f, label) => { const m = trial.labels.indexOf(label); return [0, 1, 2].map((k) => trial.xyz[(f * trial.markers + m) * 3 + k]); };

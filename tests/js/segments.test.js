@@ -37,9 +37,8 @@ const EXTENDED = [
 async function checkSuggestion(path, [, ref, mov, side, joint, method]) {
   const trial = await read(path);
   const s = await jf.detectSegments(trial, { fileName: basename(path) });
-  expect(s.ok).toBe(true);
+  expect(s.ok, s.error?.message).toBe(true);
   const v = s.value;
-  expect(v.ok, v.message).toBe(true);
   expect(allIn(v.referenceLabels, ref), `reference ${v.referenceLabels}`).toBe(true);
   expect(allIn(v.movingLabels, mov), `moving ${v.movingLabels}`).toBe(true);
   expect(v.referenceLabels.length).toBeGreaterThanOrEqual(3);

@@ -1,6 +1,7 @@
 // Where a result sits in the lab at a frame, by the core's rule (wasm/core/estimators/estimate.cpp
-// labAxisAt / labCentreAt): an axis is carried by the reference segment and shown at its point
-// nearest the midpoint of the two segments' origins; a centre is the mean of where the two segments
+// labAxisAt / labCentreAt, analysis/anatomy.cpp): an axis is carried by the reference segment and
+// shown at its point nearest the midpoint of the two segments' origins, or at its landmark centre
+// when the result has one (centreLandmarks); a centre is the mean of where the two segments
 // put it. One implementation for the page's tables and plots and for the 3D viewer. Poses are the
 // core's per-frame transforms (analyse with perFrame): 12 numbers per trial frame, R row-major
 // then t, NaN where the segment has no pose. Plain JavaScript: no DOM, no three.js.
@@ -30,6 +31,15 @@ export function slideToMidpoint(line, referenceTransforms, movingTransforms, i) 
 }
 
 /**
+ * Whether an axis result's point is a landmark centre (analysis/anatomy.h: the axis point nearest
+ * the landmarks' midpoint, fixed in the reference segment): it is then shown where the reference
+ * segment carries it, not slid to the midpoint of the two segments' origins.
+ */
+export function placedByLandmarks(result) {
+  return Boolean(result?.centreLandmarks?.length);
+}
+
+/**
  * What a method found, in the lab at trial frame i: { point, direction } for an axis, { centre }
  * for a centre; null when either segment has no pose at i. `analysis.poses` as the core returns it.
  */
@@ -38,7 +48,7 @@ export function labAt(result, { poses }, i) {
   const P = poseAt(T, i), Q = poseAt(M, i);
   if (!P || !Q) return null;
   if (result.axis) {
-    const line = result.axis.reference, k = slideToMidpoint(line, T, M, i);
+    const line = result.axis.reference, k = placedByLandmarks(result) ? 0 : slideToMidpoint(line, T, M, i);
     const p = line.point, d = line.direction;
     return { point: apply(P, [p[0] + k * d[0], p[1] + k * d[1], p[2] + k * d[2]]), direction: rotate(P, d) };
   }

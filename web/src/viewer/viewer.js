@@ -223,7 +223,8 @@ export class Viewer {
       const slide = new THREE.Group();
       slide.name = 'slide';
       group.add(slide);
-      m.slide = { group: slide, direction: d.clone(), line: { point: c.toArray(), direction: d.toArray() } };
+      // A landmark centre (axis.fixed) stays where the reference segment carries it.
+      m.slide = { group: slide, direction: d.clone(), line: { point: c.toArray(), direction: d.toArray() }, fixed: Boolean(m.axis.fixed) };
       const rod = new THREE.Mesh(new THREE.CylinderGeometry(1.6, 1.6, 2 * AXIS_HALF_LENGTH_MM, 12), material);
       rod.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), d);
       rod.position.copy(c);
@@ -295,7 +296,7 @@ export class Viewer {
     }
     for (const m of this.methods) {
       m.group.visible = Boolean(this.poses) && setPose(m.group.matrix, this.poses.reference, f);
-      if (!m.group.visible || !m.slide) continue;
+      if (!m.group.visible || !m.slide || m.slide.fixed) continue;
       const k = slideToMidpoint(m.slide.line, this.poses.reference, this.poses.moving, f);
       if (k === null) { m.group.visible = false; continue; }
       m.slide.group.position.copy(m.slide.direction).multiplyScalar(k);

@@ -5,6 +5,7 @@ import { status } from '../status.js';
 import { Plots } from '../plots.js';
 import { Viewer } from '../../viewer/viewer.js';
 import { METHOD_NAMES, METHOD_COLOURS } from '../../lib/results.js';
+import { placedByLandmarks } from '../../lib/placement.js';
 
 export function mountView(app) {
   const { store } = app;
@@ -36,7 +37,7 @@ export function mountView(app) {
     const shown = a.results.filter((x) => x.status === 'ok' && !store.hidden.has(x.method));
     ui.viewer.setMethods(shown.map((x) => ({
       method: x.method, colour: METHOD_COLOURS[x.method],
-      axis: x.axis ? { point: Array.from(x.axis.reference.point), direction: Array.from(x.axis.reference.direction) } : null,
+      axis: x.axis ? { point: Array.from(x.axis.reference.point), direction: Array.from(x.axis.reference.direction), fixed: placedByLandmarks(x) } : null,
       centre: x.centre ? Array.from(x.centre.reference) : null,
       cone: x.bootstrap?.coneHalfAngleDeg, spreadMm: x.bootstrap?.pointSpreadMm,
     })), store.highlight);
