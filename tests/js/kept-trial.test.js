@@ -100,5 +100,10 @@ describe('a trial kept in the module', () => {
     expect(onSecond.outcome.value.results.length).toBe(jf.AXIS_METHODS.length);
     expect(onSecond.progress).toEqual([]);  // nothing yielded: progress came through the callback
     expect(posted).toEqual(jf.AXIS_METHODS.map((m, i) => ({ done: i, total: jf.AXIS_METHODS.length, stage: m })));
+    // A file that cannot be read does not release the trial already loaded.
+    const broken = await runAll(handle('openTrial', { bytes: new Uint8Array([0x02, 0x50, 1, 2, 3, 4, 5]).buffer, fileName: 'broken.c3d' }));
+    expect(broken.outcome.ok).toBe(false);
+    const still = await runAll(handle('estimate', { trial: meta(second.outcome.value.trial), request: { ...SEG, method: 'sara' } }));
+    expect(still.outcome.ok, still.outcome.error?.message).toBe(true);
   });
 });

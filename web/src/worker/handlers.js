@@ -12,12 +12,12 @@ import { liveTrial } from './live-trial.js';
 let keptHandle = null;
 
 async function openTrial({ bytes, fileName }) {
-  if (keptHandle !== null) {
-    await jf.releaseTrial(keptHandle);
-    keptHandle = null;
-  }
+  // The new file first: a file that cannot be read leaves the loaded trial open (the page keeps
+  // showing it and estimating on it).
   const r = await jf.openTrial(new Uint8Array(bytes), fileName);
-  if (r.ok) keptHandle = r.value.handle;
+  if (!r.ok) return r;
+  if (keptHandle !== null) await jf.releaseTrial(keptHandle);
+  keptHandle = r.value.handle;
   return r;
 }
 

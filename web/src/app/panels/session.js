@@ -48,6 +48,8 @@ export function mountSession(app) {
     status(`Session: ${ok} of ${result.rows.length} joints estimated in ${result.seconds.toFixed(1)} s` +
       (result.static ? (result.static.error ? `; static trial: ${result.static.error}` : `; ${result.static.labels.length} virtual markers placed on ${result.static.file}`) : '; no static trial among the files') + '.',
     ok ? 'info' : 'error');
+    // The session's table and its downloads, at the top of the window.
+    $('session-panel').scrollIntoView({ block: 'start' });
   }
 
   function render() {
