@@ -27,20 +27,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 double rad(double d) { return d * kPi / 180.0; }
 
-Trial readTrial(const std::string& relative) {
-  const std::string path = jointfit_test::dataPath(relative);
-  const auto bytes = path.empty() ? std::vector<std::uint8_t>() : jointfit_test::loadBytes(path);
-  if (bytes.empty()) {
-    ADD_FAILURE() << "cannot read " << relative;
-    return Trial();
-  }
-  const ReadOutcome r = readAny(bytes.data(), bytes.size(), relative);
-  if (!r.ok) {
-    ADD_FAILURE() << relative << ": " << r.error.message;
-    return Trial();
-  }
-  return r.recording.trial;
-}
 
 Analysis analyseSara(const Trial& t, const std::vector<int>& ref, const std::vector<int>& mov,
                      const AnatomyRequest& anatomy = {}) {
@@ -134,7 +120,7 @@ TEST(Anatomy, LabelsNameSideAndBodyPart) {
 // its axis is the mirror image, signed to the subject's right again (d_left = -M d_right), its
 // point the mirror image of the right knee's. Both point to the subject's right (RASI - LASI).
 TEST(Anatomy, MirroredLeftRightPairGivesMirroredAxes) {
-  const Trial t = readTrial("c3d/Test_func_rknee.c3d");
+  const Trial t = jointfit_test::readDataTrial("c3d/Test_func_rknee.c3d");
   ASSERT_EQ(t.markers, 60);
   const std::vector<int> ref = indicesOf(t, {"RTHI", "RTHIB", "RTHID"});
   const std::vector<int> mov = indicesOf(t, {"RTIB", "RTIBF", "RTIBD", "RANK", "RANKM"});
@@ -185,7 +171,7 @@ TEST(Anatomy, MirroredLeftRightPairGivesMirroredAxes) {
 // A real right and a real left knee (separate trials): both axes point to the subject's right.
 TEST(Anatomy, TestFuncKneesBothPointToTheSubjectsRight) {
   for (const char* file : {"c3d/Test_func_rknee.c3d", "c3d/Test_func_lknee.c3d"}) {
-    const Trial t = readTrial(file);
+    const Trial t = jointfit_test::readDataTrial(file);
     ASSERT_EQ(t.markers, 60) << file;
     SegmentOptions so;
     so.fileName = file;
@@ -205,7 +191,7 @@ TEST(Anatomy, TestFuncKneesBothPointToTheSubjectsRight) {
 
 // No side and no bilateral markers: the old rule (largest component positive), and it is said.
 TEST(Anatomy, WithoutASideTheOldRuleAppliesAndIsNamed) {
-  const Trial t = readTrial("c3d/Test_func_rknee.c3d");
+  const Trial t = jointfit_test::readDataTrial("c3d/Test_func_rknee.c3d");
   ASSERT_EQ(t.markers, 60);
   const std::vector<int> ref = indicesOf(t, {"RTHI", "RTHIB", "RTHID"});
   const std::vector<int> mov = indicesOf(t, {"RTIB", "RTIBF", "RTIBD", "RANK", "RANKM"});

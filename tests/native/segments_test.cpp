@@ -118,28 +118,6 @@ Eigen::Isometry3d shankPose(int f, double romDeg) {
   return thighPose(f) * hinge;
 }
 
-std::vector<std::uint8_t> load(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-/// Reads a real file (bundled, or the extended corpus's: tests/native/test_data.h). On failure
-/// an empty trial and a test failure; callers ASSERT on the trial's shape before using it.
-Trial readShared(const std::string& relative) {
-  const std::string path = jointfit_test::dataPath(relative);
-  const auto bytes = path.empty() ? std::vector<std::uint8_t>() : load(path);
-  if (bytes.empty()) {
-    ADD_FAILURE() << "cannot read " << relative;
-    return Trial();
-  }
-  const ReadOutcome r = readAny(bytes.data(), bytes.size(), relative);
-  if (!r.ok) {
-    ADD_FAILURE() << relative << ": " << r.error.message;
-    return Trial();
-  }
-  return r.recording.trial;
-}
-
 SegmentSuggestion timedSuggest(const std::string& name, const Trial& t, double* msOut = nullptr,
                                const SegmentOptions& o = {}) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -523,7 +501,7 @@ TEST(Segments, TwoHundredMarkersAreFast) {
 // tuberosity), RLEG1-3, RLM and RSPH (malleoli). RTHI1 and RGT sit on soft tissue and move by
 // more than 3 mm SD against the rest, so the thigh cluster is RLFE RTHI2 RTHI3.
 TEST(Segments, RightKneeTrialGivesRightThighAndShank) {
-  const Trial t = readShared("c3d/right_knee.c3d");
+  const Trial t = jointfit_test::readDataTrial("c3d/right_knee.c3d");
   ASSERT_EQ(t.markers, 73);
   double ms = 0;
   const SegmentSuggestion s = timedSuggest("right_knee.c3d", t, &ms);
@@ -545,7 +523,7 @@ TEST(Segments, RightKneeTrialGivesRightThighAndShank) {
 // labels at file frame 750, so neither may be in any cluster with other thigh markers.
 TEST(Segments, RightHipTrialGivesPelvisAndRightThigh) {
   JOINTFIT_REQUIRE_DATA(path, "c3d/right_hip.c3d");
-  const Trial t = readShared("c3d/right_hip.c3d");
+  const Trial t = jointfit_test::readDataTrial("c3d/right_hip.c3d");
   ASSERT_EQ(t.markers, 73);
   double ms = 0;
   const SegmentSuggestion s = timedSuggest("right_hip.c3d", t, &ms);
@@ -570,7 +548,7 @@ TEST(Segments, RightHipTrialGivesPelvisAndRightThigh) {
 // Vicon Plug-in Gait knee trial (12 Hz): RTHI/RTHIB/RTHID on the thigh, RTIB/RTIBF/RTIBD on the
 // shank.
 TEST(Segments, TestFuncRkneeGivesRightThighAndShank) {
-  const Trial t = readShared("c3d/Test_func_rknee.c3d");
+  const Trial t = jointfit_test::readDataTrial("c3d/Test_func_rknee.c3d");
   ASSERT_EQ(t.markers, 60);
   const SegmentSuggestion s = timedSuggest("Test_func_rknee.c3d", t);
   ASSERT_TRUE(s.ok) << s.message;
@@ -586,8 +564,8 @@ TEST(Segments, TestFuncRkneeGivesRightThighAndShank) {
 // The same Vicon capture as CSV and as C3D: the same clusters and the same suggestion (the
 // upper arm and the forearm of Daphnee), and the box "boite:" is one cluster of its own.
 TEST(Segments, MarkersCsvAndC3dGiveTheSameClusters) {
-  const Trial c3d = readShared("c3d/markers_analogs.c3d");
-  const Trial csv = readShared("text/markers.csv");
+  const Trial c3d = jointfit_test::readDataTrial("c3d/markers_analogs.c3d");
+  const Trial csv = jointfit_test::readDataTrial("text/markers.csv");
   ASSERT_EQ(c3d.markers, 51);
   ASSERT_EQ(csv.markers, 51);
   ASSERT_EQ(c3d.labels, csv.labels);
@@ -635,7 +613,7 @@ struct Expected {
   const char* method;
 };
 void checkFunctional(const Expected& e) {
-  const Trial t = readShared(e.file);
+  const Trial t = jointfit_test::readDataTrial(e.file);
   ASSERT_GT(t.markers, 0) << e.file;
   SegmentOptions o;
   o.fileName = e.file;

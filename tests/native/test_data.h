@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include "readers/recording.h"
+
 namespace jointfit_test {
 
 inline bool isFile(const std::string& p) {
@@ -70,6 +72,23 @@ inline void loadBytesOrFail(const std::string& path, std::vector<std::uint8_t>* 
 
 /// Names of the regular files in `subdir` ("c3d") of the bundled corpus and, when present, of
 /// the extended corpus (the union, sorted). For "every file in the folder" loops.
+/// Reads a real file (bundled, or the extended corpus's) as a trial. On failure an empty trial
+/// and a test failure; callers ASSERT on the trial's shape before using it.
+inline jointfit::Trial readDataTrial(const std::string& relative) {
+  const std::string path = dataPath(relative);
+  const auto bytes = path.empty() ? std::vector<std::uint8_t>() : loadBytes(path);
+  if (bytes.empty()) {
+    ADD_FAILURE() << "cannot read " << relative;
+    return jointfit::Trial();
+  }
+  const jointfit::ReadOutcome r = jointfit::readAny(bytes.data(), bytes.size(), relative);
+  if (!r.ok) {
+    ADD_FAILURE() << relative << ": " << r.error.message;
+    return jointfit::Trial();
+  }
+  return r.recording.trial;
+}
+
 inline std::vector<std::string> listData(const std::string& subdir) {
   std::set<std::string> names;
   for (const std::string& root : {bundledDir(), extendedDir()}) {
