@@ -20,8 +20,9 @@ using namespace jointfit_test;
 
 namespace {
 
-JointData simulatedHinge(Scenario sc, Noise noise, double romDeg, std::uint64_t seed) {
+JointData simulatedHinge(Scenario sc, Noise noise, double romDeg, std::uint64_t seed, int frames = 0) {
   SimulationOptions so;
+  if (frames > 0) so.frames = frames;
   so.scenario = sc;
   so.noise = noise;
   so.romDeg = romDeg;
@@ -37,12 +38,12 @@ JointData simulatedHinge(Scenario sc, Noise noise, double romDeg, std::uint64_t 
 /// B sin(k wt) about z, two turns of w over the trial, with independent marker noise; the
 /// reference segment stands still. F = B, k = 1 is circumduction (the moving segment's long axis
 /// traces a cone); B << F with k = 3 a hinge with an uncoupled wobble.
-JointData ballMotion(double flexDeg, double abdDeg, int harmonic, double noiseMm, std::uint64_t seed) {
+JointData ballMotion(double flexDeg, double abdDeg, int harmonic, double noiseMm, std::uint64_t seed, int frames = 300) {
   Rng rng(seed);
   const double mov[4][3] = {{25, -155, 30}, {-30, -145, 20}, {-5, -170, -25}, {10, -130, -30}};
   const double ref[4][3] = {{30, 105, 25}, {-25, 95, 30}, {5, 120, -30}, {-5, 80, -25}};
   Trial t;
-  t.frames = 300;
+  t.frames = frames;
   t.markers = 8;
   t.labels = {"R1", "R2", "R3", "R4", "M1", "M2", "M3", "M4"};
   t.rateHz = 100;
@@ -259,4 +260,34 @@ TEST(JointReading, IsInvalidWithoutRotationAndWithTooFewFrames) {
   EXPECT_FALSE(readJoint(data, allFrames(data)).valid);
   EXPECT_FALSE(readJoint(data, {0, 1}).valid);
   EXPECT_FALSE(readJoint(data, {0, 1}).words.empty());
+}
+
+// A long trial's virtual hinges turn through 400 of its frames, their sums scaled to all n
+// (readJoint): on hinges and ball motions of 4 000 and 20 000 frames the reading is the one the
+// draws over every frame give, within 2% in the expected ratio and 3% in its 95th percentile.
+// Without the scaling (the m-frame sums read as n-frame ones) the expected ratio would be near 1.
+TEST(JointReading, ALongTrialReadsAsWithDrawsOverEveryFrame) {
+  struct Case { const char* what; JointData data; };
+  std::vector<Case> cases;
+  for (int frames : {4000, 20000}) {
+    cases.push_back({"hinge B combined +-5 deg", simulatedHinge(Scenario::B, Noise::Combined, 5.0, 11, frames)});
+    cases.push_back({"hinge A combined +-30 deg", simulatedHinge(Scenario::A, Noise::Combined, 30.0, 12, frames)});
+    cases.push_back({"circumduction 15 deg", ballMotion(15.0, 15.0, 1, 1.0, 13, frames)});
+    cases.push_back({"hinge with a 2 deg wobble", ballMotion(30.0, 2.0, 3, 1.0, 14, frames)});
+  }
+  for (const Case& c : cases) {
+    const std::vector<int> sel = allFrames(c.data);
+    const JointReading every = readJoint(c.data, sel, c.data.size());
+    const JointReading sampled = readJoint(c.data, sel);
+    std::printf("%d frames, ", c.data.size());
+    print(c.what, every);
+    std::printf("%d frames, ", c.data.size());
+    print("  the same from 400 frames", sampled);
+    ASSERT_TRUE(every.valid);
+    ASSERT_TRUE(sampled.valid);
+    EXPECT_EQ(sampled.kind, every.kind) << c.what << ": " << sampled.words;
+    EXPECT_EQ(sampled.ratio, every.ratio);  // observed on every frame either way
+    EXPECT_NEAR(sampled.expectedHingeRatio, every.expectedHingeRatio, 0.02 * every.expectedHingeRatio) << c.what;
+    EXPECT_NEAR(sampled.hingeUpperRatio, every.hingeUpperRatio, 0.03 * every.hingeUpperRatio) << c.what;
+  }
 }

@@ -434,3 +434,42 @@ TEST(Collinearity, IsJudgedRelativeToTheClusterNoise) {
     EXPECT_EQ(estimatePoses(t, {0, 1, 2}).status, Status::Collinear);
   }
 }
+
+// A long trial is assessed on maxFrames evenly spaced frames (MarkerRigidityOptions): on a
+// 12 000-frame knee the sampled assessment names the same slider, relative to the same markers,
+// with figures within a few per cent of the assessment on every frame, and reports the frames
+// it used; rigid markers stay rigid.
+TEST(MarkerRigidity, ALongTrialIsAssessedOnSampledFramesWithTheSameVerdicts) {
+  const SlidingKnee k = makeSlidingKnee(10.0, 1.0, 7, 12000);
+  AnalysisRequest every = kneeRequest(k), sampled = kneeRequest(k);
+  every.rigidity.maxFrames = 1 << 30;
+  ASSERT_EQ(sampled.rigidity.maxFrames, 2000);
+  const Analysis all = analyse(k.trial, every), few = analyse(k.trial, sampled);
+  ASSERT_EQ(all.status, Status::Ok) << all.message;
+  ASSERT_EQ(few.status, Status::Ok) << few.message;
+  ASSERT_EQ(namesOf(k.trial, all), std::vector<std::string>{"T5"});
+  EXPECT_EQ(namesOf(k.trial, few), std::vector<std::string>{"T5"});
+  for (int s = 0; s < 2; ++s) {
+    const ClusterRigidity& a = s ? all.movingRigidity : all.referenceRigidity;
+    const ClusterRigidity& b = s ? few.movingRigidity : few.referenceRigidity;
+    ASSERT_TRUE(a.assessed) << a.message;
+    ASSERT_TRUE(b.assessed) << b.message;
+    EXPECT_EQ(b.nonRigid, a.nonRigid);
+    EXPECT_EQ(b.core, a.core);
+    EXPECT_NEAR(b.noiseMm, a.noiseMm, 0.03 * a.noiseMm);
+    ASSERT_EQ(b.markers.size(), a.markers.size());
+    for (std::size_t i = 0; i < a.markers.size(); ++i) {
+      const MarkerMotion &x = a.markers[i], &y = b.markers[i];
+      const std::string& label = k.trial.labels[x.marker];
+      EXPECT_EQ(y.marker, x.marker);
+      EXPECT_EQ(y.relativeTo, x.relativeTo) << label;
+      EXPECT_EQ(y.rigid, x.rigid) << label;
+      EXPECT_EQ(x.frames, 12000) << label;
+      EXPECT_EQ(y.frames, 2000) << label;
+      EXPECT_NEAR(y.rmsMm, x.rmsMm, 0.05 * x.rmsMm) << label;
+      EXPECT_NEAR(y.expectedRmsMm, x.expectedRmsMm, 0.05 * x.expectedRmsMm) << label;
+      if (std::isfinite(x.angleR2)) EXPECT_NEAR(y.angleR2, x.angleR2, 0.05) << label;
+    }
+  }
+  EXPECT_NEAR(few.nonRigidMarkers[0].motion.motionMm, k.slideRmsMm, 0.1 * k.slideRmsMm);
+}

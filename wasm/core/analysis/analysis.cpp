@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "analysis/accuracy.h"
+#include "estimators/joint_reading.h"
 
 namespace jointfit {
 
@@ -113,11 +114,15 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   const int i = a.atIndex;
   const Eigen::Vector3d midpoint = 0.5 * (a.data.t[i] + a.data.d[i]);
   const int steps = q.estimate.accuracy > 0 ? 2 : 1, totalSteps = steps * static_cast<int>(q.methods.size());
+  // The range of motion and the hinge-or-ball reading depend on the joint data only: once for all methods.
+  JointMotion described;
+  described.range = a.motion;
+  if (!q.methods.empty()) described.reading = readJoint(a.data, allFrames(a.data));
   for (std::size_t k = 0; k < q.methods.size(); ++k) {
     const Method m = q.methods[k];
     if (q.progress) q.progress(steps * static_cast<int>(k), totalSteps, methodName(m));
     MethodOutput out;
-    out.result = estimate(m, a.data, q.estimate);
+    out.result = estimate(m, a.data, described, q.estimate);
     out.result.warnings.insert(out.result.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
     if (q.estimate.accuracy > 0 && out.result.ok()) {
       if (q.progress)

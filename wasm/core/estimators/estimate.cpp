@@ -66,13 +66,24 @@ BootstrapSummary bootstrapResult(Method method, const JointData& data, const Res
   return b;
 }
 
+JointMotion describeMotion(const JointData& data) {
+  JointMotion m;
+  m.range = motionRange(data);
+  m.reading = readJoint(data, allFrames(data));
+  return m;
+}
+
 Result estimate(Method method, const JointData& data, const EstimateOptions& o) {
+  return estimate(method, data, describeMotion(data), o);
+}
+
+Result estimate(Method method, const JointData& data, const JointMotion& motion, const EstimateOptions& o) {
   Result r = runMethod(method, data, allFrames(data), o);
-  const MotionRange range = motionRange(data);
+  const MotionRange& range = motion.range;
   r.romDeg = range.primaryDeg;
   r.secondaryRomDeg = range.secondaryDeg;
   // The hinge-or-ball reading (joint_reading.h), the same for every method.
-  r.jointReading = readJoint(data, allFrames(data));
+  r.jointReading = motion.reading;
   const JointReading& reading = r.jointReading;
   if (r.ok() && r.isAxis && reading.valid && reading.kind == JointKind::Ball) {
     Result refused = failed(method, Status::NotHinge, reading.words + "; use a centre method such as SCoRE");

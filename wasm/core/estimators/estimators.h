@@ -129,7 +129,18 @@ Result runMethod(Method method, const JointData& data, const std::vector<int>& s
 /// one); Frames mode draws single frames with replacement.
 BootstrapSummary bootstrapResult(Method method, const JointData& data, const Result& r, const EstimateOptions& o);
 
+/// What estimate() adds to every method's result that depends on the joint data only: the range
+/// of motion and the hinge-or-ball reading (joint_reading.h). One per JointData, shared by the
+/// methods run on it (analyse() computes it once for all of them).
+struct JointMotion {
+  MotionRange range;
+  JointReading reading;
+};
+JointMotion describeMotion(const JointData& data);
+
 /// Runs `method` on all frames, adds RoM and warnings, and the bootstrap if o.bootstrap > 0.
+Result estimate(Method method, const JointData& data, const JointMotion& motion, const EstimateOptions& o = {});
+/// The same, describing the motion first (describeMotion).
 Result estimate(Method method, const JointData& data, const EstimateOptions& o = {});
 
 /// The axis in the lab at used frame i, attached to the reference segment: direction R_i a_ref,

@@ -53,6 +53,15 @@ Eigen::Matrix3d noisyRotation(const Eigen::Matrix3d& L, const Eigen::Vector3d& a
   return a > 0 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
 }
 
+/// E[exp([v]x)] for v ~ N(0, P C P), P = I - axis axis^T (the draw of noisyRotation), to second
+/// order: I + E[[v]x^2] / 2 = I + (P C P - tr(P C P) I) / 2, since [v]x^2 = v v^T - |v|^2 I. The
+/// error is of order |C|^2, i.e. (noise angle)^4.
+Eigen::Matrix3d meanNoisyRotation(const Eigen::Matrix3d& C, const Eigen::Vector3d& axis) {
+  const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - axis * axis.transpose();
+  const Eigen::Matrix3d Cp = P * C * P;
+  return Eigen::Matrix3d::Identity() + 0.5 * (Cp - Cp.trace() * Eigen::Matrix3d::Identity());
+}
+
 Eigen::Matrix3d sqrtPsd(const Eigen::Matrix3d& C) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
   return es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
@@ -92,7 +101,7 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& p) {
   return s2 * es.eigenvectors() * es.eigenvalues().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
 }
 
-JointReading readJoint(const JointData& data, const std::vector<int>& sel) {
+JointReading readJoint(const JointData& data, const std::vector<int>& sel, int maxDrawFrames) {
   JointReading out;
   const double n = static_cast<double>(sel.size());
   if (sel.size() < 3) {
@@ -118,9 +127,13 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel) {
     U.col(2) = -U.col(2);
     Qbar = U * svd.matrixV().transpose();
   }
+  // The virtual hinges turn through the trial's own angles: every frame's, or on a long trial
+  // those of m = maxDrawFrames frames spread evenly over it (see the scaling below).
+  const std::size_t m = std::min<std::size_t>(sel.size(), static_cast<std::size_t>(std::max(3, maxDrawFrames)));
   std::vector<Eigen::Matrix3d> hinge;
-  hinge.reserve(sel.size());
-  for (int i : sel) {
+  hinge.reserve(m);
+  for (std::size_t j = 0; j < m; ++j) {
+    const int i = m == sel.size() ? sel[j] : sel[j * (sel.size() - 1) / (m - 1)];
     const Eigen::Quaterniond q(data.Q(i) * Qbar.transpose());
     const double twist = 2.0 * std::atan2(q.vec().dot(a), q.w());
     hinge.push_back(Eigen::AngleAxisd(twist, a).toRotationMatrix() * Qbar);
@@ -129,11 +142,40 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel) {
   const Eigen::Matrix3d Lref = sqrtPsd(data.orientationCovRef), Lmov = sqrtPsd(data.orientationCovMov);
   out.noiseDeg = deg(std::sqrt((data.orientationCovRef.trace() + data.orientationCovMov.trace()) / 3.0));
   const Eigen::Vector3d aMov = Qbar.transpose() * a;  // the axis in the moving frame
+  // A sum over n frames from a sum over m of them: the frames' noise is independent, so each
+  // draw's n-frame sum is its mean over all n frames plus sqrt(n/m) times the m-frame sum's
+  // deviation from its own mean: S_n = M_n + sqrt(n/m) (S_m - M_m). The means are second order
+  // in the noise (meanNoisyRotation), M = E_ref (sum_i H_i) E_mov, and the sum of the hinges is
+  // closed-form in their angles: sum_i Rot(a, theta_i) = C I + S [a]x + (n - C) a a^T with
+  // C = sum cos theta_i, S = sum sin theta_i (Rodrigues), so M_n takes every frame's angle at the
+  // cost of one quaternion per frame. (n = m: S_n = S_m.)
+  const bool scaled = m < sel.size();
+  const double grow = static_cast<double>(sel.size()) / static_cast<double>(m);
+  Eigen::Matrix3d meanAll = Eigen::Matrix3d::Zero(), meanDrawn = Eigen::Matrix3d::Zero();
+  if (scaled) {
+    const Eigen::Matrix3d Eref = meanNoisyRotation(data.orientationCovRef, a);
+    const Eigen::Matrix3d Emov = meanNoisyRotation(data.orientationCovMov, aMov);
+    const Eigen::Quaterniond qbarInv(Qbar.transpose());
+    double C = 0, S = 0;
+    for (int i : sel) {
+      const Eigen::Quaterniond q = Eigen::Quaterniond(data.Q(i)) * qbarInv;
+      const double w = q.w(), v = q.vec().dot(a), r2 = w * w + v * v;  // theta = 2 atan2(v, w)
+      if (!(r2 > 0)) { C += 1; continue; }
+      C += (w * w - v * v) / r2;
+      S += 2 * w * v / r2;
+    }
+    Eigen::Matrix3d ax;
+    ax << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+    const Eigen::Matrix3d sumRot = C * Eigen::Matrix3d::Identity() + S * ax + (n - C) * a * a.transpose();
+    meanAll = Eref * sumRot * Qbar * Emov;
+    for (const Eigen::Matrix3d& H : hinge) meanDrawn += Eref * H * Emov;
+  }
   std::vector<double> ratios(kHingeDraws);
   Rng rng(mixSeed(kReadingSeed, sel.size()));
   for (int k = 0; k < kHingeDraws; ++k) {
     Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
     for (const Eigen::Matrix3d& H : hinge) sum += noisyRotation(Lref, a, rng) * H * noisyRotation(Lmov, aMov, rng);
+    if (scaled) sum = meanAll + std::sqrt(grow) * (sum - meanDrawn);
     ratios[static_cast<std::size_t>(k)] = ratioOfSum(sum, n);
   }
   std::sort(ratios.begin(), ratios.end());

@@ -29,12 +29,16 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& poses);
 /// K seeded virtual trials of a perfect hinge about the observed axis (the principal singular
 /// direction of sum Q_i) turning by this trial's own angles about it (the twist of Q_i relative to
 /// their mean rotation), with both poses perturbed by their measured orientation noise
-/// (JointData::orientationCov*); their median ratio r_h and 95th percentile r_95.
+/// (JointData::orientationCov*); their median ratio r_h and 95th percentile r_95. On a trial of
+/// more than maxDrawFrames frames the virtual hinges turn through that many of its frames, spread
+/// evenly, and each draw's sum is scaled to the trial's n frames (mean x n/m, spread x sqrt(n/m)):
+/// the cost no longer grows with the trial, and the reading agrees with the all-frame one
+/// (joint_reading_test.cpp).
 ///   hinge:   r <= max(kConsistentFactor r_95, kHingeAllowance)   (consistent with a noisy hinge,
 ///            allowing the off-axis motion of anatomical hinges)
 ///   ball:    r >= max(kBallFactor r_95, kBallFloor)                (well above it)
 ///   unclear: in between.
 /// Invalid (valid = false) when there are fewer than 3 frames or no rotation.
-JointReading readJoint(const JointData& data, const std::vector<int>& sel);
+JointReading readJoint(const JointData& data, const std::vector<int>& sel, int maxDrawFrames = 400);
 
 }  // namespace jointfit

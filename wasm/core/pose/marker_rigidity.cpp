@@ -206,10 +206,55 @@ std::string joinLabels(const Trial& trial, const std::vector<int>& idx) {
   return s;
 }
 
+ClusterRigidity assessOn(const Trial& trial, const std::vector<int>& markers, int first, int last,
+                         const std::vector<double>* angleDeg, const MarkerRigidityOptions& o);
+
 }  // namespace
 
 ClusterRigidity assessMarkerRigidity(const Trial& trial, const std::vector<int>& markers, int first, int last,
                                      const std::vector<double>* angleDeg, const MarkerRigidityOptions& o) {
+  if (first < 0) first = 0;
+  if (last < 0 || last >= trial.frames) last = trial.frames - 1;
+  const int span = last - first + 1;
+  const int K = static_cast<int>(markers.size());
+  bool valid = K >= 3 && span > 0;
+  for (int m : markers) valid = valid && m >= 0 && m < trial.markers;
+  if (!valid || o.maxFrames < kMinFrames || span <= o.maxFrames) return assessOn(trial, markers, first, last, angleDeg, o);
+  // A long range: the cluster's markers on maxFrames evenly spaced frames, as a trial of their own.
+  const int n = o.maxFrames;
+  Trial sub;
+  sub.frames = n;
+  sub.markers = K;
+  sub.rateHz = trial.rateHz;
+  sub.xyz.resize(static_cast<std::size_t>(n) * K * 3);
+  for (int k = 0; k < K; ++k) sub.labels.push_back(trial.labels[markers[k]]);
+  std::vector<double> angle;
+  if (angleDeg && angleDeg->size() == static_cast<std::size_t>(trial.frames)) angle.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const int f = first + static_cast<int>(static_cast<long long>(j) * (span - 1) / (n - 1));
+    for (int k = 0; k < K; ++k) {
+      const double* p = &trial.xyz[(static_cast<std::size_t>(f) * trial.markers + markers[k]) * 3];
+      std::copy(p, p + 3, &sub.xyz[(static_cast<std::size_t>(j) * K + k) * 3]);
+    }
+    if (!angle.empty()) angle[j] = (*angleDeg)[static_cast<std::size_t>(f)];
+  }
+  std::vector<int> local(K);
+  for (int k = 0; k < K; ++k) local[k] = k;
+  ClusterRigidity out = assessOn(sub, local, 0, n - 1, angle.empty() ? nullptr : &angle, o);
+  // Back to the trial's marker indices.
+  for (int& m : out.core) m = markers[m];
+  for (int& m : out.nonRigid) m = markers[m];
+  for (MarkerMotion& mm : out.markers) {
+    if (mm.marker >= 0) mm.marker = markers[mm.marker];
+    for (int& r : mm.relativeTo) r = markers[r];
+  }
+  return out;
+}
+
+namespace {
+
+ClusterRigidity assessOn(const Trial& trial, const std::vector<int>& markers, int first, int last,
+                         const std::vector<double>* angleDeg, const MarkerRigidityOptions& o) {
   ClusterRigidity out;
   const int K = static_cast<int>(markers.size());
   if (K < 3) { out.message = "fewer than 3 markers"; return out; }
@@ -352,6 +397,8 @@ ClusterRigidity assessMarkerRigidity(const Trial& trial, const std::vector<int>&
   }
   return out;
 }
+
+}  // namespace
 
 std::string nonRigidWarning(const Trial& trial, const MarkerMotion& m) {
   char buf[64];

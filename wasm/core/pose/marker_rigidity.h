@@ -68,6 +68,10 @@ struct MarkerRigidityOptions {
   double strongRatio = 3.0;  ///< rms / expected that is flagged whatever drives it
   double triangleRatio = 8.0; ///< three-marker clusters: rms / expected (noise from one distance)
   PoseOptions pose;          ///< for the core poses
+  /// A longer frame range is assessed on this many of its frames, evenly spaced (the figures
+  /// are RMS and R^2 over frames, which a few thousand estimate well; the cost of the core
+  /// poses no longer grows with the trial). MarkerMotion::frames counts the frames used.
+  int maxFrames = 2000;
 };
 
 struct MarkerMotion {
