@@ -61,7 +61,8 @@ void fitPose(const Eigen::Ref<const Eigen::Matrix3Xd>& local, const Eigen::Ref<c
   umeyamaRotation(local, lab, R, t);
 }
 
-double median(std::vector<double> v) {
+// Median by selection; reorders v.
+double medianInPlace(std::vector<double>& v) {
   if (v.empty()) return 0.0;
   const std::size_t mid = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
@@ -79,6 +80,8 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   auto fail = [&](Status s, std::string msg) {
     out.status = s;
     out.message = std::move(msg);
+    for (Eigen::Matrix3d& R : out.R) R.setIdentity();  // no pose is defined (the arrays were only sized)
+    for (Eigen::Vector3d& t : out.t) t.setZero();
     return out;
   };
   if (K < 3) return fail(Status::TooFewMarkers, "a segment needs at least 3 markers; " + std::to_string(K) + " given");
@@ -96,8 +99,12 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   if (static_cast<std::size_t>(F) * trial.markers * 3 != trial.xyz.size())
     return fail(Status::InvalidInput, "trial data size does not match frames x markers x 3");
 
-  out.R.assign(F, Eigen::Matrix3d::Identity());
-  out.t.assign(F, Eigen::Vector3d::Zero());
+  // Every frame's pose is written once below (identity where there is none), so the arrays are
+  // sized, not filled.
+  out.R.resize(F);
+  out.t.resize(F);
+  for (int f = 0; f < F; ++f)
+    if (f < first || f > last) { out.R[f].setIdentity(); out.t[f].setZero(); }
   out.issue.assign(F, FrameIssue::Excluded);
   out.rmsResidualMm.assign(F, kNaN);
   out.maxResidualMm.assign(F, kNaN);
@@ -166,10 +173,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     fitPose(mean, firstCentred, options.fastRotation, R0, t0);
     shape = R0 * mean;
     // Frames far from the mean shape do not shape the next pass.
-    const double med = median(maxRes);
-    std::vector<double> dev(maxRes.size());
+    std::vector<double> dev = maxRes;
+    const double med = medianInPlace(dev);
     for (std::size_t s = 0; s < maxRes.size(); ++s) dev[s] = std::abs(maxRes[s] - med);
-    const double thr = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * median(dev));
+    const double thr = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * medianInPlace(dev));
     for (std::size_t s = 0; s < maxRes.size(); ++s) outlier[s] = maxRes[s] > thr;
   }
   out.shapeLocal = shape;
@@ -241,8 +248,12 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         if (r2 > worst) { worst = r2; worstK = k; }
       }
     } else {
-      if (n < 3) { out.issue[f] = FrameIssue::TooFewMarkers; continue; }
-      if (subsetCollinear(m)) { out.issue[f] = FrameIssue::Collinear; continue; }
+      if (n < 3 || subsetCollinear(m)) {
+        out.issue[f] = n < 3 ? FrameIssue::TooFewMarkers : FrameIssue::Collinear;
+        out.R[f].setIdentity();
+        out.t[f].setZero();
+        continue;
+      }
       Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
       int j = 0;
       for (int k = 0; k < K; ++k)
@@ -284,10 +295,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     maxima.push_back(out.maxResidualMm[f]);
   }
   // ---- rigidity: frames whose worst marker residual is an outlier ---------------------------
-  const double med = median(maxima);
-  std::vector<double> dev(maxima.size());
-  for (std::size_t s = 0; s < maxima.size(); ++s) dev[s] = std::abs(maxima[s] - med);
-  out.rigidityThresholdMm = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * median(dev));
+  // (maxima is reordered by the selection; only its values matter.)
+  const double med = medianInPlace(maxima);
+  for (double& x : maxima) x = std::abs(x - med);
+  out.rigidityThresholdMm = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * medianInPlace(maxima));
   // One pass: the frames' classification, and the noise from the full frames that keep a pose.
   double noiseSs = 0, noiseDof = 0;
   for (int f = first; f <= last; ++f) {
