@@ -29,7 +29,7 @@ for (const frames of quick ? [1000, 10000, 100000] : [1000, 10000, 100000, 10000
     const r = await jf.estimate(trial, seg);
     if (!r.ok || r.value.results[0].status !== 'ok') throw new Error('sara failed');
   });
-  out({ bench: 'sara', frames, median_s: s, frames_per_s: frames / s });
+  out({ bench: 'sara-analysis', frames, median_s: s, frames_per_s: frames / s });
 }
 // The same SARA on a trial kept in the module (openTrial): no copy of the marker data per
 // estimate, as the page's worker runs it. (The trial goes in once as CSV text.)

@@ -195,6 +195,25 @@ int main(int argc, char** argv) {
     report("sara-lean", extra, "lean QCP+normal-equation loop, 100k frames (core " + std::to_string(core / lean).substr(0, 4) + "x)", lean);
     if (sink == 12345.678) std::printf(" ");
   }
+  // The whole analysis with SARA, as the page and the CLI run it (poses, per-marker rigidity,
+  // range of motion, the hinge-or-ball reading, SARA, the lab axis): the work of the wasm
+  // "sara-analysis" row (jointfit.js estimate), so that their ratio compares the same call.
+  for (int frames : {1000, 10000, 100000, 1000000}) {
+    if (quick && frames > 100000) break;
+    const SimulatedTrial sim = hingeTrial(frames);
+    AnalysisRequest q;
+    q.reference = sim.reference;
+    q.moving = sim.moving;
+    q.methods = {Method::Sara};
+    const int repeats = frames >= 1000000 ? 3 : frames >= 100000 ? 5 : 21;
+    Analysis an;
+    const double s = medianSeconds(repeats, [&] { an = analyse(sim.trial, q); });
+    if (an.status != Status::Ok || an.outputs.empty() || !an.outputs[0].result.ok()) std::fprintf(stderr, "sara analysis failed\n");
+    char extra[128], text[128];
+    std::snprintf(extra, sizeof extra, ",\"frames\":%d,\"frames_per_s\":%.4g", frames, frames / s);
+    std::snprintf(text, sizeof text, "sara analysis %7d frames", frames);
+    report("sara-analysis", extra, std::string(text) + "  (" + std::to_string(static_cast<long long>(frames / s)) + " frames/s)", s);
+  }
   // Poses alone and the solve alone at 100k frames, to see where the time goes.
   {
     const SimulatedTrial sim = hingeTrial(100000);
