@@ -175,7 +175,10 @@ SwingTwist swingTwist(const std::vector<Eigen::Matrix3d>& Q, const Eigen::Vector
   return st;
 }
 
-/// In-place iterative radix-2 FFT (size a power of two); inverse without the 1/N factor.
+/// In-place iterative radix-2 FFT (size a power of two); inverse without the 1/N factor. The
+/// complex products are written out: std::complex's operator* checks for infinities and NaNs
+/// (C99 Annex G, __muldc3), which made this loop several times slower; for finite values the
+/// results are the same.
 void fft(std::vector<std::complex<double>>& a, bool inverse) {
   const std::size_t N = a.size();
   for (std::size_t i = 1, j = 0; i < N; ++i) {
@@ -184,16 +187,25 @@ void fft(std::vector<std::complex<double>>& a, bool inverse) {
     j ^= bit;
     if (i < j) std::swap(a[i], a[j]);
   }
+  double* x = reinterpret_cast<double*>(a.data());  // interleaved re, im ([complex.numbers.general])
   for (std::size_t len = 2; len <= N; len <<= 1) {
     const double ang = 2 * kPi / static_cast<double>(len) * (inverse ? 1 : -1);
-    const std::complex<double> wl(std::cos(ang), std::sin(ang));
+    const double wlr = std::cos(ang), wli = std::sin(ang);
+    const std::size_t half = len / 2;
     for (std::size_t i = 0; i < N; i += len) {
-      std::complex<double> w(1);
-      for (std::size_t k = 0; k < len / 2; ++k) {
-        const std::complex<double> u = a[i + k], v = a[i + k + len / 2] * w;
-        a[i + k] = u + v;
-        a[i + k + len / 2] = u - v;
-        w *= wl;
+      double wr = 1, wi = 0;
+      for (std::size_t k = 0; k < half; ++k) {
+        double* u = x + 2 * (i + k);
+        double* v = x + 2 * (i + k + half);
+        const double vr = v[0] * wr - v[1] * wi, vi = v[0] * wi + v[1] * wr;
+        const double ur = u[0], ui = u[1];
+        u[0] = ur + vr;
+        u[1] = ui + vi;
+        v[0] = ur - vr;
+        v[1] = ui - vi;
+        const double nr = wr * wlr - wi * wli;
+        wi = wr * wli + wi * wlr;
+        wr = nr;
       }
     }
   }
