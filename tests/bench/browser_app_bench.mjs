@@ -1,23 +1,72 @@
 // The app in headless Chromium, from dist/jointfit.html via file:// (what a clinic PC opens):
 // file size, time to the first paint of the page (interactive: panels respond), time until the
 // core is ready in its worker, and the example and right_knee.c3d from click to drawn axis.
+// The large trial: a generated 130-marker x 100 000-frame C3D (208 MB, float storage; 13 hinged
+// rigid segments, build-native/jointfit_native_bench_readers --write-joint) chosen in the file
+// input, from the choice to the drawn axis, and its phases as the status line shows them: the
+// browser's file read, decode (the worker's openTrial, the trial back to the page), cluster
+// search, estimate (with the page's default bootstrap and expected error).
 // One JSON object per line, like the other benches. Needs scripts/build-app.sh first.
+//   node tests/bench/browser_app_bench.mjs [--quick] [--large-only] [--frames N (0: no large trial)] [--html FILE]
+import { execFileSync } from 'node:child_process';
 import { chromium } from 'playwright-core';
-import { mkdtempSync, statSync } from 'node:fs';
+import { mkdtempSync, rmSync, statSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 
-const HTML = resolve('dist/jointfit.html');
+const htmlArg = process.argv.indexOf('--html');  // another build of the page, for a side-by-side run
+const HTML = resolve(htmlArg >= 0 ? process.argv[htmlArg + 1] : 'dist/jointfit.html');
 const KNEE = resolve('tests/data/c3d/right_knee.c3d');
 const quick = process.argv.includes('--quick');
+const largeOnly = process.argv.includes('--large-only');
+const framesArg = process.argv.indexOf('--frames');
+const largeFrames = framesArg >= 0 ? Number(process.argv[framesArg + 1]) : 100000;
 const out = (o) => process.stdout.write(JSON.stringify({ impl: 'chromium', ...o }) + '\n');
-out({ bench: 'app-file-size', median_s: 0, bytes: statSync(HTML).size, status: `${(statSync(HTML).size / 1048576).toFixed(2)} MiB` });
+if (!largeOnly) out({ bench: 'app-file-size', median_s: 0, bytes: statSync(HTML).size, status: `${(statSync(HTML).size / 1048576).toFixed(2)} MiB` });
+const median = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)];
 
 const ctx = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), 'jf-bench-')), {
   executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1400, height: 1000 },
   args: ['--headless', '--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--no-first-run', '--disable-background-networking'],
 });
 const page = ctx.pages()[0] ?? (await ctx.newPage());
+
+// The status line's texts with their times (ms, the page's clock), from the file choice on.
+async function timeLargeDrop(file, name) {
+  await page.goto('file://' + HTML + '?test&large=' + Date.now());
+  await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('Ready'), null, { timeout: 60000 });
+  await page.evaluate(() => {
+    const el = document.getElementById('status');
+    window.__marks = [];
+    new MutationObserver(() => window.__marks.push([performance.now(), el.textContent])).observe(el, { childList: true, characterData: true, subtree: true });
+  });
+  const t0 = await page.evaluate(() => performance.now());
+  await page.setInputFiles('#file', file);
+  await page.waitForFunction((n) => /^Done/.test(document.getElementById('status').textContent) && window.jointfit.store.recording?.fileName === n,
+    name, { timeout: 600000 });
+  const marks = await page.evaluate(() => window.__marks);
+  const at = (re) => marks.find(([, text]) => re.test(text))?.[0] ?? NaN;
+  const tRead = at(/^Reading/), tDecode = at(/^Decoding/), tSearch = at(/^Looking for rigid/), tEstimate = at(/^Loaded .*Estimating/), tDone = at(/^Done/);
+  return { total: (tDone - t0) / 1000, read: (tDecode - tRead) / 1000, decode: (tSearch - tDecode) / 1000,
+    search: (tEstimate - tSearch) / 1000, estimate: (tDone - tEstimate) / 1000, status: marks.at(-1)[1] };
+}
+
+if (largeFrames > 0) {
+  const dir = mkdtempSync(join(tmpdir(), 'jf-large-'));
+  const name = 'large-130x' + largeFrames + '.c3d', file = join(dir, name);
+  execFileSync(resolve('build-native/jointfit_native_bench_readers'), ['--write-joint', file, '--frames', String(largeFrames), '--points', '130']);
+  const bytes = statSync(file).size;
+  const large = [];
+  for (let i = 0; i < (quick ? 1 : 3); i++) large.push(await timeLargeDrop(file, name));
+  rmSync(dir, { recursive: true, force: true });
+  const m = (k) => median(large.map((r) => r[k]));
+  out({ bench: 'app-large-c3d-to-axis', frames: largeFrames, markers: 130, bytes, median_s: m('total'), read_s: m('read'), decode_s: m('decode'),
+    search_s: m('search'), estimate_s: m('estimate'), status: large.at(-1).status });
+}
+if (largeOnly) {
+  await ctx.close();
+  process.exit(0);
+}
 const runs = { paint: [], ready: [], example: [], knee: [] };
 for (let i = 0; i < (quick ? 2 : 5); i++) {
   const t0 = Date.now();
@@ -49,7 +98,6 @@ for (let i = 0; i < (quick ? 1 : 3); i++) {
   }
 }
 await ctx.close();
-const median = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)];
 out({ bench: 'app-first-paint', median_s: median(runs.paint) });
 out({ bench: 'app-core-ready', median_s: median(runs.ready) });
 out({ bench: 'app-example-to-axis', median_s: median(runs.example), status: 'load + suggest + SARA with 200 bootstrap and 100-trial expected error' });

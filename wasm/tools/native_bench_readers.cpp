@@ -66,6 +66,67 @@ Trial makeTrial(int frames, int points) {
   return t;
 }
 
+/// A trial with joints for the page benchmark (tests/bench/browser_app_bench.mjs): a chain of
+/// rigid segments of 10 markers each (130 markers: 13 segments), every segment hinged to the
+/// previous one at its distal end and swinging about its own axis with its own period, the first
+/// one translating and turning slowly; 0.3 mm of uniform noise on every coordinate, no gaps. The
+/// cluster search finds the segments and a joint between two of them, as on a full-body trial.
+Trial makeJointTrial(int frames, int points) {
+  Trial t;
+  t.frames = frames;
+  t.markers = points;
+  t.rateHz = 200;
+  t.firstFrame = 1;
+  const int segments = (points + 9) / 10;
+  for (int m = 0; m < points; ++m)
+    t.labels.push_back("Subject:S" + std::to_string(m / 10 + 1) + "M" + std::to_string(m % 10 + 1));
+  t.xyz.resize(static_cast<std::size_t>(frames) * points * 3);
+  std::uint64_t s = 0x2545f4914f6cdd1dull;
+  auto uniform = [&s] {  // [-0.5, 0.5)
+    s ^= s << 13;
+    s ^= s >> 7;
+    s ^= s << 17;
+    return static_cast<double>(s >> 11) / 9007199254740992.0 - 0.5;
+  };
+  // marker positions in their segment's frame: a spread-out cluster around the segment's middle
+  std::vector<double> local(static_cast<std::size_t>(points) * 3);
+  for (auto& v : local) v = 120.0 * uniform();
+  const double length = 400.0;  // mm, hinge to hinge along the segment's -z
+  for (int f = 0; f < frames; ++f) {
+    const double time = f / t.rateHz;
+    // segment frame: rotation R (row-major) and origin o (its proximal hinge)
+    double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    double o[3] = {200.0 * std::sin(0.05 * time), 100.0 * std::cos(0.03 * time), 1000.0};
+    const double yaw = 0.5 * std::sin(0.1 * time);
+    const double c0 = std::cos(yaw), s0 = std::sin(yaw);
+    double Rz[9] = {c0, -s0, 0, s0, c0, 0, 0, 0, 1};
+    std::copy(Rz, Rz + 9, R);
+    for (int k = 0; k < segments; ++k) {
+      if (k > 0) {
+        // hinge at the previous segment's distal end, about its local x (even k) or y (odd k)
+        double end[3] = {R[2] * -length, R[5] * -length, R[8] * -length};
+        for (int a = 0; a < 3; ++a) o[a] += end[a];
+        const double angle = 0.6 * std::sin(2 * 3.141592653589793 * (0.2 + 0.07 * k) * time + k);
+        const double c = std::cos(angle), sn = std::sin(angle);
+        const double H[9] = {1, 0, 0, 0, c, -sn, 0, sn, c};
+        const double G[9] = {c, 0, sn, 0, 1, 0, -sn, 0, c};
+        const double* J = k % 2 ? G : H;
+        double N[9];
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) N[i * 3 + j] = R[i * 3] * J[j] + R[i * 3 + 1] * J[3 + j] + R[i * 3 + 2] * J[6 + j];
+        std::copy(N, N + 9, R);
+      }
+      for (int m = k * 10; m < std::min(points, k * 10 + 10); ++m) {
+        const double* l = &local[static_cast<std::size_t>(m) * 3];
+        const double q[3] = {l[0], l[1], l[2] - 0.5 * length};
+        double* p = &t.xyz[(static_cast<std::size_t>(f) * points + m) * 3];
+        for (int a = 0; a < 3; ++a) p[a] = o[a] + R[a * 3] * q[0] + R[a * 3 + 1] * q[1] + R[a * 3 + 2] * q[2] + 0.3 * uniform();
+      }
+    }
+  }
+  return t;
+}
+
 template <class F>
 void bench(const std::string& name, std::size_t bytes, F&& parse) {
   std::vector<double> times;
@@ -97,10 +158,19 @@ void bench(const std::string& name, std::size_t bytes, F&& parse) {
 int main(int argc, char** argv) {
   int frames = 100000, points = 130;  // 100 000 x 130 x 16 bytes = 208 MB of point data
   const char* writeDir = nullptr;      // --write DIR: also save the two files (for the wasm bench)
+  const char* writeJoint = nullptr;    // --write-joint FILE: save makeJointTrial as a C3D (the page bench)
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--points")) points = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--write")) writeDir = argv[i + 1];
+    if (!std::strcmp(argv[i], "--write-joint")) writeJoint = argv[i + 1];
+  }
+  if (writeJoint) {
+    const std::vector<std::uint8_t> c3d = writeC3d(makeJointTrial(frames, points));
+    std::FILE* f = std::fopen(writeJoint, "wb");
+    if (!f) return 1;
+    const bool ok = std::fwrite(c3d.data(), 1, c3d.size(), f) == c3d.size();
+    return std::fclose(f) == 0 && ok ? 0 : 1;
   }
   if (writeDir) {
     const std::vector<std::uint8_t> c3d = writeC3d(makeTrial(frames, points));
