@@ -5,9 +5,9 @@
 // rigid segments, build-native/jointfit_native_bench_readers --write-joint) chosen in the file
 // input, from the choice to the drawn axis, and its phases as the status line shows them: the
 // browser's file read, decode (the worker's openTrial, the trial back to the page), cluster
-// search, estimate (with the page's default bootstrap and expected error).
+// search, estimate (SARA without bootstrap or expected error; --large-defaults: the page's defaults).
 // One JSON object per line, like the other benches. Needs scripts/build-app.sh first.
-//   node tests/bench/browser_app_bench.mjs [--quick] [--large-only] [--frames N (0: no large trial)] [--html FILE]
+//   node tests/bench/browser_app_bench.mjs [--quick] [--large-only] [--large-defaults] [--frames N (0: no large trial)] [--html FILE]
 import { execFileSync } from 'node:child_process';
 import { chromium } from 'playwright-core';
 import { mkdtempSync, rmSync, statSync } from 'node:fs';
@@ -18,7 +18,7 @@ const htmlArg = process.argv.indexOf('--html');  // another build of the page, f
 const HTML = resolve(htmlArg >= 0 ? process.argv[htmlArg + 1] : 'dist/jointfit.html');
 const KNEE = resolve('tests/data/c3d/right_knee.c3d');
 const quick = process.argv.includes('--quick');
-const largeOnly = process.argv.includes('--large-only');
+const largeOnly = process.argv.includes('--large-only'), largeDefaults = process.argv.includes('--large-defaults');
 const framesArg = process.argv.indexOf('--frames');
 const largeFrames = framesArg >= 0 ? Number(process.argv[framesArg + 1]) : 100000;
 const out = (o) => process.stdout.write(JSON.stringify({ impl: 'chromium', ...o }) + '\n');
@@ -40,13 +40,20 @@ async function timeLargeDrop(file, name) {
     window.__marks = [];
     new MutationObserver(() => window.__marks.push([performance.now(), el.textContent])).observe(el, { childList: true, characterData: true, subtree: true });
   });
+  // The axis alone (SARA, no bootstrap, no expected error) unless --large-defaults: the page's
+  // defaults add 200 bootstrap fits and 100 simulated trials of 100 000 frames each.
+  if (!largeDefaults) {
+    await page.fill('#bootstrap', '0');
+    await page.fill('#accuracy', '0');
+  }
   const t0 = await page.evaluate(() => performance.now());
   await page.setInputFiles('#file', file);
-  await page.waitForFunction((n) => /^Done/.test(document.getElementById('status').textContent) && window.jointfit.store.recording?.fileName === n,
-    name, { timeout: 600000 });
+  const done = await page.waitForFunction((n) => /^Done/.test(document.getElementById('status').textContent) && window.jointfit.store.recording?.fileName === n,
+    name, { timeout: 600000 }).then(() => true, () => false);
   const marks = await page.evaluate(() => window.__marks);
+  if (!done) throw new Error(`the large trial never reached "Done"; the status line said: ${marks.map(([t, text]) => `${(t / 1000).toFixed(1)} s ${text.slice(0, 80)}`).join(' | ')}`);
   const at = (re) => marks.find(([, text]) => re.test(text))?.[0] ?? NaN;
-  const tRead = at(/^Reading/), tDecode = at(/^Decoding/), tSearch = at(/^Looking for rigid/), tEstimate = at(/^Loaded .*Estimating/), tDone = at(/^Done/);
+  const tRead = at(/^Reading/), tDecode = at(/^Decoding/), tSearch = at(/^Looking for rigid/), tEstimate = at(/Estimating/), tDone = at(/^Done/);
   return { total: (tDone - t0) / 1000, read: (tDecode - tRead) / 1000, decode: (tSearch - tDecode) / 1000,
     search: (tEstimate - tSearch) / 1000, estimate: (tDone - tEstimate) / 1000, status: marks.at(-1)[1] };
 }
@@ -61,7 +68,8 @@ if (largeFrames > 0) {
   rmSync(dir, { recursive: true, force: true });
   const m = (k) => median(large.map((r) => r[k]));
   out({ bench: 'app-large-c3d-to-axis', frames: largeFrames, markers: 130, bytes, median_s: m('total'), read_s: m('read'), decode_s: m('decode'),
-    search_s: m('search'), estimate_s: m('estimate'), status: large.at(-1).status });
+    search_s: m('search'), estimate_s: m('estimate'), settings: largeDefaults ? 'page defaults' : 'bootstrap 0, expected error 0',
+    status: large.at(-1).status });
 }
 if (largeOnly) {
   await ctx.close();

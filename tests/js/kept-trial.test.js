@@ -5,6 +5,7 @@ import { describe, it, expect } from 'vitest';
 import { readFileSync } from 'node:fs';
 import * as jf from '../../web/src/lib/jointfit.js';
 import { handle } from '../../web/src/worker/handlers.js';
+import { buffersOf } from '../../web/src/worker/transfer.js';
 import { bundledFile } from './support/data.js';
 
 const KNEE = bundledFile('c3d/right_knee.c3d');
@@ -84,6 +85,45 @@ describe('a trial kept in the module', () => {
     expect(r.ok).toBe(false);
     expect(r.error.code).toBe('no-trial');
     expect(r.error.message).toMatch(/not open/);
+  });
+
+  it('hands over its marker data as a view of the kept trial: no copy, the same values bit for bit, valid after the memory grows, gone after release', async () => {
+    const M = await jf.loadModule();
+    const whole = await jf.readTrial(bytes(), 'right_knee.c3d');
+    const kept = await jf.openTrial(bytes(), 'right_knee.c3d');
+    const t = kept.value.trial, want = whole.value.trial.xyz;
+    expect(t.xyz).toBeInstanceOf(Float64Array);
+    expect(t.xyz.buffer).toBe(M.HEAPF64.buffer);  // on the module's memory, not a copy
+    expect(t.xyz.length).toBe(want.length);
+    const same = (a, b) => a.every((v, i) => Object.is(v, b[i]));
+    expect(same(t.xyz, want)).toBe(true);
+    expect(Object.keys(t)).not.toContain('xyz');  // postMessage does not try to clone the module's memory
+    // Grow the memory (another trial kept: about 4 MB more than the heap has now), then read again.
+    const heapBefore = M.HEAPF64.buffer.byteLength;
+    const big = await jf.simulate({ frames: Math.min(1000000, Math.ceil((heapBefore + 4e6) / (8 * 3 * 8))), noiseSdMm: 0.5 });
+    expect(big.ok).toBe(true);
+    expect(M.HEAPF64.buffer.byteLength).toBeGreaterThan(heapBefore);
+    expect(t.xyz.buffer).toBe(M.HEAPF64.buffer);
+    expect(same(t.xyz, want)).toBe(true);
+    await jf.releaseTrial(kept.value.handle);
+    expect(() => t.xyz).toThrow(/released/);
+  });
+
+  it('gives the page a float32 copy to draw with from the worker, and nothing else of the kept data', async () => {
+    const whole = await jf.readTrial(bytes(), 'right_knee.c3d');
+    const opened = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));
+    expect(opened.outcome.ok).toBe(true);
+    const t = opened.outcome.value.trial;
+    expect(t.xyz).toBeInstanceOf(Float32Array);
+    expect(Array.from(t.xyz)).toEqual(Array.from(Float32Array.from(whole.value.trial.xyz)));
+    expect({ frames: t.frames, markers: t.markers, labels: t.labels, firstFrame: t.firstFrame, rateHz: t.rateHz })
+      .toEqual({ frames: whole.value.trial.frames, markers: whole.value.trial.markers, labels: whole.value.trial.labels,
+        firstFrame: whole.value.trial.firstFrame, rateHz: whole.value.trial.rateHz });
+    expect(Number.isInteger(t.handle)).toBe(true);
+    // What the worker posts: the copy's buffer only (transferred), never the module's memory.
+    const M = await jf.loadModule();
+    expect([...buffersOf(opened.outcome.value)]).toEqual([t.xyz.buffer]);
+    expect(t.xyz.buffer).not.toBe(M.HEAPF64.buffer);
   });
 
   it('is replaced in the worker by the next file, and estimates there post progress from inside one call', async () => {

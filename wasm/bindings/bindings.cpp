@@ -111,14 +111,16 @@ std::string makeTrial(const val& xyz, int frames, int markers, const val& labels
   return "";
 }
 
-val trialObject(const Trial& t) {
+// view: xyz as a Float64Array on the module's memory over t.xyz (no copy; for a trial the module
+// keeps, valid until it is released or the memory grows: web/src/lib/jointfit.js rebuilds it).
+val trialObject(const Trial& t, bool view = false) {
   val o = val::object();
   o.set("frames", t.frames);
   o.set("markers", t.markers);
   o.set("labels", strings(t.labels));
   o.set("rateHz", t.rateHz);
   o.set("firstFrame", t.firstFrame);
-  o.set("xyz", f64(t.xyz.data(), t.xyz.size()));
+  o.set("xyz", view ? val(emscripten::typed_memory_view(t.xyz.size(), t.xyz.data())) : f64(t.xyz.data(), t.xyz.size()));
   return o;
 }
 
@@ -343,10 +345,10 @@ val errorCodes() {
 }
 
 // What readFile returns for a decoded recording (also openTrial, with the handle added).
-val recordingValue(const Recording& rec) {
+val recordingValue(const Recording& rec, bool viewXyz = false) {
     val o = val::object();
     o.set("format", rec.format);
-    o.set("trial", trialObject(rec.trial));
+    o.set("trial", trialObject(rec.trial, viewXyz));
     o.set("gaps", i32(gapSummary(rec.trial)));  // missing samples per marker
     o.set("sourceUnits", rec.sourceUnits);
     o.set("subjects", strings(rec.subjects));
@@ -782,7 +784,7 @@ val openTrial(val bytes, std::string fileName) {
     }
     static int nextHandle = 1;
     const int handle = nextHandle++;
-    val o = recordingValue(*rec);
+    val o = recordingValue(*rec, true);  // the marker data as a view of the kept trial
     o.set("handle", handle);
     keptTrials()[handle] = std::move(rec);
     return okValue(o);

@@ -58,12 +58,36 @@ async function readWith(bound, bytes, fileName) {
     else return fail('invalid-input', `${bound === 'readFile' ? 'readTrial' : bound} expects the file bytes as a Uint8Array or ArrayBuffer`);
   }
   if (bytes.length === 0) return fail('empty', `${fileName || 'the file'} is empty (0 bytes)`);
-  const r = await call((M) => M[bound](bytes, String(fileName)));
+  const r = await call((M) => {
+    const out = M[bound](bytes, String(fileName));
+    if (out.ok && Number.isInteger(out.value.handle)) keepView(M, out.value.trial, out.value.handle);
+    return out;
+  });
   if (!r.ok) return r;
   r.value.fileName = fileName;
   r.value.gaps = Array.from(r.value.gaps);
-  if (Number.isInteger(r.value.handle)) r.value.trial.handle = r.value.handle;
   return r;
+}
+
+// Handles of the trials kept by openTrial and not yet released.
+const openHandles = new Set();
+
+// A kept trial's xyz is a view of its marker data in the module's memory, not a copy. Growing
+// that memory replaces its buffer (older views then read as empty), so the view is rebuilt from
+// the current buffer on each access; after releaseTrial the data is gone and reading it throws.
+function keepView(M, trial, handle) {
+  const { byteOffset, length } = trial.xyz;
+  openHandles.add(handle);
+  trial.handle = handle;
+  let view = trial.xyz;
+  Object.defineProperty(trial, 'xyz', {
+    enumerable: false,  // not cloned or transferred with the trial (postMessage): send a copy
+    get() {
+      if (!openHandles.has(handle)) throw new Error(`trial handle ${handle} was released: its marker data is gone`);
+      if (view.buffer !== M.HEAPF64.buffer) view = new Float64Array(M.HEAPF64.buffer, byteOffset, length);
+      return view;
+    },
+  });
 }
 
 /** Reads a C3D or text export (format detected from the content). */
@@ -73,7 +97,9 @@ export function readTrial(bytes, fileName = '') {
 
 /**
  * Reads a file like readTrial and keeps the decoded trial in the module's memory for the
- * session: the value is readTrial's plus `handle`. Pass { handle, frames, markers, labels,
+ * session: the value is readTrial's plus `handle`. Its trial.xyz is a view of the kept data
+ * (no copy; not enumerable, so postMessage leaves it out: copy it to send it), readable until
+ * releaseTrial. Pass { handle, frames, markers, labels,
  * firstFrame } (or value.trial with `handle` set, as here) to estimate, detectSegments and convert
  * instead of the whole trial: nothing is copied in again. releaseTrial(handle) frees it.
  */
@@ -83,6 +109,7 @@ export function openTrial(bytes, fileName = '') {
 
 /** Frees a trial kept by openTrial; value: whether it was open. */
 export function releaseTrial(handle) {
+  openHandles.delete(handle);
   return call((M) => M.releaseTrial(handle));
 }
 

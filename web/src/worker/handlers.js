@@ -18,6 +18,12 @@ async function openTrial({ bytes, fileName }) {
   if (!r.ok) return r;
   if (keptHandle !== null) await jf.releaseTrial(keptHandle);
   keptHandle = r.value.handle;
+  // The page cannot see this worker's memory, so it gets its own copy of the marker data, to
+  // draw with (every computation refers to the kept trial): float32, half the bytes of the kept
+  // doubles, far below what a drawing resolves (C3D float storage is float32 to begin with).
+  const t = r.value.trial;
+  r.value.trial = { frames: t.frames, markers: t.markers, labels: t.labels, rateHz: t.rateHz, firstFrame: t.firstFrame,
+    handle: t.handle, xyz: new Float32Array(t.xyz) };
   return r;
 }
 

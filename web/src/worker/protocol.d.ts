@@ -20,8 +20,9 @@ export interface EstimateRequest {
 export type Requests = {
   ping: { data: undefined; value: 'ready' };
   readTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[] } };
-  /** readTrial, keeping the decoded trial in the worker's module (the previous one is released) */
-  openTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[]; handle: number } };
+  /** readTrial, keeping the decoded trial in the worker's module (the previous one is released);
+   *  trial.xyz is the page's copy to draw with, as float32 (computations use the handle) */
+  openTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: Omit<RecordingData, 'trial'> & { trial: Omit<TrialData, 'xyz'> & { xyz: Float32Array; handle: number }; fileName: string; gaps: number[]; handle: number } };
   detectSegments: { data: { trial: TrialData | KeptTrial }; value: SegmentSuggestionData & { referenceLabels: string[]; movingLabels: string[] } };
   /** one method per step (two with accuracy: the method, then its expected error), progress { done, total, stage };
    *  a KeptTrial: all methods in one core call, its progress reported from inside it */

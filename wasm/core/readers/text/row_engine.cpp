@@ -202,12 +202,10 @@ bool RowEngine::parseRows(Lines& lines, const Layout& layout, char delim, bool s
     }
     ++rows.frames;
     if (rows.frames == 1 && expectedFrames == 0 && width > 0) {
-      // No frame count in the header: reserve for the rows the remaining bytes can hold at the
-      // first row's length (+25 %), so the output is not copied while it grows. Untouched
-      // capacity costs address space, not memory.
-      std::size_t rowBytes = line.text.size() + 1;
-      std::size_t estimate = (n_ - std::min(n_, lines.position())) / rowBytes * 5 / 4 + 16;
-      std::size_t values = std::min((estimate + 1) * width, maxValues);
+      // No frame count in the header: reserve for the lines that remain (rows cannot be more),
+      // so the output is never copied while it grows and holds no slack (in the wasm heap
+      // reserved capacity is memory, not just address space).
+      std::size_t values = std::min((lines.linesAhead() + 1) * width, maxValues);
       if (values > rows.xyz.capacity()) rows.xyz.reserve(values);
     }
   }

@@ -66,6 +66,32 @@ class Lines {
   std::size_t lineNumber() const { return line_; }
   /// From here on only the current line's text must stay valid (see the class comment).
   void rowsOnly() { rowsOnly_ = true; }
+  /// Lines from here to the end of the file (line ends, plus a last line without one): an upper
+  /// bound on the data rows, so that the output can be reserved once, exactly, with no slack and
+  /// no regrowth. Over a source the rest of the file is scanned through one scratch window
+  /// (nothing kept); the position does not move.
+  std::size_t linesAhead() const {
+    std::size_t count = 0;
+    char last = 0;
+    auto scan = [&](const char* b, const char* e) {
+      for (const char* q = b; q < e; ++q) {
+        q = static_cast<const char*>(std::memchr(q, eol_, static_cast<std::size_t>(e - q)));
+        if (!q) break;
+        ++count;
+      }
+      if (e > b) last = e[-1];
+    };
+    scan(p_, end_);
+    if (src_ && fetched_ < n_) {
+      std::vector<char> w(std::min(window_, n_ - fetched_));
+      for (std::size_t at = fetched_; at < n_; at += w.size()) {
+        const std::size_t len = std::min(w.size(), n_ - at);
+        src_->copy(at, len, reinterpret_cast<std::uint8_t*>(w.data()));
+        scan(w.data(), w.data() + len);
+      }
+    }
+    return count + (last != 0 && last != eol_ ? 1 : 0);
+  }
 
  private:
   void start(const char* b, std::size_t n) {

@@ -42,10 +42,12 @@ export function mountExport(app) {
     const a = store.analysis, rec = store.recording;
     const x = a.results.find((r) => r.method === store.highlight && r.status === 'ok') ?? a.results.find((r) => r.status === 'ok');
     if (!x) return status('No method gave an answer: nothing to write as virtual markers.', 'error');
-    if (!rec.bytes) return status('The original file bytes are not available; load the file again.', 'error');
+    let original = rec.bytes ? rec.bytes.slice(0) : null;
+    if (!original && rec.file) original = await rec.file.arrayBuffer().catch(() => null);  // load.js: the file, read again
+    if (!original) return status('The original file bytes are not available; load the file again.', 'error');
     const identity = trialIdentity(rec.fileName, x, store.suggestion);
     const joint = virtualJoint(x, a.poses, rec.trial.labels, identity, { movingCopy: $('moving-copy')?.checked });
-    const r = await core.call('writeVirtualMarkers', { bytes: rec.bytes.slice(0), fileName: rec.fileName, joints: [joint], format });
+    const r = await core.call('writeVirtualMarkers', { bytes: original, fileName: rec.fileName, joints: [joint], format });
     if (!r.ok) return status(`Could not write the virtual markers: ${r.error.message} [${r.error.code}]`, 'error');
     const missing = Array.from(r.value.missingFrames).reduce((s, n) => Math.max(s, n), 0);
     download(`${stem()}-virtual.${format}`, new Blob([r.value.bytes], { type: 'application/octet-stream' }));

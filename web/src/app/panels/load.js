@@ -29,18 +29,19 @@ export function mountLoad(app) {
       $('load-progress').hidden = true;
       return status(`Could not read ${file.name}: ${e.message}` + keptNote(), 'error');
     }
-    if (token === state.loadToken) await loadBytes(buffer, file.name, token);
+    if (token === state.loadToken) await loadBytes(buffer, file.name, token, file);
   }
 
   const keptNote = () => (store.recording ? ` — ${store.recording.fileName} is still loaded.` : '');
 
-  async function loadBytes(buffer, name, token = ++state.loadToken) {
+  async function loadBytes(buffer, name, token = ++state.loadToken, file = null) {
     progress($('load-progress'), 0, 0);
     status(`Decoding ${name}…`);
     busy(true);
     // The original bytes stay with the trial (the worker gets its own copy): the C3D export writes
-    // them back unchanged with the virtual markers added.
-    const original = buffer.slice(0);
+    // them back unchanged with the virtual markers added. A chosen or dropped file is read again
+    // then (rec.file) rather than copied now: a 200 MB copy costs the page most of a second.
+    const original = file ? null : buffer.slice(0);
     const r = await core.call('openTrial', { bytes: buffer, fileName: name }, { transfer: true });
     if (token !== state.loadToken) return;
     if (!r.ok) {
@@ -51,6 +52,7 @@ export function mountLoad(app) {
     const rec = r.value;
     rec.fileName = name;
     rec.bytes = original;
+    rec.file = file;
     status(`Looking for rigid marker clusters in ${name}…`);
     const kept = { handle: rec.trial.handle, frames: rec.trial.frames, markers: rec.trial.markers, labels: rec.trial.labels, firstFrame: rec.trial.firstFrame };
     const s = await core.call('detectSegments', { trial: Number.isInteger(kept.handle) ? kept : rec.trial, options: { fileName: name } });
