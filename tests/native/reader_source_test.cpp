@@ -243,3 +243,53 @@ TEST(GapSummary, AgreesWithTrialVisibleOnARealFile) {
   }
   EXPECT_GT(total, 0);  // the file has gaps (305 invalid samples, SOURCES.md)
 }
+
+// The C3D reader counts the missing samples per marker while it decodes (the page's gap list
+// without a second pass over the trial): the same numbers as gapSummary, on every C3D file of
+// the corpus, read from bytes and through a source, with and without the sample extras, and on
+// a file in metres whose largest float coordinate stays finite in mm (the counts need no check
+// after the unit factor: doubles hold any float x 1000).
+TEST(GapSummary, C3dReaderCountsTheSameWhileDecoding) {
+  int files = 0;
+  long total = 0;
+  for (const std::string& name : jointfit_test::listData("c3d")) {
+    std::vector<std::uint8_t> bytes;
+    ASSERT_NO_FATAL_FAILURE(jointfit_test::loadBytesOrFail(jointfit_test::dataPath("c3d/" + name), &bytes));
+    SCOPED_TRACE(name);
+    ReadOptions lean;
+    lean.sampleExtras = false;
+    CountingSource source(bytes);
+    for (const ReadOutcome& r : {readC3d(bytes.data(), bytes.size()), readC3d(source, {}, lean)}) {
+      if (!r.ok) continue;  // damaged files of the corpus: their error is tested elsewhere
+      const std::vector<int> want = gapSummary(r.recording.trial);
+      EXPECT_EQ(r.recording.missingPerMarker, want);
+      for (int n : want) total += n;
+    }
+    ++files;
+  }
+  EXPECT_GE(files, 20);
+  EXPECT_GT(total, 0);
+  // A float C3D in metres with one coordinate of 3e38 m (near FLT_MAX): 3e41 mm, a finite double.
+  Trial t;
+  t.frames = 3;
+  t.markers = 2;
+  t.rateHz = 100;
+  t.labels = {"A", "B"};
+  t.xyz.assign(3 * 2 * 3, 0.5);
+  t.xyz[(1 * 2 + 1) * 3 + 2] = 3e38;
+  t.xyz[(2 * 2 + 0) * 3 + 1] = NAN;  // one gap, in A
+  std::vector<std::uint8_t> c3d = writeC3d(t);
+  // POINT:UNITS "mm" -> "m " (the writer knows only mm; the reader trims the blank)
+  const std::string unitsName = "UNITS";
+  auto at = std::search(c3d.begin(), c3d.end(), unitsName.begin(), unitsName.end());
+  ASSERT_NE(at, c3d.end());
+  auto mm = std::search(at, c3d.end(), std::begin("mm"), std::begin("mm") + 2);
+  ASSERT_NE(mm, c3d.end());
+  mm[1] = ' ';
+  const ReadOutcome r = readC3d(c3d.data(), c3d.size());
+  ASSERT_TRUE(r.ok) << r.error.message;
+  ASSERT_EQ(r.recording.sourceUnits, "m");
+  EXPECT_EQ(r.recording.trial.xyz[(1 * 2 + 1) * 3 + 2], static_cast<double>(3e38f) * 1000.0);
+  EXPECT_EQ(r.recording.missingPerMarker, gapSummary(r.recording.trial));
+  EXPECT_EQ(r.recording.missingPerMarker, (std::vector<int>{1, 0}));
+}

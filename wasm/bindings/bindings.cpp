@@ -349,7 +349,8 @@ val recordingValue(const Recording& rec, bool viewXyz = false) {
     val o = val::object();
     o.set("format", rec.format);
     o.set("trial", trialObject(rec.trial, viewXyz));
-    o.set("gaps", i32(gapSummary(rec.trial)));  // missing samples per marker
+    // missing samples per marker (a C3D reader counted them while decoding)
+    o.set("gaps", i32(rec.missingPerMarker.size() == static_cast<std::size_t>(rec.trial.markers) ? rec.missingPerMarker : gapSummary(rec.trial)));
     o.set("sourceUnits", rec.sourceUnits);
     o.set("subjects", strings(rec.subjects));
     o.set("notes", strings(rec.notes));

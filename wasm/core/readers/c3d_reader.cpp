@@ -739,6 +739,7 @@ void C3dReader::decodeFrames(const std::uint8_t* fp, std::size_t f0, std::size_t
   const std::size_t no = static_cast<std::size_t>(rec.modelOutputs.markers);
   const double absScale = st_.absScale, factor = factor_;
   const std::int64_t* dest = dest_.data();
+  int* missing = rec.missingPerMarker.data();
   std::size_t invalid = 0, nonFinite = 0;
   for (std::size_t k = 0; k < count; ++k, fp += stride_) {
     const std::size_t f = f0 + k;
@@ -781,11 +782,13 @@ void C3dReader::decodeFrames(const std::uint8_t* fp, std::size_t f0, std::size_t
           out[0] = x * factor;
           out[1] = y * factor;
           out[2] = z * factor;
+          // still finite: |float| x 1000, or 32768 x |float scale| x 1000, is far below DBL_MAX
           if (Extras) {
             rrow[dst] = static_cast<float>((r & 0xff) * absScale * factor);
             crow[dst] = static_cast<std::uint8_t>((r >> 8) & 0xff);
           }
         } else {
+          ++missing[dst];
           out[0] = out[1] = out[2] = kNaN;
           if (Extras) {
             rrow[dst] = -1.0f;
@@ -820,6 +823,7 @@ void C3dReader::readData(Recording& rec) {
     allocateForOverwrite(rec.cameraMask, frames * nm);
   }
   if (no) allocateForOverwrite(rec.modelOutputs.xyz, frames * no * 3);
+  rec.missingPerMarker.assign(nm, 0);
 
   using Kernel = void (C3dReader::*)(const std::uint8_t*, std::size_t, std::size_t, Recording&);
   Kernel kernel;
