@@ -261,17 +261,17 @@ TEST(HelicalPairs, EqualTheAxesFormedOneByOneWithEigenQuaternions) {
       const Eigen::Vector3d n = rel.vec() / sinHalf;
       const Eigen::Vector3d t = data.q(sel[j]) - rel * data.q(sel[i]);
       const Eigen::Vector3d sp = 0.5 * (t - n * n.dot(t) + (rel.w() / sinHalf) * n.cross(t));
-      ASSERT_LT(k, pairs.axes.size());
-      EXPECT_NEAR(pairs.axes[k].n.x(), n.x(), 1e-12);
-      EXPECT_NEAR(pairs.axes[k].n.y(), n.y(), 1e-12);
-      EXPECT_NEAR(pairs.axes[k].n.z(), n.z(), 1e-12);
-      EXPECT_NEAR(pairs.axes[k].s.x(), sp.x(), 1e-7 * (1 + sp.norm()));
-      EXPECT_NEAR(pairs.axes[k].s.y(), sp.y(), 1e-7 * (1 + sp.norm()));
-      EXPECT_NEAR(pairs.axes[k].s.z(), sp.z(), 1e-7 * (1 + sp.norm()));
-      EXPECT_NEAR(pairs.axes[k].sinHalf2, sinHalf * sinHalf, 1e-15);
+      ASSERT_LT(k, pairs.size());
+      EXPECT_NEAR(pairs.axis(k).n.x(), n.x(), 1e-12);
+      EXPECT_NEAR(pairs.axis(k).n.y(), n.y(), 1e-12);
+      EXPECT_NEAR(pairs.axis(k).n.z(), n.z(), 1e-12);
+      EXPECT_NEAR(pairs.axis(k).s.x(), sp.x(), 1e-7 * (1 + sp.norm()));
+      EXPECT_NEAR(pairs.axis(k).s.y(), sp.y(), 1e-7 * (1 + sp.norm()));
+      EXPECT_NEAR(pairs.axis(k).s.z(), sp.z(), 1e-7 * (1 + sp.norm()));
+      EXPECT_NEAR(pairs.axis(k).sinHalf2, sinHalf * sinHalf, 1e-15);
       ++k;
     }
-  EXPECT_EQ(k, pairs.axes.size());
+  EXPECT_EQ(k, pairs.size());
   EXPECT_GT(dropped, 1000u);
   EXPECT_EQ(pairs.considered, static_cast<long long>(sel.size() * (sel.size() - 1) / 2));
 }
@@ -292,8 +292,7 @@ TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
     const std::vector<int> sel = allFrames(data);
     const EstimateOptions o;
     const HelicalPairs pairs = helicalPairs(data, sel, o);
-    const std::vector<HelicalAxis>& a = pairs.axes;
-    const std::size_t n = a.size();
+    const std::size_t n = pairs.size();
     ASSERT_GT(n, 1000u);
     if (seen[n % 2]) continue;
     seen[n % 2] = true;
@@ -305,7 +304,7 @@ TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
       std::vector<double> v(n);
       double sum = 0;
       for (std::size_t k = 0; k < n; ++k) {
-        const Eigen::Vector3d nk = a[k].n, sk = a[k].s;
+        const Eigen::Vector3d nk = pairs.axis(k).n, sk = pairs.axis(k).s;
         const double sign = nk.dot(ref) < 0 ? -1.0 : 1.0;
         v[k] = c < 3 ? sign * nk[c] : sk[c - 3] + nk[c - 3] * nk.dot(O) - O[c - 3];
         sum += v[k];

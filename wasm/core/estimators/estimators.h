@@ -94,7 +94,20 @@ struct HelicalSums {
   double w = 0;                                  ///< sum w
 };
 struct HelicalPairs {
-  std::vector<HelicalAxis> axes;  ///< pairs at or above the minimum angle
+  /// The pairs at or above the minimum angle as a structure of arrays (the averages read one
+  /// component at a time): column c of pair k is at columns[c * stride + k], c = 0..2 the
+  /// direction n, 3..5 the point s, 6 sin^2(theta/2); k < size(). stride >= size() (the storage
+  /// is kept when the same object is filled again, see helicalPairs).
+  enum Column { Nx, Ny, Nz, Sx, Sy, Sz, SinHalf2, kColumns };
+  std::vector<double> columns;
+  std::size_t stride = 0, count = 0;
+  std::size_t size() const { return count; }
+  bool empty() const { return count == 0; }
+  const double* column(int c) const { return columns.data() + static_cast<std::size_t>(c) * stride; }
+  HelicalAxis axis(std::size_t k) const {
+    return {Eigen::Vector3d(column(Nx)[k], column(Ny)[k], column(Nz)[k]),
+            Eigen::Vector3d(column(Sx)[k], column(Sy)[k], column(Sz)[k]), column(SinHalf2)[k]};
+  }
   long long considered = 0;       ///< pairs formed (all, or the seeded sample)
   double minPairAngleDeg = 0;
   HelicalSums weighted, unweighted;  ///< w = sin^2(theta/2), w = 1
@@ -105,6 +118,8 @@ struct HelicalPairs {
 /// The point EstimateOptions::schwartzOrigin names, in reference coordinates, for the selected frames.
 Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
+/// The same into `out`, reusing its storage (the grid fills one object per trial).
+void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted);
 Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging);
 /// Mean, median and mode at once (shared sign alignment and component arrays). residuals = false

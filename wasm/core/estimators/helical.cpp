@@ -90,13 +90,16 @@ inline double pairAxis(double iw, double ix, double iy, double iz, double jw, do
 // over two interleaved accumulators (even and odd pairs, added at the end) so that the compiler
 // can keep them in one SIMD register each. P = sum w (I - n n^T) = (sum w) I - sum w n n^T.
 template <bool kWeighted>
-HelicalSums helicalSums(const std::vector<HelicalAxis>& axes) {
-  const std::size_t n = axes.size();
+HelicalSums helicalSums(const HelicalPairs& pairs) {
+  const std::size_t n = pairs.size();
+  const double *pnx = pairs.column(HelicalPairs::Nx), *pny = pairs.column(HelicalPairs::Ny),
+               *pnz = pairs.column(HelicalPairs::Nz), *psx = pairs.column(HelicalPairs::Sx),
+               *psy = pairs.column(HelicalPairs::Sy), *psz = pairs.column(HelicalPairs::Sz),
+               *psh = pairs.column(HelicalPairs::SinHalf2);
   double acc[2][11] = {};  // xx xy xz yy yz zz, v (3), s2, w
   auto add = [&](std::size_t k, double* c) {
-    const HelicalAxis& h = axes[k];
-    const double w = kWeighted ? h.sinHalf2 : 1.0;
-    const double nx = h.n.x(), ny = h.n.y(), nz = h.n.z(), sx = h.s.x(), sy = h.s.y(), sz = h.s.z();
+    const double w = kWeighted ? psh[k] : 1.0;
+    const double nx = pnx[k], ny = pny[k], nz = pnz[k], sx = psx[k], sy = psy[k], sz = psz[k];
     const double wx = w * nx, wy = w * ny, wz = w * nz;
     const double ns = nx * sx + ny * sy + nz * sz;
     c[0] += wx * nx; c[1] += wx * ny; c[2] += wx * nz;
@@ -122,6 +125,23 @@ HelicalSums helicalSums(const std::vector<HelicalAxis>& axes) {
   return sums;
 }
 
+// Per-thread scratch that outlives a call (the grid forms ~20 000 pairs per trial, tens of
+// thousands of trials: allocating and zero-filling these each time cost as much as filling them).
+struct PairScratch {
+  std::vector<double> frames;  // the selected frames' quaternions and translations, 7 arrays
+  std::vector<double> row;     // one row of pairs before packing, 8 arrays
+};
+PairScratch& pairScratch() {
+  static thread_local PairScratch s;
+  return s;
+}
+
+// v.size() >= n without zero-filling what is already there (resize only grows).
+inline double* atLeast(std::vector<double>& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
 }  // namespace
 
 // Finite helical axes of the selected frame pairs: all pairs, or a seeded sample of
@@ -129,11 +149,17 @@ HelicalSums helicalSums(const std::vector<HelicalAxis>& axes) {
 
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
   HelicalPairs out;
+  helicalPairs(data, sel, o, out);
+  return out;
+}
+
+void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out) {
   out.minPairAngleDeg = o.minPairAngleDeg;
-  std::vector<HelicalAxis>& axes = out.axes;
   const std::size_t n = sel.size();
+  PairScratch& scratch = pairScratch();
   // Per selected frame: the unit quaternion and the translation of the relative pose, as arrays.
-  std::vector<double> uw(n), ux(n), uy(n), uz(n), qx(n), qy(n), qz(n);
+  double* uw = atLeast(scratch.frames, 7 * n);
+  double *ux = uw + n, *uy = ux + n, *uz = uy + n, *qx = uz + n, *qy = qx + n, *qz = qy + n;
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Quaterniond u = Eigen::Quaterniond(data.Q(sel[k])).normalized();
     const Eigen::Vector3d q = data.q(sel[k]);
@@ -142,14 +168,17 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
   }
   const double minSinHalf = std::sin(0.5 * std::max(rad(o.minPairAngleDeg), kMinDefinedAngle));
   const long long total = static_cast<long long>(n) * (static_cast<long long>(n) - 1) / 2;
+  const std::size_t capacity = static_cast<std::size_t>(std::max(0LL, std::min<long long>(total, o.maxPairs)));
+  out.stride = std::max<std::size_t>(capacity, 1);
+  double* col = atLeast(out.columns, HelicalPairs::kColumns * out.stride);
+  double *cnx = col, *cny = cnx + out.stride, *cnz = cny + out.stride, *csx = cnz + out.stride, *csy = csx + out.stride,
+         *csz = csy + out.stride, *csh = csz + out.stride;
+  std::size_t m = 0;
   if (total <= o.maxPairs) {
-    axes.resize(static_cast<std::size_t>(total));
     // Row i (pairs (i, j > i)): computed for every j in one branch-free loop into row buffers,
-    // then the pairs at or above the minimum angle are packed into the output in order.
-    std::vector<double> row(8 * n);
-    double *rx = row.data(), *ry = rx + n, *rz = ry + n, *rsx = rz + n, *rsy = rsx + n, *rsz = rsy + n,
-           *rsh = rsz + n, *rok = rsh + n;
-    std::size_t m = 0;
+    // then the pairs at or above the minimum angle are packed into the columns in order.
+    double* rx = atLeast(scratch.row, 8 * n);
+    double *ry = rx + n, *rz = ry + n, *rsx = rz + n, *rsy = rsx + n, *rsz = rsy + n, *rsh = rsz + n, *rok = rsh + n;
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const std::size_t len = n - i - 1;
       const double iw = uw[i], ix = ux[i], iy = uy[i], iz = uz[i], qix = qx[i], qiy = qy[i], qiz = qz[i];
@@ -166,41 +195,37 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
       for (std::size_t j = 0; j < len; ++j)
         ook[j] = pairAxis(iw, ix, iy, iz, jw[j], jx[j], jy[j], jz[j], qix, qiy, qiz, qjx[j], qjy[j], qjz[j], minSinHalf,
                           ox[j], oy[j], oz[j], osx[j], osy[j], osz[j], osh[j]);
-      HelicalAxis* pa = axes.data();
-      for (std::size_t j = 0; j < len; ++j) {  // branch-free packing: a dropped pair is overwritten
-        HelicalAxis& h = pa[m];
-        h.n = Eigen::Vector3d(rx[j], ry[j], rz[j]);
-        h.s = Eigen::Vector3d(rsx[j], rsy[j], rsz[j]);
-        h.sinHalf2 = rsh[j];
+      // Branch-free packing: a dropped pair is overwritten by the next (m <= the pairs so far < total).
+      for (std::size_t j = 0; j < len; ++j) {
+        cnx[m] = rx[j]; cny[m] = ry[j]; cnz[m] = rz[j];
+        csx[m] = rsx[j]; csy[m] = rsy[j]; csz[m] = rsz[j];
+        csh[m] = rsh[j];
         m += rok[j] != 0.0;
       }
     }
-    axes.resize(m);
     out.considered = total;
   } else {
     Rng rng(mixSeed(o.pairSeed, 0x6865'6c69'6361'6cULL));
-    axes.reserve(static_cast<std::size_t>(o.maxPairs));
-    const auto m = static_cast<std::uint32_t>(n);
+    const auto frames = static_cast<std::uint32_t>(n);
     for (int k = 0; k < o.maxPairs; ++k) {
-      std::uint32_t i = rng.below(m), j = rng.below(m - 1);
+      std::uint32_t i = rng.below(frames), j = rng.below(frames - 1);
       if (j >= i) ++j;
       const std::uint32_t a = std::min(i, j), b = std::max(i, j);
       double v[7];
       if (pairAxis(uw[a], ux[a], uy[a], uz[a], uw[b], ux[b], uy[b], uz[b], qx[a], qy[a], qz[a], qx[b], qy[b], qz[b],
                    minSinHalf, v[0], v[1], v[2], v[3], v[4], v[5], v[6]) != 0.0) {
-        HelicalAxis h;
-        h.n = Eigen::Vector3d(v[0], v[1], v[2]);
-        h.s = Eigen::Vector3d(v[3], v[4], v[5]);
-        h.sinHalf2 = v[6];
-        axes.push_back(h);
+        cnx[m] = v[0]; cny[m] = v[1]; cnz[m] = v[2];
+        csx[m] = v[3]; csy[m] = v[4]; csz[m] = v[5];
+        csh[m] = v[6];
+        ++m;
       }
     }
     out.considered = o.maxPairs;
   }
+  out.count = m;
   out.schwartzOrigin = schwartzOriginPoint(data, sel, o);
-  out.weighted = helicalSums<true>(axes);
-  out.unweighted = helicalSums<false>(axes);
-  return out;
+  out.weighted = helicalSums<true>(out);
+  out.unweighted = helicalSums<false>(out);
 }
 
 Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
@@ -255,16 +280,10 @@ Result finishAxis(Method m, const JointData& data, const std::vector<int>& sel, 
 struct CoarseHistogram {
   static constexpr int kBuckets = 1024;
   double lo, hi, scale;
-  std::size_t count[kBuckets] = {};
+  std::uint32_t count[kBuckets] = {};
   CoarseHistogram(double vmin, double vmax) : lo(vmin), hi(vmax), scale(kBuckets / (vmax - vmin)) {}
   /// False when all values are equal (hi == lo): there are no buckets, and every average is lo.
   bool spread() const { return hi > lo; }
-  int bucket(double x) const { return std::min(kBuckets - 1, static_cast<int>((x - lo) * scale)); }
-  int add(double x) {
-    const int b = bucket(x);
-    ++count[b];
-    return b;
-  }
   /// The bucket holding rank k (0-based, ascending); `below` = the number of values in lower buckets.
   int find(std::size_t k, std::size_t& below) const {
     below = 0;
@@ -280,42 +299,72 @@ struct CoarseHistogram {
   }
 };
 
-// static_cast<int>(d / h) for a bin index 0 <= d / h < 2^31, with the division done as a
-// multiplication by r = 1/h. The two quotients differ by at most ~3.3e-16 (d / h + 1), so they
-// truncate to the same integer unless an integer lies between them: within 1e-9 (t + 1) of one,
-// the exact quotient decides. (A division costs as much as the rest of a histogram pass.)
-inline int binIndex(double d, double h, double r) {
-  const double t = d * r;
-  const int k = static_cast<int>(t);
-  const double margin = 1e-9 * (t + 1.0);
-  return t - k > margin && (k + 1) - t > margin ? k : static_cast<int>(d / h);
+// Per-thread scratch of the Schwartz averages (see PairScratch).
+struct AveragingScratch {
+  std::vector<double> comp;            // the six components, n each
+  std::vector<double> candidates;      // the median's candidates
+  std::vector<std::uint16_t> bucket;   // each sample's coarse bucket
+  std::vector<std::uint16_t> bin;      // each sample's Freedman-Diaconis bin (bins: outside)
+  std::vector<std::uint32_t> fdCount;  // the mode's histogram, kLanes copies
+};
+AveragingScratch& averagingScratch() {
+  static thread_local AveragingScratch s;
+  return s;
+}
+template <class T>
+T* atLeastOf(std::vector<T>& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
 }
 
-struct AveragingScratch {
-  std::vector<double> candidates;      // the median's candidates
-  std::vector<int> fdCount;            // the mode's Freedman-Diaconis histogram
-};
+// Histogram counts are kept in kLanes copies, sample k counted in copy k % kLanes, and added at
+// the end: consecutive samples often fall in the same bucket, and one copy would make each
+// increment wait for the previous one's store.
+constexpr int kLanes = 4;
+inline void countInto(const std::uint16_t* index, std::size_t n, std::uint32_t* counts, std::size_t size,
+                      std::uint32_t* total) {
+  std::fill(counts, counts + kLanes * size, 0u);
+  std::size_t k = 0;
+  for (; k + kLanes <= n; k += kLanes)
+    for (int l = 0; l < kLanes; ++l) ++counts[l * size + index[k + l]];
+  for (; k < n; ++k) ++counts[index[k]];
+  for (std::size_t b = 0; b < size; ++b) {
+    std::uint32_t c = 0;
+    for (int l = 0; l < kLanes; ++l) c += counts[l * size + b];
+    total[b] = c;
+  }
+}
 
-// The median and the mode of a sample v[0..n) with histogram `hist` (spread; bucketOf[k] is
-// v[k]'s bucket), in O(n); v is not reordered. Two passes over v: the median's candidates with
-// the mode's histogram, then the samples near the mode's peak.
+// The median and the mode of a sample v[0..n) (n >= 1, its minimum lo < its maximum hi), in
+// O(n); v is not reordered. Every pass but the counting is branch-free arithmetic over the
+// array, which the compiler vectorises: the coarse buckets; the median's candidates with the
+// mode's bins; the samples near the mode's peak.
 //
 // Median: with s the sorted sample, s[n/2] for odd n, (s[n/2 - 1] + s[n/2]) / 2 for even n. Both
-// ranks are selected exactly among the values of the (one, or two adjacent non-empty) coarse
-// buckets that hold them.
+// ranks are selected exactly (nth_element) among the values of the (one, or two adjacent
+// non-empty) coarse buckets that hold them.
 //
 // Mode: the peak of a Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR] (peak bin
 // counted twice plus its neighbours once), refined as the mean of the samples within one bin
 // width of the peak bin's centre. The quartiles only set the bin width, so they are read off
 // the coarse histogram. Below 8 samples the mode is the median.
-void medianAndMode(const double* v, const std::uint16_t* bucketOf, std::size_t n, const CoarseHistogram& hist,
-                   bool wantMode, AveragingScratch& ws, double& median, double& mode) {
+void medianAndMode(const double* __restrict v, std::size_t n, double vmin, double vmax, bool wantMode,
+                   AveragingScratch& ws, double& median, double& mode) {
+  CoarseHistogram hist(vmin, vmax);
+  std::uint16_t* __restrict bucket = atLeastOf(ws.bucket, n);
+  {
+    const double lo = hist.lo, scale = hist.scale;
+    const double top = CoarseHistogram::kBuckets - 1;
+    for (std::size_t k = 0; k < n; ++k) bucket[k] = static_cast<std::uint16_t>(std::min(top, (v[k] - lo) * scale));
+  }
+  std::uint32_t* lanes = atLeastOf(ws.fdCount, static_cast<std::size_t>(kLanes) * 4097);
+  countInto(bucket, n, lanes, CoarseHistogram::kBuckets, hist.count);
   const std::size_t upperRank = n / 2, lowerRank = n % 2 == 1 ? upperRank : upperRank - 1;
   std::size_t below, belowUpper;
   const int bLower = hist.find(lowerRank, below), bUpper = hist.find(upperRank, belowUpper);
   // The mode's bins, from the coarse quartiles.
   bool fd = wantMode && n >= 8;
-  double lo = 0, hi = 0, h = 0, hInv = 0;
+  double lo = 0, hi = 0, h = 0;
   int bins = 1;
   if (fd) {
     const double med = hist.quantile(n / 2), q1 = hist.quantile(n / 4), q3 = hist.quantile((3 * n) / 4);
@@ -325,47 +374,66 @@ void medianAndMode(const double* v, const std::uint16_t* bucketOf, std::size_t n
       mode = med;
     } else {
       h = 2.0 * iqr / std::cbrt(static_cast<double>(n));
-      hInv = 1.0 / h;
       lo = q1 - 3.0 * iqr;
       hi = q3 + 3.0 * iqr;
       bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((hi - lo) / h))));
-      ws.fdCount.assign(static_cast<std::size_t>(bins), 0);
     }
   }
-  ws.candidates.clear();
-  const unsigned span = static_cast<unsigned>(bUpper - bLower);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double x = v[k];
-    // One unsigned compare: rarely true, so well predicted.
-    if (static_cast<unsigned>(bucketOf[k] - bLower) <= span) ws.candidates.push_back(x);
-    if (fd && x >= lo && x < hi) ++ws.fdCount[std::min(bins - 1, binIndex(x - lo, h, hInv))];
+  // Each sample's bin, `bins` for one outside [lo, hi).
+  std::uint16_t* __restrict bin = atLeastOf(ws.bin, n);
+  if (fd) {
+    const double last = bins - 1, outside = bins;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = v[k];
+      const bool in = x >= lo && x < hi;
+      bin[k] = static_cast<std::uint16_t>(in ? std::min(last, (x - lo) / h) : outside);
+    }
   }
-  // The candidates hold ranks below .. below + size - 1; the two wanted ones are adjacent.
-  std::vector<double>& c = ws.candidates;
-  const auto upper = c.begin() + static_cast<std::ptrdiff_t>(upperRank - below);
-  std::nth_element(c.begin(), upper, c.end());
-  median = lowerRank == upperRank ? *upper : 0.5 * (*std::max_element(c.begin(), upper) + *upper);
+  // The median's candidates, packed without branching (a value outside the two buckets is
+  // overwritten by the next).
+  double* __restrict c = atLeastOf(ws.candidates, n);
+  std::size_t m = 0;
+  {
+    const unsigned first = static_cast<unsigned>(bLower), span = static_cast<unsigned>(bUpper - bLower);
+    for (std::size_t k = 0; k < n; ++k) {
+      c[m] = v[k];
+      m += static_cast<unsigned>(bucket[k] - first) <= span;
+    }
+  }
+  // The candidates hold ranks below .. below + m - 1; the two wanted ones are adjacent.
+  const auto upper = c + (upperRank - below);
+  std::nth_element(c, upper, c + m);
+  median = lowerRank == upperRank ? *upper : 0.5 * (*std::max_element(c, upper) + *upper);
   if (!wantMode) return;
   if (n < 8) mode = median;
   if (!fd) return;
-  const std::vector<int>& count = ws.fdCount;
-  int best = 0, bestCount = -1;
+  std::vector<std::uint32_t> count(static_cast<std::size_t>(bins) + 1);
+  countInto(bin, n, lanes, static_cast<std::size_t>(bins) + 1, count.data());
+  int best = 0;
+  long bestCount = -1;
   for (int b = 0; b < bins; ++b) {
-    const int cnt = count[b] * 2 + (b > 0 ? count[b - 1] : 0) + (b + 1 < bins ? count[b + 1] : 0);
+    const long cnt = 2L * count[b] + (b > 0 ? count[b - 1] : 0) + (b + 1 < bins ? count[b + 1] : 0);
     if (cnt > bestCount) { bestCount = cnt; best = b; }
   }
   const double centre = lo + (best + 0.5) * h;
-  // The samples within h of the centre, summed in sample order. Which ones they are is a coin
-  // toss to the branch predictor, so nothing branches: a sample outside adds 0.0, which leaves
-  // the sum unchanged (x + 0.0 == x), so the sum is that of the picked samples in order.
-  double sum = 0.0;
-  std::size_t m = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const bool near = std::abs(v[k] - centre) <= h;
-    sum += near ? v[k] : 0.0;
-    m += near;
+  // The samples within h of the centre, summed over even and odd samples (two accumulators,
+  // added at the end); a sample outside adds 0.0.
+  double sum[2] = {0.0, 0.0};
+  std::size_t near[2] = {0, 0};
+  std::size_t k = 0;
+  for (; k + 1 < n; k += 2)
+    for (int l = 0; l < 2; ++l) {
+      const bool in = std::abs(v[k + l] - centre) <= h;
+      sum[l] += in ? v[k + l] : 0.0;
+      near[l] += in;
+    }
+  if (k < n) {
+    const bool in = std::abs(v[k] - centre) <= h;
+    sum[0] += in ? v[k] : 0.0;
+    near[0] += in;
   }
-  mode = m > 0 ? sum / static_cast<int>(m) : centre;
+  const std::size_t picked = near[0] + near[1];
+  mode = picked > 0 ? (sum[0] + sum[1]) / static_cast<double>(picked) : centre;
 }
 }  // namespace
 
@@ -375,8 +443,7 @@ Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, bool 
 
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted) {
   const Method m = weighted ? Method::Mha : Method::MhaUnweighted;
-  const std::vector<HelicalAxis>& axes = pairs.axes;
-  if (axes.empty()) return pairFailure(m, pairs);
+  if (pairs.empty()) return pairFailure(m, pairs);
   const HelicalSums& sums = weighted ? pairs.weighted : pairs.unweighted;
   const Eigen::Vector3d a = principalDirection(sums);
   // Point nearest all axes, p = jointRef + B x with B spanning the plane normal to a.
@@ -396,7 +463,7 @@ Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const
   axis.direction = a;
   axis.point = data.jointRef + B * M.ldlt().solve(rhs);
   const double ss = std::max(0.0, axis.point.dot(Psum * axis.point) - 2.0 * axis.point.dot(vsum) + s2sum);
-  Result r = finishAxis(m, data, sel, axis, static_cast<int>(axes.size()));
+  Result r = finishAxis(m, data, sel, axis, static_cast<int>(pairs.size()));
   if (r.ok()) r.residualRmsMm = std::sqrt(ss / wsum);  // weighted RMS distance of the point to the pair axes
   return r;
 }
@@ -416,14 +483,13 @@ Method schwartzMethod(Averaging a) {
 // them; the median and the mode then read each component's array.
 void schwartzAverages(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
                       const Averaging* which, int count, Result* out, bool residuals) {
-  const std::vector<HelicalAxis>& axes = pairs.axes;
-  if (axes.empty()) {
+  if (pairs.empty()) {
     for (int w = 0; w < count; ++w) out[w] = pairFailure(schwartzMethod(which[w]), pairs);
     return;
   }
   // Sign-align the directions to their principal direction before averaging.
   const Eigen::Vector3d ref = principalDirection(pairs.unweighted);
-  const std::size_t n = axes.size();
+  const std::size_t n = pairs.size();
   bool wantMedian = false, wantMode = false;
   for (int w = 0; w < count; ++w) {
     wantMedian |= which[w] != Averaging::Mean;
@@ -432,50 +498,48 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   // The six components of pair k: the direction flipped to ref's side (sign = -1 when
   // n.ref < 0; an exact negation, done as a multiplication because the flips are as random as
   // the order of the two frames' angles), then the pair axis's point nearest the origin O,
-  // relative to O: s + n (n.O) - O. Their sums (for the mean) and ranges (for the histograms)
-  // in the same pass, split over even and odd pairs (two accumulators, added at the end).
+  // relative to O: s + n (n.O) - O.
   const Eigen::Vector3d& O = pairs.schwartzOrigin;
   const double Ox = O.x(), Oy = O.y(), Oz = O.z(), rx = ref.x(), ry = ref.y(), rz = ref.z();
-  const HelicalAxis* ax = axes.data();
-  std::vector<double> comp(wantMedian ? 6 * n : 0);
-  double* c0 = comp.data();
-  double sum[2][6] = {}, vmin[2][6], vmax[2][6];
-  for (int l = 0; l < 2; ++l)
-    for (int c = 0; c < 6; ++c) vmin[l][c] = std::numeric_limits<double>::infinity(), vmax[l][c] = -vmin[l][c];
-  auto one = [&](std::size_t k, int l, bool store) {
-    const double nx = ax[k].n.x(), ny = ax[k].n.y(), nz = ax[k].n.z();
-    const double sign = nx * rx + ny * ry + nz * rz < 0 ? -1.0 : 1.0;
-    const double nO = nx * Ox + ny * Oy + nz * Oz;
-    const double x[6] = {sign * nx, sign * ny, sign * nz,
-                         ax[k].s.x() + nx * nO - Ox, ax[k].s.y() + ny * nO - Oy, ax[k].s.z() + nz * nO - Oz};
-    for (int c = 0; c < 6; ++c) {
-      sum[l][c] += x[c];
-      vmin[l][c] = std::min(vmin[l][c], x[c]);
-      vmax[l][c] = std::max(vmax[l][c], x[c]);
-      if (store) c0[c * n + k] = x[c];
+  const double *__restrict pnx = pairs.column(HelicalPairs::Nx), *__restrict pny = pairs.column(HelicalPairs::Ny),
+               *__restrict pnz = pairs.column(HelicalPairs::Nz), *__restrict psx = pairs.column(HelicalPairs::Sx),
+               *__restrict psy = pairs.column(HelicalPairs::Sy), *__restrict psz = pairs.column(HelicalPairs::Sz);
+  AveragingScratch& scratch = averagingScratch();
+  double* c0 = atLeastOf(scratch.comp, 6 * n);
+  {
+    double *__restrict dx = c0, *__restrict dy = c0 + n, *__restrict dz = c0 + 2 * n, *__restrict px = c0 + 3 * n,
+           *__restrict py = c0 + 4 * n, *__restrict pz = c0 + 5 * n;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double nx = pnx[k], ny = pny[k], nz = pnz[k];
+      const double sign = nx * rx + ny * ry + nz * rz < 0 ? -1.0 : 1.0;
+      const double nO = nx * Ox + ny * Oy + nz * Oz;
+      dx[k] = sign * nx; dy[k] = sign * ny; dz[k] = sign * nz;
+      px[k] = psx[k] + nx * nO - Ox; py[k] = psy[k] + ny * nO - Oy; pz[k] = psz[k] + nz * nO - Oz;
     }
-  };
-  std::size_t k = 0;
-  if (wantMedian) {
-    for (; k + 1 < n; k += 2) one(k, 0, true), one(k + 1, 1, true);
-    if (k < n) one(k, 0, true);
-  } else {
-    for (; k + 1 < n; k += 2) one(k, 0, false), one(k + 1, 1, false);
-    if (k < n) one(k, 0, false);
   }
-  std::vector<std::uint16_t> bucketOf(wantMedian ? n : 0);
-  AveragingScratch scratch;
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
-    const double lo = std::min(vmin[0][c], vmin[1][c]), hi = std::max(vmax[0][c], vmax[1][c]);
-    double median = lo, mode = lo;  // if all values are equal
-    CoarseHistogram hist(lo, hi);
-    if (wantMedian && hist.spread()) {
-      const double* v = c0 + c * n;
-      for (std::size_t k = 0; k < n; ++k) bucketOf[k] = static_cast<std::uint16_t>(hist.add(v[k]));
-      medianAndMode(v, bucketOf.data(), n, hist, wantMode, scratch, median, mode);
+    // Sum (for the mean) and range (for the histograms), over even and odd samples (two
+    // accumulators, added at the end).
+    const double* __restrict v = c0 + c * n;
+    double sum[2] = {0.0, 0.0}, vmin[2] = {v[0], v[0]}, vmax[2] = {v[0], v[0]};
+    std::size_t k = 0;
+    for (; k + 1 < n; k += 2)
+      for (int l = 0; l < 2; ++l) {
+        const double x = v[k + l];
+        sum[l] += x;
+        vmin[l] = std::min(vmin[l], x);
+        vmax[l] = std::max(vmax[l], x);
+      }
+    if (k < n) {
+      sum[0] += v[k];
+      vmin[0] = std::min(vmin[0], v[k]);
+      vmax[0] = std::max(vmax[0], v[k]);
     }
-    const double mean = (sum[0][c] + sum[1][c]) / static_cast<double>(n);
+    const double lo = std::min(vmin[0], vmin[1]), hi = std::max(vmax[0], vmax[1]);
+    double median = lo, mode = lo;  // if all values are equal
+    if (wantMedian && hi > lo) medianAndMode(v, n, lo, hi, wantMode, scratch, median, mode);
+    const double mean = (sum[0] + sum[1]) / static_cast<double>(n);
     for (int w = 0; w < count; ++w) {
       const double a = which[w] == Averaging::Mean ? mean : which[w] == Averaging::Median ? median : mode;
       (c < 3 ? dir[w][c] : point[w][c - 3]) = a;
@@ -491,19 +555,18 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     out[w] = finishAxis(m, data, sel, axis, static_cast<int>(n));
     ok[w] = out[w].ok() && residuals;
   }
-  // Sums of squared distances of each point to the pair axes, |v|^2 - (n.v)^2: one pass for all.
-  double ss[3] = {0.0, 0.0, 0.0};
+  // Sums of squared distances of each point to the pair axes, |v|^2 - (n.v)^2: one pass each.
   for (int w = 0; w < count; ++w) {
     if (!ok[w]) continue;
     const Eigen::Vector3d& p = out[w].axisRef.point;
+    double ss = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      const Eigen::Vector3d v = p - ax[k].s;
-      const double nv = ax[k].n.dot(v);
-      ss[w] += v.squaredNorm() - nv * nv;
+      const double vx = p.x() - psx[k], vy = p.y() - psy[k], vz = p.z() - psz[k];
+      const double nv = pnx[k] * vx + pny[k] * vy + pnz[k] * vz;
+      ss += vx * vx + vy * vy + vz * vz - nv * nv;
     }
+    out[w].residualRmsMm = std::sqrt(std::max(0.0, ss) / static_cast<double>(n));
   }
-  for (int w = 0; w < count; ++w)
-    if (ok[w]) out[w].residualRmsMm = std::sqrt(std::max(0.0, ss[w]) / static_cast<double>(n));
 }
 
 }  // namespace

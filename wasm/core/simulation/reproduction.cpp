@@ -52,7 +52,9 @@ namespace {
 
 // One trial of one cell through the pipeline real data takes; each axis method's result in
 // axisMethods() order, its axis mapped into the design frame (NaN when the method failed).
-std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell& c, int cell, int trial) {
+// `pairs` is storage for the frame pairs, kept from one trial to the next.
+std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell& c, int cell, int trial,
+                                    HelicalPairs& pairs) {
   const std::vector<Method>& methods = axisMethods();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Line failed;
@@ -75,7 +77,7 @@ std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell
   if (ref.status != Status::Ok || mov.status != Status::Ok) return std::vector<Line>(methods.size(), failed);
   const JointData data = makeJointData(sim.trial, ref, mov);
   const std::vector<int> sel = allFrames(data);
-  const HelicalPairs pairs = helicalPairs(data, sel, o.estimate);  // shared by five methods
+  helicalPairs(data, sel, o.estimate, pairs);  // shared by five methods
   // The grid scores the axes only: the Schwartz residuals (a pass over the pairs each) are skipped.
   const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, /*residuals=*/false);
   std::vector<Line> local;
@@ -106,8 +108,9 @@ std::vector<Line> cellAxes(const ReproductionOptions& o, int cell, int begin, in
   const GridCell& c = reproductionGrid().at(static_cast<std::size_t>(cell));
   std::vector<Line> out;
   out.reserve(static_cast<std::size_t>(std::max(0, end - begin)) * axisMethods().size());
+  HelicalPairs pairs;
   for (int trial = begin; trial < end; ++trial) {
-    const std::vector<Line> axes = trialAxesInDesign(o, c, cell, trial);
+    const std::vector<Line> axes = trialAxesInDesign(o, c, cell, trial, pairs);
     out.insert(out.end(), axes.begin(), axes.end());
   }
   return out;

@@ -1,0 +1,107 @@
+// jointfit_native_grid_profile: where one trial of the paper's grid spends its time, by stage,
+// on one thread. The stages are those of the grid's trial (simulation/reproduction.cpp): the
+// simulated markers, the two segments' poses, the joint data, the frame pairs' helical axes
+// (with the mean helical axis's sums and the Schwartz origin, itself a SARA solve), the three
+// Schwartz averages, and each remaining axis method.
+//   jointfit_native_grid_profile [--trials N (per cell, default 10)] [--seed S]
+// The same program builds to WebAssembly for Node (in build-wasm, not built by default):
+//   cmake --build build-wasm --target jointfit_grid_profile && node build-wasm/jointfit_grid_profile.cjs
+// Prints one line per stage: total seconds over all 36 cells and microseconds per trial, in
+// this thread's CPU time (the machine is shared: wall time would count other processes' turns).
+#include <ctime>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "estimators/method_registry.h"
+#include "simulation/reproduction.h"
+#include "util/rng.h"
+
+using namespace jointfit;
+
+#ifdef __EMSCRIPTEN__
+#include <emscripten.h>
+// Node's process CPU time (WebAssembly's clock_gettime has no CPU clocks).
+EM_JS(double, cpuSeconds, (), {
+  const u = process.cpuUsage();
+  return (u.user + u.system) / 1e6;
+});
+#else
+namespace {
+double cpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
+#endif
+
+int main(int argc, char** argv) {
+  ReproductionOptions o;
+  o.trials = 10;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--trials")) o.trials = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seed")) o.seed = std::strtoull(argv[i + 1], nullptr, 10);
+  }
+  std::vector<std::string> names = {"simulate", "poses", "joint data", "helical pairs", "schwartz x3", "mha x2"};
+  const std::vector<Method>& methods = axisMethods();
+  std::vector<Method> others;
+  for (Method m : methods)
+    if (m != Method::Mha && m != Method::MhaUnweighted && m != Method::SchwartzMean && m != Method::SchwartzMedian &&
+        m != Method::SchwartzMode) {
+      others.push_back(m);
+      names.push_back(methodName(m));
+    }
+  std::vector<double> secs(names.size(), 0.0);
+  double sink = 0.0;
+  int trials = 0;
+  auto lap = [&](double& t, std::size_t k) {
+    const double now = cpuSeconds();
+    secs[k] += now - t;
+    t = now;
+  };
+  const auto& grid = reproductionGrid();
+  for (int cell = 0; cell < static_cast<int>(grid.size()); ++cell) {
+    const GridCell& c = grid[static_cast<std::size_t>(cell)];
+    for (int trial = 0; trial < o.trials; ++trial, ++trials) {
+      SimulationOptions so;
+      so.scenario = c.scenario;
+      so.noise = c.noise;
+      so.romDeg = c.romDeg;
+      so.frames = o.frames;
+      so.noiseSdMm = o.noiseSdMm;
+      so.seed = mixSeed(o.seed, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
+      double t = cpuSeconds();
+      const SimulatedTrial sim = simulateHinge(so);
+      lap(t, 0);
+      const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
+      const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);
+      lap(t, 1);
+      const JointData data = makeJointData(sim.trial, ref, mov);
+      const std::vector<int> sel = allFrames(data);
+      lap(t, 2);
+      const HelicalPairs pairs = helicalPairs(data, sel, o.estimate);
+      lap(t, 3);
+      const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, false);
+      lap(t, 4);
+      const Result mha = meanHelicalAxis(data, sel, pairs, true), mhu = meanHelicalAxis(data, sel, pairs, false);
+      lap(t, 5);
+      sink += sz[2].axisRef.point.x() + mha.axisRef.point.x() + mhu.axisRef.point.x();
+      for (std::size_t k = 0; k < others.size(); ++k) {
+        const Result r = runMethod(others[k], data, sel, o.estimate);
+        lap(t, 6 + k);
+        sink += r.axisRef.point.x();
+      }
+    }
+  }
+  double total = 0.0;
+  for (double s : secs) total += s;
+  std::printf("%d trials (%d per cell), seed %llu, one thread\n", trials, o.trials, static_cast<unsigned long long>(o.seed));
+  for (std::size_t k = 0; k < names.size(); ++k)
+    std::printf("%-28s %8.3f s %9.1f us/trial %5.1f%%\n", names[k].c_str(), secs[k], 1e6 * secs[k] / trials,
+                100.0 * secs[k] / total);
+  std::printf("%-28s %8.3f s %9.1f us/trial  (checksum %.6g)\n", "total", total, 1e6 * total / trials, sink);
+  return 0;
+}
