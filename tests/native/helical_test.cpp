@@ -327,3 +327,109 @@ TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
   }
   EXPECT_TRUE(seen[0] && seen[1]);
 }
+
+namespace {
+
+/// The Schwartz mode of one component as helical.cpp defines it, written the plain way: a
+/// 1024-bucket histogram over [min, max] for the quartiles (linear within a bucket), the
+/// Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR] with bin width 2 IQR / n^(1/3) and
+/// one division per sample, its peak (the bin counted twice plus its neighbours, the first
+/// maximum), and the plain mean of the samples within one bin width of the peak bin's centre.
+double referenceMode(const std::vector<double>& v) {
+  const std::size_t n = v.size();
+  const double lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
+  std::vector<std::size_t> coarse(1024, 0);
+  const double scale = 1024 / (hi - lo);
+  for (double x : v) ++coarse[static_cast<std::size_t>(std::min(1023, static_cast<int>((x - lo) * scale)))];
+  auto quantile = [&](std::size_t k) {
+    std::size_t below = 0, b = 0;
+    while (below + coarse[b] <= k) below += coarse[b++];
+    return lo + (static_cast<double>(b) + (static_cast<double>(k - below) + 0.5) / static_cast<double>(coarse[b])) / scale;
+  };
+  const double q1 = quantile(n / 4), q3 = quantile((3 * n) / 4), iqr = q3 - q1;
+  const double h = 2.0 * iqr / std::cbrt(static_cast<double>(n)), a = q1 - 3.0 * iqr, b = q3 + 3.0 * iqr;
+  const int bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((b - a) / h))));
+  std::vector<long> count(static_cast<std::size_t>(bins), 0);
+  for (double x : v)
+    if (x >= a && x < b) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - a) / h)))];
+  int best = 0;
+  long bestCount = -1;
+  for (int k = 0; k < bins; ++k) {
+    const long c = 2 * count[k] + (k > 0 ? count[k - 1] : 0) + (k + 1 < bins ? count[k + 1] : 0);
+    if (c > bestCount) { bestCount = c; best = k; }
+  }
+  const double centre = a + (best + 0.5) * h;
+  double sum = 0;
+  std::size_t m = 0;
+  for (double x : v)
+    if (std::abs(x - centre) <= h) { sum += x; ++m; }
+  return m > 0 ? sum / static_cast<double>(m) : centre;
+}
+
+}  // namespace
+
+TEST(Schwartz, AllThreeAveragesEqualAPlainImplementationOnAGridTrial) {
+  // One trial of the paper's grid per scenario (B combined noise, 20 degrees: ~19 900 pairs; A
+  // independent, 5 degrees: many pairs below the minimum angle), through the grid's shared path
+  // (helicalPairs into reused storage, schwartzAll), against the components formed one pair at a
+  // time from the pairs' list, a full sort for the median and referenceMode for the mode.
+  HelicalPairs reused;  // filled twice: the second trial must not see the first one's pairs
+  for (const GridCell& cell : {GridCell{Scenario::B, Noise::Combined, 20.0}, GridCell{Scenario::A, Noise::Independent, 5.0}}) {
+    SimulationOptions so;
+    so.scenario = cell.scenario;
+    so.noise = cell.noise;
+    so.romDeg = cell.romDeg;
+    so.seed = 7;
+    const SimulatedTrial sim = simulateHinge(so);
+    const SegmentPoses ref = estimatePoses(sim.trial, sim.reference), mov = estimatePoses(sim.trial, sim.moving);
+    ASSERT_EQ(ref.status, Status::Ok);
+    ASSERT_EQ(mov.status, Status::Ok);
+    const JointData data = makeJointData(sim.trial, ref, mov);
+    const std::vector<int> sel = allFrames(data);
+    const EstimateOptions o;
+    helicalPairs(data, sel, o, reused);
+    const HelicalPairs fresh = helicalPairs(data, sel, o);
+    ASSERT_EQ(reused.size(), fresh.size());
+    ASSERT_GT(fresh.size(), 1000u);
+    const std::size_t n = fresh.size();
+    const std::array<Result, 3> all = schwartzAll(data, sel, reused, true);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(fresh.unweighted.nn);
+    const Eigen::Vector3d refDir = es.eigenvectors().col(2);
+    const Eigen::Vector3d& O = fresh.schwartzOrigin;
+    Eigen::Matrix<double, 6, 1> avg[3];
+    for (int c = 0; c < 6; ++c) {
+      std::vector<double> v(n);
+      double sum = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const HelicalAxis h = fresh.axis(k);
+        const double sign = h.n.dot(refDir) < 0 ? -1.0 : 1.0;
+        v[k] = c < 3 ? sign * h.n[c] : h.s[c - 3] + h.n[c - 3] * h.n.dot(O) - O[c - 3];
+        sum += v[k];
+      }
+      avg[0][c] = sum / static_cast<double>(n);
+      avg[2][c] = referenceMode(v);
+      std::sort(v.begin(), v.end());
+      avg[1][c] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    }
+    for (int w = 0; w < 3; ++w) {
+      const Eigen::Vector3d d = avg[w].head<3>().normalized(), p = avg[w].tail<3>();
+      Line expected;
+      expected.direction = canonicalDirection(d);
+      expected.point = nearestOnLine(O + p - d * d.dot(p), expected.direction, data.jointRef);
+      ASSERT_TRUE(all[w].ok()) << all[w].message;
+      EXPECT_LT(lineAngleDeg(all[w].axisRef.direction, expected.direction), 1e-9) << w;
+      EXPECT_LT((all[w].axisRef.point - expected.point).norm(), 1e-9 * (1 + expected.point.norm())) << w;
+      // The residual: RMS distance of the point to the pair axes, pair by pair.
+      double ss = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const HelicalAxis h = fresh.axis(k);
+        const Eigen::Vector3d r = all[w].axisRef.point - h.s;
+        ss += (r - h.n * h.n.dot(r)).squaredNorm();
+      }
+      EXPECT_NEAR(all[w].residualRmsMm, std::sqrt(ss / static_cast<double>(n)), 1e-9 * (1 + all[w].residualRmsMm)) << w;
+    }
+    // And the mean helical axis's sums from the reused storage equal the fresh ones.
+    EXPECT_EQ(reused.weighted.nn, fresh.weighted.nn);
+    EXPECT_EQ(reused.unweighted.v, fresh.unweighted.v);
+  }
+}
