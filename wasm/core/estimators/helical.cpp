@@ -31,9 +31,11 @@
 // against 2.4). The moving centroid is the worst origin everywhere.
 //
 // Cost: with ~20 000 pairs per 200-frame trial these averages dominate the reproduction grid, so
-// the sums the mean helical axis needs are gathered once when the pairs are formed, and each
-// Schwartz component is summarised in three passes (range and sum; coarse histogram; median
-// candidates with the mode's histogram), plus one for the mode's refinement.
+// the pairs are kept as a structure of arrays (in storage and per-thread scratch that the grid
+// reuses from trial to trial: no allocation or zero-fill per trial), the sums the mean helical
+// axis needs are gathered once when the pairs are formed, and each Schwartz component is
+// summarised in branch-free passes the compiler vectorises (range and sum; coarse buckets; the
+// mode's bins; median candidates; the mode's refinement), with the histogram counts in four lanes.
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
