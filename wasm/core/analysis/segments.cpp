@@ -560,21 +560,43 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   std::string unconfirmed;
   for (int w : {bestRef, bestMov}) {
     Cluster& cl = out.clusters[static_cast<std::size_t>(w)];
-    double worst = 0;
-    for (std::size_t x = 0; x < cl.markers.size(); ++x)
-      for (std::size_t y = x + 1; y < cl.markers.size(); ++y) {
-        int n = 0;
-        double shift = 0, sum = 0, sum2 = 0;
-        for (int f = 0; f < F; ++f) {
-          if (!trial.visible(f, cl.markers[x]) || !trial.visible(f, cl.markers[y])) continue;
-          const double d = (trial.at(f, cl.markers[x]) - trial.at(f, cl.markers[y])).norm();
-          if (n == 0) shift = d;
-          sum += d - shift;
-          sum2 += (d - shift) * (d - shift);
-          ++n;
+    // The cluster's markers are gathered a block of frames at a time, so that the pair loops
+    // read them in order rather than two far-apart samples of every frame per pair; each pair's
+    // sums run over the frames in order, as one pass would.
+    constexpr int kBlock = 2048;
+    const std::size_t K = cl.markers.size(), P = K * (K - 1) / 2;
+    std::vector<int> count(P, 0);
+    std::vector<double> shift(P, 0.0), sum(P, 0.0), sum2(P, 0.0);
+    std::vector<double> xyz(static_cast<std::size_t>(kBlock) * K * 3);
+    std::vector<std::uint8_t> vis(static_cast<std::size_t>(kBlock) * K);
+    for (int f0 = 0; f0 < F; f0 += kBlock) {
+      const int nf = std::min(kBlock, F - f0);
+      for (int j = 0; j < nf; ++j)
+        for (std::size_t k = 0; k < K; ++k) {
+          const double* p = &trial.xyz[(static_cast<std::size_t>(f0 + j) * M + cl.markers[k]) * 3];
+          std::copy(p, p + 3, &xyz[(static_cast<std::size_t>(j) * K + k) * 3]);
+          vis[static_cast<std::size_t>(j) * K + k] = trial.visible(f0 + j, cl.markers[k]);
         }
-        if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))));
-      }
+      std::size_t pr = 0;
+      for (std::size_t x = 0; x < K; ++x)
+        for (std::size_t y = x + 1; y < K; ++y, ++pr)
+          for (int j = 0; j < nf; ++j) {
+            const std::size_t row = static_cast<std::size_t>(j) * K;
+            if (!vis[row + x] || !vis[row + y]) continue;
+            const double* a = &xyz[(row + x) * 3];
+            const double* b = &xyz[(row + y) * 3];
+            const double d = (Eigen::Vector3d(a[0], a[1], a[2]) - Eigen::Vector3d(b[0], b[1], b[2])).norm();
+            if (count[pr] == 0) shift[pr] = d;
+            sum[pr] += d - shift[pr];
+            sum2[pr] += (d - shift[pr]) * (d - shift[pr]);
+            ++count[pr];
+          }
+    }
+    double worst = 0;
+    for (std::size_t pr = 0; pr < P; ++pr) {
+      const int n = count[pr];
+      if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (sum2[pr] - sum[pr] * sum[pr] / n) / (n - 1))));
+    }
     cl.confirmedRigidityMm = worst;
     if (worst > 1.5 * thrExt)
       unconfirmed += std::string(unconfirmed.empty() ? "" : "; ") + (w == bestRef ? "reference" : "moving") +
