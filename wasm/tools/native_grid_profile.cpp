@@ -66,15 +66,8 @@ int main(int argc, char** argv) {
   for (int cell = 0; cell < static_cast<int>(grid.size()); ++cell) {
     const GridCell& c = grid[static_cast<std::size_t>(cell)];
     for (int trial = 0; trial < o.trials; ++trial, ++trials) {
-      SimulationOptions so;
-      so.scenario = c.scenario;
-      so.noise = c.noise;
-      so.romDeg = c.romDeg;
-      so.frames = o.frames;
-      so.noiseSdMm = o.noiseSdMm;
-      so.seed = mixSeed(o.seed, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
       double t = cpuSeconds();
-      const SimulatedTrial sim = simulateHinge(so);
+      const SimulatedTrial sim = simulateHinge(gridTrialOptions(o, c, cell, trial));
       lap(t, 0);
       const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
       const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);

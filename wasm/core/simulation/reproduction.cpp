@@ -48,6 +48,21 @@ DesignScore scoreInDesign(const Eigen::Matrix3Xd& shapeLocal, const Eigen::Matri
   return out;
 }
 
+SimulationOptions gridTrialOptions(const ReproductionOptions& o, const GridCell& c, int cell, int trial) {
+  SimulationOptions so;
+  so.scenario = c.scenario;
+  so.noise = c.noise;
+  so.romDeg = c.romDeg;
+  so.frames = o.frames;
+  so.noiseSdMm = o.noiseSdMm;
+  so.angleLaw = o.angleLaw;
+  so.layout = o.layout;
+  so.globalTranslationMm = o.globalTranslationMm;
+  so.globalRotationDeg = o.globalRotationDeg;
+  so.seed = mixSeed(o.seed, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
+  return so;
+}
+
 namespace {
 
 // One trial of one cell through the pipeline real data takes; each axis method's result in
@@ -60,18 +75,7 @@ std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell
   Line failed;
   failed.point = Eigen::Vector3d::Constant(nan);
   failed.direction = Eigen::Vector3d::Constant(nan);
-  SimulationOptions so;
-  so.scenario = c.scenario;
-  so.noise = c.noise;
-  so.romDeg = c.romDeg;
-  so.frames = o.frames;
-  so.noiseSdMm = o.noiseSdMm;
-  so.angleLaw = o.angleLaw;
-  so.layout = o.layout;
-  so.globalTranslationMm = o.globalTranslationMm;
-  so.globalRotationDeg = o.globalRotationDeg;
-  so.seed = mixSeed(o.seed, static_cast<std::uint64_t>(cell), static_cast<std::uint64_t>(trial));
-  const SimulatedTrial sim = simulateHinge(so);
+  const SimulatedTrial sim = simulateHinge(gridTrialOptions(o, c, cell, trial));
   const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
   const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);
   if (ref.status != Status::Ok || mov.status != Status::Ok) return std::vector<Line>(methods.size(), failed);

@@ -55,6 +55,9 @@ struct GridCell {
 const std::vector<GridCell>& reproductionGrid();
 const std::vector<double>& reproductionRoms();
 
+/// The simulation options of trial `trial` of grid cell `cell` (c = reproductionGrid()[cell]).
+SimulationOptions gridTrialOptions(const ReproductionOptions& o, const GridCell& c, int cell, int trial);
+
 /// Eq. 3 distances (mm) of every axis method for trials [begin, end) of one cell, laid out
 /// [trial][method] in axisMethods() order; +infinity marks a failure (an estimator status other
 /// than Ok, or an estimate perpendicular to the exact axis).
