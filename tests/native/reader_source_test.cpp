@@ -293,3 +293,22 @@ TEST(GapSummary, C3dReaderCountsTheSameWhileDecoding) {
   EXPECT_EQ(r.recording.missingPerMarker, gapSummary(r.recording.trial));
   EXPECT_EQ(r.recording.missingPerMarker, (std::vector<int>{1, 0}));
 }
+
+// The text readers give the same per-marker counts (Recording::missingPerMarker), so that every
+// reader's recording carries them: each text file of the corpus, from bytes and through a source.
+TEST(GapSummary, TextReadersGiveTheCountsToo) {
+  int files = 0;
+  for (const std::string& name : jointfit_test::listData("text")) {
+    std::vector<std::uint8_t> bytes;
+    ASSERT_NO_FATAL_FAILURE(jointfit_test::loadBytesOrFail(jointfit_test::dataPath("text/" + name), &bytes));
+    SCOPED_TRACE(name);
+    CountingSource source(bytes);
+    for (const ReadOutcome& r : {readAny(bytes.data(), bytes.size(), name), readAny(source, name)}) {
+      ASSERT_TRUE(r.ok) << r.error.message;
+      ASSERT_EQ(r.recording.missingPerMarker.size(), static_cast<std::size_t>(r.recording.trial.markers));
+      EXPECT_EQ(r.recording.missingPerMarker, gapSummary(r.recording.trial));
+    }
+    ++files;
+  }
+  EXPECT_GE(files, 4);
+}

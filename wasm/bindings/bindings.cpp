@@ -26,7 +26,6 @@
 #include "readers/recording.h"
 #include "simulation/reproduction.h"
 #include "simulation/virtual_joint.h"
-#include "trial/gaps.h"
 #include "util/error_codes.h"
 
 using emscripten::val;
@@ -349,8 +348,7 @@ val recordingValue(const Recording& rec, bool viewXyz = false) {
     val o = val::object();
     o.set("format", rec.format);
     o.set("trial", trialObject(rec.trial, viewXyz));
-    // missing samples per marker (a C3D reader counted them while decoding)
-    o.set("gaps", i32(rec.missingPerMarker.size() == static_cast<std::size_t>(rec.trial.markers) ? rec.missingPerMarker : gapSummary(rec.trial)));
+    o.set("gaps", i32(rec.missingPerMarker));  // missing samples per marker, counted by the reader
     o.set("sourceUnits", rec.sourceUnits);
     o.set("subjects", strings(rec.subjects));
     o.set("notes", strings(rec.notes));

@@ -58,8 +58,8 @@ struct Recording {
   std::vector<std::uint8_t> cameraMask;    ///< high byte of the residual word (0 when invalid)
   std::size_t invalidSamples = 0;    ///< C3D: samples (markers + model outputs) with a negative residual
   std::size_t nonFiniteSamples = 0;  ///< samples with an ordinary residual but a non-finite coordinate
-  /// C3D: missing samples per trial marker (NaN in trial.xyz), counted while decoding; equal to
-  /// gapSummary(trial) (trial/gaps.h), which the other formats leave to the caller (empty then).
+  /// Missing samples per trial marker (NaN in trial.xyz), equal to gapSummary(trial)
+  /// (trial/gaps.h): the C3D reader counts them while decoding, the text readers after.
   std::vector<int> missingPerMarker;
   int analogChannels = 0;
   double analogRateHz = 0;

@@ -13,6 +13,7 @@
 #include "readers/reader_util.h"
 #include "readers/recording.h"
 #include "readers/text/row_engine.h"
+#include "trial/gaps.h"
 
 namespace jointfit {
 namespace {
@@ -56,19 +57,26 @@ ReadOutcome readTextInput(const TextInput& in) {
   return kBareCsv.read(in, lines, first);  // not reached: the bare CSV opens anything
 }
 
+// Every reader gives the missing samples per marker (Recording::missingPerMarker); the C3D reader
+// counts them while decoding, the text dialects here once the trial is complete.
+ReadOutcome withGapCounts(ReadOutcome r) {
+  if (r.ok) r.recording.missingPerMarker = gapSummary(r.recording.trial);
+  return r;
+}
+
 }  // namespace
 
 ReadOutcome readText(const char* bytes, std::size_t size, const std::string& fileName, const ProgressFn& progress) {
   return readers_detail::guardedRead("the text file", [&]() -> ReadOutcome {
     if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
-    return readTextInput(TextInput{bytes, size, fileName, progress});
+    return withGapCounts(readTextInput(TextInput{bytes, size, fileName, progress}));
   });
 }
 
 ReadOutcome readText(const ByteSource& source, const std::string& fileName, const ProgressFn& progress,
                      const ReadOptions& options) {
   return readers_detail::guardedRead("the text file", [&]() -> ReadOutcome {
-    return readTextInput(TextInput{nullptr, source.size(), fileName, progress, &source, options.windowBytes});
+    return withGapCounts(readTextInput(TextInput{nullptr, source.size(), fileName, progress, &source, options.windowBytes}));
   });
 }
 
