@@ -39,14 +39,21 @@ void resetPeakRss() {
   if (out) out << "5";
 }
 
-Trial makeTrial(int frames, int points) {
+// A trial of `frames` x `points` at 200 Hz, its samples zero, its labels `label(m)`.
+template <class Label>
+Trial sizedTrial(int frames, int points, Label label) {
   Trial t;
   t.frames = frames;
   t.markers = points;
   t.rateHz = 200;
   t.firstFrame = 1;
-  for (int m = 0; m < points; ++m) t.labels.push_back("Subject:M" + std::to_string(m + 1));
+  for (int m = 0; m < points; ++m) t.labels.push_back(label(m));
   t.xyz.resize(static_cast<std::size_t>(frames) * points * 3);
+  return t;
+}
+
+Trial makeTrial(int frames, int points) {
+  Trial t = sizedTrial(frames, points, [](int m) { return "Subject:M" + std::to_string(m + 1); });
   std::uint64_t s = 0x9e3779b97f4a7c15ull;
   for (int f = 0; f < frames; ++f)
     for (int m = 0; m < points; ++m) {
@@ -72,15 +79,10 @@ Trial makeTrial(int frames, int points) {
 /// one translating and turning slowly; 0.3 mm of uniform noise on every coordinate, no gaps. The
 /// cluster search finds the segments and a joint between two of them, as on a full-body trial.
 Trial makeJointTrial(int frames, int points) {
-  Trial t;
-  t.frames = frames;
-  t.markers = points;
-  t.rateHz = 200;
-  t.firstFrame = 1;
+  Trial t = sizedTrial(frames, points, [](int m) {
+    return "Subject:S" + std::to_string(m / 10 + 1) + "M" + std::to_string(m % 10 + 1);
+  });
   const int segments = (points + 9) / 10;
-  for (int m = 0; m < points; ++m)
-    t.labels.push_back("Subject:S" + std::to_string(m / 10 + 1) + "M" + std::to_string(m % 10 + 1));
-  t.xyz.resize(static_cast<std::size_t>(frames) * points * 3);
   std::uint64_t s = 0x2545f4914f6cdd1dull;
   auto uniform = [&s] {  // [-0.5, 0.5)
     s ^= s << 13;
