@@ -473,3 +473,40 @@ TEST(MarkerRigidity, ALongTrialIsAssessedOnSampledFramesWithTheSameVerdicts) {
   }
   EXPECT_NEAR(few.nonRigidMarkers[0].motion.motionMm, k.slideRmsMm, 0.1 * k.slideRmsMm);
 }
+
+// The cores' reference shapes from 100 frames (coreShapeFrames) give the verdicts and figures of
+// shapes from 500: a shape error is a fixed offset in the core's frame. With 3 frames the noise
+// estimate is visibly inflated (tens of per cent), which the test must see.
+TEST(MarkerRigidity, CoreShapesFromAHundredFramesGiveTheVerdictsOfFiveHundred) {
+  const SlidingKnee k = makeSlidingKnee(10.0, 1.0, 11, 2000);
+  AnalysisRequest full = kneeRequest(k), lean = kneeRequest(k), tiny = kneeRequest(k);
+  full.rigidity.coreShapeFrames = 500;
+  ASSERT_EQ(lean.rigidity.coreShapeFrames, 100);
+  tiny.rigidity.coreShapeFrames = 3;
+  const Analysis a = analyse(k.trial, full), b = analyse(k.trial, lean), c = analyse(k.trial, tiny);
+  ASSERT_EQ(a.status, Status::Ok) << a.message;
+  ASSERT_EQ(b.status, Status::Ok) << b.message;
+  ASSERT_EQ(c.status, Status::Ok) << c.message;
+  EXPECT_EQ(namesOf(k.trial, a), std::vector<std::string>{"T5"});
+  EXPECT_EQ(namesOf(k.trial, b), std::vector<std::string>{"T5"});
+  double worstTiny = 0;
+  for (int s = 0; s < 2; ++s) {
+    const ClusterRigidity& x = s ? a.movingRigidity : a.referenceRigidity;
+    const ClusterRigidity& y = s ? b.movingRigidity : b.referenceRigidity;
+    const ClusterRigidity& z = s ? c.movingRigidity : c.referenceRigidity;
+    ASSERT_TRUE(x.assessed && y.assessed && z.assessed);
+    EXPECT_EQ(y.core, x.core);
+    EXPECT_EQ(y.nonRigid, x.nonRigid);
+    EXPECT_NEAR(y.noiseMm, x.noiseMm, 0.02 * x.noiseMm);
+    worstTiny = std::max(worstTiny, std::abs(z.noiseMm / x.noiseMm - 1));
+    ASSERT_EQ(y.markers.size(), x.markers.size());
+    for (std::size_t i = 0; i < x.markers.size(); ++i) {
+      const std::string& label = k.trial.labels[x.markers[i].marker];
+      EXPECT_EQ(y.markers[i].rigid, x.markers[i].rigid) << label;
+      // The RMS does not see the shape (a fixed offset); the expected RMS sees the noise estimate.
+      EXPECT_NEAR(y.markers[i].rmsMm, x.markers[i].rmsMm, 0.002 * x.markers[i].rmsMm) << label;
+      EXPECT_NEAR(y.markers[i].expectedRmsMm, x.markers[i].expectedRmsMm, 0.02 * x.markers[i].expectedRmsMm) << label;
+    }
+  }
+  EXPECT_GT(worstTiny, 0.1) << "3-frame core shapes should inflate the noise estimate";
+}

@@ -265,6 +265,7 @@ ClusterRigidity assessOn(const Trial& trial, const std::vector<int>& markers, in
     if (m < 0 || m >= trial.markers) { out.message = "marker index out of range"; return out; }
   if (angleDeg && angleDeg->size() != static_cast<std::size_t>(trial.frames)) angleDeg = nullptr;
   PoseOptions po = o.pose;
+  po.maxShapeFrames = std::max(1, std::min(po.maxShapeFrames, o.coreShapeFrames));
 
   // 1. Seed: the non-collinear triple with the smallest worst pair-distance SD.
   std::vector<double> sd(static_cast<std::size_t>(K) * K, kInf);

@@ -72,6 +72,13 @@ struct MarkerRigidityOptions {
   /// are RMS and R^2 over frames, which a few thousand estimate well; the cost of the core
   /// poses no longer grows with the trial). MarkerMotion::frames counts the frames used.
   int maxFrames = 2000;
+  /// Frames that build each core's reference shape (PoseOptions::maxShapeFrames, at most). The
+  /// test needs the shape only to pose the core: an error in it is a fixed offset in the core's
+  /// frame, which the RMS about the mean does not see; it inflates the noise estimate slightly
+  /// (at 100 frames by at most about 1 %, in the smallest cores). The growth and leave-one-out
+  /// cores are many (18 for 10 markers), and on a short range the shape's 3 passes over 500
+  /// frames cost more than the poses (the segment suggestion tests every cluster on 600 frames).
+  int coreShapeFrames = 100;
 };
 
 struct MarkerMotion {
