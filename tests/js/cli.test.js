@@ -61,6 +61,24 @@ describe('jointfit CLI', () => {
     const missing = run('info', join(dir, 'nope.c3d'));
     expect(missing.status).toBe(1);
     expect(missing.stderr).toMatch(/no such file/);
+    const folder = run('info', dir);
+    expect(folder.status).toBe(1);
+    expect(folder.stderr).toMatch(/cannot read .+: it is a directory \[io\]/);
+  });
+
+  it('reads a file through the core a few MB at a time: the same trial as from its bytes', async () => {
+    // A 30 MB CSV (several of the reader's 4 MB windows); the CLI prints its summary as JSON.
+    const jf = await import('../../web/src/lib/jointfit.js');
+    const sim = await jf.simulate({ frames: 160000, noiseSdMm: 0.5, seed: 9 });
+    const dir = mkdtempSync(join(tmpdir(), 'jf-'));
+    const file = join(dir, 'big.csv');
+    writeFileSync(file, (await jf.convert(sim.value.trial, 'csv')).value);
+    const r = run('info', file, '--json');
+    expect(r.status, r.stderr).toBe(0);
+    const o = JSON.parse(r.stdout.trim());
+    const whole = await jf.readTrial(new Uint8Array(readFileSync(file)), 'big.csv');
+    expect(o.frames).toBe(whole.value.trial.frames);
+    expect(o.markers).toBe(whole.value.trial.markers);
   });
 
   it('names the knee epicondyle markers in the thigh as not rigid, and --drop-non-rigid re-estimates without them (Test_func_rknee)', () => {

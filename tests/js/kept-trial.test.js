@@ -126,6 +126,37 @@ describe('a trial kept in the module', () => {
     expect(t.xyz.buffer).not.toBe(M.HEAPF64.buffer);
   });
 
+  it('reads a file pulled from a source a few MB at a time, as from its bytes; a source that fails gives io, naming where', async () => {
+    // right_knee.c3d fits one 4 MB window; a CSV of a simulated trial (about 30 MB) takes several.
+    const sim = await jf.simulate({ frames: 160000, noiseSdMm: 0.5, seed: 5 });
+    const big = new TextEncoder().encode((await jf.convert(sim.value.trial, 'csv')).value);
+    for (const [name, data] of [['right_knee.c3d', bytes()], ['big.csv', big]]) {
+      const pieces = [];
+      const source = { size: data.length, read: (o, n) => { pieces.push(n); return data.subarray(o, o + n); } };
+      const a = await jf.readTrial(data, name), b = await jf.readTrial(source, name);
+      expect(a.ok && b.ok, name).toBe(true);
+      expect(b.value.trial.frames).toBe(a.value.trial.frames);
+      expect(b.value.trial.xyz.every((v, i) => Object.is(v, a.value.trial.xyz[i])), name).toBe(true);
+      expect(b.value.gaps).toEqual(a.value.gaps);
+      expect(Math.max(...pieces)).toBeLessThanOrEqual(4 << 20);
+      if (data.length > 8 << 20) expect(pieces.length, name).toBeGreaterThan(2);
+    }
+    // A read that throws half way, and one that gives too few bytes: 'io', with the offset and the cause.
+    const half = big.length >> 1;
+    const throwing = { size: big.length, read: (o, n) => { if (o + n > half) throw new Error('NotReadableError: the file changed'); return big.subarray(o, o + n); } };
+    const r1 = await jf.openTrial(throwing, 'big.csv');
+    expect(r1.ok).toBe(false);
+    expect(r1.error.code).toBe('io');
+    expect(r1.error.message).toMatch(/^could not read big\.csv at byte \d+ .*: NotReadableError: the file changed$/);
+    const short = { size: big.length, read: (o, n) => big.subarray(o, o + Math.min(n, 1000)) };
+    const r2 = await jf.readTrial(short, 'big.csv');
+    expect(r2.error.code).toBe('io');
+    expect(r2.error.message).toMatch(/^could not read big\.csv at byte (\d+) .*: the source gave 1000 bytes for \d+ at \1$/);
+    expect((await jf.readTrial({ size: 0, read: () => new Uint8Array(0) }, 'none.c3d')).error.code).toBe('empty');
+    // The module is still usable.
+    expect((await jf.readTrial(bytes(), 'right_knee.c3d')).ok).toBe(true);
+  });
+
   it('is replaced in the worker by the next file, and estimates there post progress from inside one call', async () => {
     const first = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));
     const second = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));

@@ -294,20 +294,35 @@ val markerMotions(const std::vector<NonRigidMarker>& v, const Trial& t) {
   return a;
 }
 
-// The bytes of a JavaScript Uint8Array (or array of byte values), copied piece by piece.
+// The bytes of a file on the JavaScript side, copied into the reader's window piece by piece:
+// a Uint8Array (or array of byte values), or a source { size, read(offset, length) } that
+// returns each piece as a Uint8Array, or null when it cannot (the library wraps a caller's source
+// so that it never throws into the module). A file the page chose is read that way in the worker
+// (FileReaderSync over slices of the File), so the whole file is never one buffer anywhere.
 class JsBytes : public ByteSource {
  public:
   explicit JsBytes(const val& bytes)
-      : bytes_(bytes.instanceof(val::global("Uint8Array")) ? bytes : val::global("Uint8Array").new_(bytes)),
-        size_(bytes_["length"].as<std::size_t>()) {}
+      : pull_(bytes["read"].typeOf().as<std::string>() == "function"),
+        bytes_(pull_ || bytes.instanceof(val::global("Uint8Array")) ? bytes : val::global("Uint8Array").new_(bytes)),
+        size_(pull_ ? static_cast<std::size_t>(bytes_["size"].as<double>()) : bytes_["length"].as<std::size_t>()) {}
   std::size_t size() const override { return size_; }
   void copy(std::size_t offset, std::size_t length, std::uint8_t* dst) const override {
-    val(emscripten::typed_memory_view(length, dst)).call<void>("set", bytes_.call<val>("subarray", offset, offset + length));
+    const val piece = pull_ ? bytes_.call<val>("read", static_cast<double>(offset), static_cast<double>(length))
+                            : bytes_.call<val>("subarray", offset, offset + length);
+    if (pull_ && (piece.isNull() || piece.isUndefined() || piece["length"].as<double>() != static_cast<double>(length))) {
+      failedAt_ = static_cast<double>(offset);
+      throw std::runtime_error("the source gave no bytes");  // ends the read; readPulled names it
+    }
+    val(emscripten::typed_memory_view(length, dst)).call<void>("set", piece);
   }
+  /// The offset of a piece the source could not give, or -1.
+  double failedAt() const { return failedAt_; }
 
  private:
+  bool pull_;
   val bytes_;
   std::size_t size_;
+  mutable double failedAt_ = -1;
 };
 
 // ---- bound calls ---------------------------------------------------------------------------
@@ -375,7 +390,16 @@ ReadOutcome readPulled(const val& bytes, const std::string& fileName) {
   const JsBytes source(bytes);
   ReadOptions options;
   options.sampleExtras = false;
-  return readAny(source, fileName, {}, options);
+  ReadOutcome r = readAny(source, fileName, {}, options);
+  if (source.failedAt() >= 0) {
+    r = ReadOutcome{};
+    r.ok = false;
+    r.error.code = "io";
+    r.error.message = "could not read " + (fileName.empty() ? std::string("the file") : fileName) + " at byte " +
+                      std::to_string(static_cast<long long>(source.failedAt())) +
+                      " (was it moved, changed or removed while it loaded?)";
+  }
+  return r;
 }
 
 val readFile(val bytes, std::string fileName) {

@@ -19,7 +19,7 @@ import { basename, join } from 'node:path';
 import { cpus } from 'node:os';
 import { Worker, isMainThread, parentPort, workerData } from 'node:worker_threads';
 import { fileURLToPath } from 'node:url';
-import { existsSync } from 'node:fs';
+import { existsSync, openSync, fstatSync, readSync, closeSync } from 'node:fs';
 import { OPTIONS, UsageError, parseOptions } from './options.mjs';
 
 // The WebAssembly module is a build product (`npm run build`); nothing is built or installed here.
@@ -73,14 +73,31 @@ function simulationChoices(opts) {
   return o;
 }
 
+// The file is pulled by the core a few MB at a time (jf.readTrial's source), so a batch of large
+// files costs no whole copy of each in memory.
 async function load(path) {
-  let bytes;
+  let fd;
   try {
-    bytes = new Uint8Array(await readFile(path));
+    fd = openSync(path, 'r');
   } catch (e) {
     return { ok: false, error: { code: 'io', message: `cannot read ${path}: ${e.code === 'ENOENT' ? 'no such file' : e.message}` } };
   }
-  return jf.readTrial(bytes, basename(path));
+  try {
+    const stat = fstatSync(fd);
+    if (stat.isDirectory()) return { ok: false, error: { code: 'io', message: `cannot read ${path}: it is a directory` } };
+    let piece = new Uint8Array(0);
+    const source = {
+      size: stat.size,
+      read(offset, length) {
+        if (piece.length < length) piece = new Uint8Array(length);  // the core copies each piece at once
+        const got = readSync(fd, piece, 0, length, offset);
+        return piece.subarray(0, got);
+      },
+    };
+    return await jf.readTrial(source, basename(path));
+  } finally {
+    closeSync(fd);
+  }
 }
 
 async function readBytes(path) {

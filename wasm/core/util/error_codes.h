@@ -49,7 +49,7 @@ constexpr ErrorCodeInfo kErrorCodes[] = {
     {"internal", ErrorSource::JavaScript, "a trap or an exception that escaped the core: the worker is replaced (reserved for this)"},
     // JavaScript.
     {"module-load", ErrorSource::JavaScript, "the WebAssembly module could not be loaded"},
-    {"io", ErrorSource::JavaScript, "the command line could not read or write a file"},
+    {"io", ErrorSource::JavaScript, "a file could not be read or written: by the command line, or a file the page was reading from a source (moved or changed meanwhile)"},
     {"busy", ErrorSource::JavaScript, "a reproduction grid is already running in this pool"},
     {"cancelled", ErrorSource::JavaScript, "the caller cancelled the computation (worker or grid)"},
     {"worker-crashed", ErrorSource::JavaScript, "the computation worker stopped (it is replaced)"},

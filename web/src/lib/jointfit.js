@@ -53,13 +53,16 @@ async function call(fn) {
 
 // readFile and openTrial: the bytes checked, read by the core, the answer completed.
 async function readWith(bound, bytes, fileName) {
-  if (!(bytes instanceof Uint8Array)) {
-    if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
-    else return fail('invalid-input', `${bound === 'readFile' ? 'readTrial' : bound} expects the file bytes as a Uint8Array or ArrayBuffer`);
+  let source = bytes;
+  if (isByteSource(bytes)) source = guardedSource(bytes);
+  else if (!(bytes instanceof Uint8Array)) {
+    if (bytes instanceof ArrayBuffer) source = bytes = new Uint8Array(bytes);
+    else return fail('invalid-input', `${bound === 'readFile' ? 'readTrial' : bound} expects the file bytes as a Uint8Array or ArrayBuffer, or a source { size, read(offset, length) }`);
   }
-  if (bytes.length === 0) return fail('empty', `${fileName || 'the file'} is empty (0 bytes)`);
+  if ((source.length ?? source.size) === 0) return fail('empty', `${fileName || 'the file'} is empty (0 bytes)`);
   const r = await call((M) => {
-    const out = M[bound](bytes, String(fileName));
+    const out = M[bound](source, String(fileName));
+    if (!out.ok && out.error.code === 'io' && source.failure) out.error.message += `: ${source.failure.message ?? source.failure}`;
     if (out.ok && Number.isInteger(out.value.handle)) keepView(M, out.value.trial, out.value.handle);
     return out;
   });
@@ -67,6 +70,30 @@ async function readWith(bound, bytes, fileName) {
   r.value.fileName = fileName;
   r.value.gaps = Array.from(r.value.gaps);
   return r;
+}
+
+// A file read a piece at a time: { size, read(offset, length) -> Uint8Array of that length }.
+const isByteSource = (b) => typeof b?.read === 'function' && Number.isSafeInteger(b?.size) && b.size >= 0;
+
+// The caller's source as the core pulls it: a piece that is not a Uint8Array of the length asked
+// for, or a read that throws, becomes null (the core then stops with an 'io' error naming the
+// offset), so that no exception ever unwinds through the module.
+function guardedSource(src) {
+  const g = {
+    size: src.size,
+    failure: null,
+    read(offset, length) {
+      try {
+        const piece = src.read(offset, length);
+        if (piece instanceof Uint8Array && piece.length === length) return piece;
+        g.failure = new Error(`the source gave ${piece?.length ?? 'no'} bytes for ${length} at ${offset}`);
+      } catch (e) {
+        g.failure = e;
+      }
+      return null;
+    },
+  };
+  return g;
 }
 
 // Handles of the trials kept by openTrial and not yet released.
@@ -90,7 +117,12 @@ function keepView(M, trial, handle) {
   });
 }
 
-/** Reads a C3D or text export (format detected from the content). */
+/**
+ * Reads a C3D or text export (format detected from the content). bytes: a Uint8Array or
+ * ArrayBuffer, or a source { size, read(offset, length) -> Uint8Array } pulled a few MB at a
+ * time, so that the whole file need never be in memory (the command line reads files so); a
+ * source that fails gives the error 'io'.
+ */
 export function readTrial(bytes, fileName = '') {
   return readWith('readFile', bytes, fileName);
 }
