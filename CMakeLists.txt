@@ -56,6 +56,11 @@ if(EMSCRIPTEN)
   set_target_properties(jointfit_wasm PROPERTIES OUTPUT_NAME jointfit SUFFIX ".mjs")
   add_custom_command(TARGET jointfit_wasm POST_BUILD COMMAND ${CMAKE_COMMAND} -E copy
     $<TARGET_FILE:jointfit_wasm> ${CMAKE_SOURCE_DIR}/web/src/wasm/jointfit.mjs)
+  # The SARA rows of jointfit_bench as a Node program (npm run bench: the core's own wasm, "wasm-core").
+  add_executable(jointfit_bench_wasm EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/wasm/tools/bench.cpp)
+  target_link_libraries(jointfit_bench_wasm PRIVATE jointfit_core)
+  target_link_options(jointfit_bench_wasm PRIVATE -sENVIRONMENT=node -sALLOW_MEMORY_GROWTH=1 -sSINGLE_FILE=1 -sNODERAWFS=1)
+  set_target_properties(jointfit_bench_wasm PROPERTIES SUFFIX ".cjs")
   # The grid's per-stage profile as a Node program (wasm/tools/native_grid_profile.cpp), on demand.
   add_executable(jointfit_grid_profile EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/wasm/tools/native_grid_profile.cpp)
   target_link_libraries(jointfit_grid_profile PRIVATE jointfit_core)

@@ -5,7 +5,8 @@
 // rigid segments, build-native/jointfit_native_bench_readers --write-joint) chosen in the file
 // input, from the choice to the drawn axis, and its phases as the status line shows them: the
 // browser's file read, decode (the worker's openTrial, the trial back to the page), cluster
-// search, estimate (SARA without bootstrap or expected error; --large-defaults: the page's defaults).
+// search, estimate (SARA without bootstrap or expected error; --large-defaults: the page's defaults,
+// where axis_drawn_s is the time to the answer, drawn before its bootstrap and expected error).
 // One JSON object per line, like the other benches. Needs scripts/build-app.sh first.
 //   node tests/bench/browser_app_bench.mjs [--quick] [--large-only] [--large-defaults] [--frames N (0: no large trial)] [--html FILE]
 import { execFileSync } from 'node:child_process';
@@ -54,7 +55,9 @@ async function timeLargeDrop(file, name) {
   if (!done) throw new Error(`the large trial never reached "Done"; the status line said: ${marks.map(([t, text]) => `${(t / 1000).toFixed(1)} s ${text.slice(0, 80)}`).join(' | ')}`);
   const at = (re) => marks.find(([, text]) => re.test(text))?.[0] ?? NaN;
   const tRead = at(/^Reading/), tDecode = at(/^Decoding/), tSearch = at(/^Looking for rigid/), tEstimate = at(/Estimating/), tDone = at(/^Done/);
-  return { total: (tDone - t0) / 1000, read: (tDecode - tRead) / 1000, decode: (tSearch - tDecode) / 1000,
+  // With the page's defaults a long trial's answer is drawn before its bootstrap and expected error.
+  const tAxis = at(/the answer is drawn/) || tDone;
+  return { total: (tDone - t0) / 1000, axis: (tAxis - t0) / 1000, read: (tDecode - tRead) / 1000, decode: (tSearch - tDecode) / 1000,
     search: (tEstimate - tSearch) / 1000, estimate: (tDone - tEstimate) / 1000, status: marks.at(-1)[1] };
 }
 
@@ -67,7 +70,7 @@ if (largeFrames > 0) {
   for (let i = 0; i < (quick ? 1 : 3); i++) large.push(await timeLargeDrop(file, name));
   rmSync(dir, { recursive: true, force: true });
   const m = (k) => median(large.map((r) => r[k]));
-  out({ bench: 'app-large-c3d-to-axis', frames: largeFrames, markers: 130, bytes, median_s: m('total'), read_s: m('read'), decode_s: m('decode'),
+  out({ bench: 'app-large-c3d-to-axis', frames: largeFrames, markers: 130, bytes, median_s: m('total'), axis_drawn_s: m('axis'), read_s: m('read'), decode_s: m('decode'),
     search_s: m('search'), estimate_s: m('estimate'), settings: largeDefaults ? 'page defaults' : 'bootstrap 0, expected error 0',
     status: large.at(-1).status });
 }

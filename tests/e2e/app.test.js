@@ -7,7 +7,7 @@
 // trial kept), click markers, play, brush a frame range — and no request leaves the page.
 import { describe, it, expect, beforeAll, afterAll } from 'vitest';
 import { chromium } from 'playwright-core';
-import { existsSync, mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
+import { existsSync, mkdtempSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { spawn, spawnSync } from 'node:child_process';
@@ -363,6 +363,38 @@ function suite(name, target) {
       // After the merge with the segment-suggestion branch: the hips' parent segment is the pelvis.
       for (const r of pageRows.filter((x) => x.joint === 'hip')) expect(r.reference.join(','), r.file).toMatch(/ASI|PSI|SACR/);
     }, 240000);
+
+    it('draws a long trial\'s answer first, its bootstrap and expected error marked as computing, then completes them', async () => {
+      // 30 000 frames (above STAGED_FRAMES in web/src/app/panels/estimate.js), as a CSV file.
+      const sim = await jf.simulate({ scenario: 'B', frames: 30000, noiseSdMm: 0.5, romDeg: 60, seed: 4 });
+      const file = join(mkdtempSync(join(tmpdir(), 'jf-long-')), 'long-knee.csv');
+      writeFileSync(file, (await jf.convert(sim.value.trial, 'csv')).value);
+      const before = { bootstrap: await page.inputValue('#bootstrap'), accuracy: await page.inputValue('#accuracy') };
+      await page.fill('#bootstrap', '50');
+      await page.fill('#accuracy', '4');
+      await page.evaluate(() => {
+        window.__staged = null;
+        const el = document.getElementById('status');
+        const seen = () => {
+          if (window.__staged || !/the answer is drawn/.test(el.textContent)) return;
+          const row = document.querySelector('#results-table tr[data-method="sara"]');
+          window.__staged = { pending: row ? row.querySelectorAll('.pending').length : -1, point: row?.querySelector('.lab-point')?.dataset.value ?? null };
+        };
+        new MutationObserver(seen).observe(el, { childList: true, characterData: true, subtree: true });
+      });
+      await page.setInputFiles('#file', file);
+      await waitStatus(/^Done/);
+      const staged = await page.evaluate(() => window.__staged);
+      expect(staged, 'the staged answer was never shown').not.toBe(null);
+      expect(staged.pending).toBe(2);  // the bootstrap and the expected error cells
+      const row = '#results-table tr[data-method="sara"]';
+      expect(await page.$$eval(`${row} .pending`, (x) => x.length)).toBe(0);
+      expect(await page.textContent(`${row} .expected-error`)).toMatch(/°, [\d.]+ mm/);
+      // The final answer is the staged one, with its figures added.
+      expect(await page.getAttribute(`${row} .lab-point`, 'data-value')).toBe(staged.point);
+      await page.fill('#bootstrap', before.bootstrap);
+      await page.fill('#accuracy', before.accuracy);
+    });
 
     it('made no network request beyond the page itself and logged no error', () => {
       const foreign = requests.filter((u) => !u.startsWith('data:') && !u.startsWith('blob:') && !(target.serve ? u.startsWith(origin) : u.startsWith('file:')));

@@ -39,8 +39,16 @@ double medianSeconds(int repeats, const std::function<void()>& f) {
   return t[t.size() / 2];
 }
 
+// Built with em++ (the jointfit_bench_wasm target, run by Node), the same rows are the core's
+// own wasm: "wasm-core", beside the "wasm" rows of the JS library (tests/bench/wasm_bench.mjs).
+#ifdef __EMSCRIPTEN__
+constexpr const char* kImpl = "wasm-core";
+#else
+constexpr const char* kImpl = "native";
+#endif
+
 void report(const std::string& bench, const std::string& extraJson, const std::string& text, double s) {
-  if (json) std::printf("{\"bench\":\"%s\",\"impl\":\"native\"%s,\"median_s\":%.6g}\n", bench.c_str(), extraJson.c_str(), s);
+  if (json) std::printf("{\"bench\":\"%s\",\"impl\":\"%s\"%s,\"median_s\":%.6g}\n", bench.c_str(), kImpl, extraJson.c_str(), s);
   else std::printf("%-34s %12.6f s   %s\n", text.c_str(), s, "");
   std::fflush(stdout);
 }
@@ -130,11 +138,12 @@ void benchAccuracy() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, accuracyOnly = false;
+  bool quick = false, accuracyOnly = false, saraOnly = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--json")) json = true;
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     if (!std::strcmp(argv[i], "--accuracy-only")) accuracyOnly = true;
+    if (!std::strcmp(argv[i], "--sara-only")) saraOnly = true;  // the SARA rows only (the wasm build runs these)
   }
   if (accuracyOnly) {  // just the expected-error figures (a quick check of that cost)
     benchAccuracy();
@@ -157,7 +166,7 @@ int main(int argc, char** argv) {
     std::snprintf(extra, sizeof extra, ",\"frames\":%d,\"frames_per_s\":%.4g", frames, frames / s);
     report("sara-cold", extra, "sara end-to-end cold " + std::to_string(frames), s);
   }
-#ifdef __GLIBC__
+#ifdef __GLIBC__  // (the wasm heap never shrinks: nothing to set there)
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_MMAP_MAX, 0);
@@ -227,6 +236,7 @@ int main(int argc, char** argv) {
     const double ss = medianSeconds(11, [&] { sara(d, sel); });
     report("sara-solve", ",\"frames\":100000", "sara solve only, 100k frames", ss);
   }
+  if (saraOnly) return 0;
   // Bootstrap: SARA on 10k frames, 200 resamples.
   const SimulatedTrial sim10k = hingeTrial(10000);
   const SegmentPoses a = estimatePoses(sim10k.trial, sim10k.reference), b = estimatePoses(sim10k.trial, sim10k.moving);

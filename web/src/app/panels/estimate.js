@@ -15,6 +15,9 @@ function anatomyNote(x) {
   return parts.length ? ` ${parts.join('; ')}.` : '';
 }
 
+/** Trials longer than this get their answer before its bootstrap and expected error. */
+export const STAGED_FRAMES = 20000;
+
 export function mountEstimate(app) {
   const { store, core } = app;
   const state = { token: 0 };
@@ -31,6 +34,19 @@ export function mountEstimate(app) {
     $('run').disabled = true;
     progress($('estimate-progress'), 0, 0);
     status('Estimating…');
+    // On a long trial the bootstrap and the expected error take far longer than the answer (about
+    // a minute at 100 000 frames): the answer is drawn first, its quality figures marked as being
+    // computed, and the whole result replaces it when they are done.
+    if (rec.trial.frames > STAGED_FRAMES && (request.bootstrap > 0 || request.accuracy > 0)) {
+      const first = await core.call('estimate', { trial: store.coreTrial(), request: { ...request, bootstrap: 0, accuracy: 0 } });
+      if (token !== state.token) return;
+      if (first.ok) {
+        store.setAnalysis(first.value, { ...request, file: rec.fileName, pending: true });
+        store.setHighlight(first.value.results.find((x) => x.status === 'ok')?.method ?? null);
+        store.setFrame(first.value.atFrame - rec.trial.firstFrame);
+        status('Estimating: the answer is drawn; now its bootstrap and expected error…');
+      }
+    }
     const r = await core.call('estimate', { trial: store.coreTrial(), request }, {
       onProgress: (done, total, stage) => {
         if (token !== state.token) return;
@@ -41,7 +57,11 @@ export function mountEstimate(app) {
     if (token !== state.token) return;
     $('run').disabled = false;
     $('estimate-progress').hidden = true;
-    if (!r.ok) return status(`${r.error.message} [${r.error.code}]${store.analysis ? ' — the previous result is still shown.' : ''}`, 'error');
+    if (!r.ok) {
+      // The staged answer, if any, stays shown without the figures that could not be computed.
+      if (store.asked?.pending) store.setAnalysis(store.analysis, { ...store.asked, pending: false });
+      return status(`${r.error.message} [${r.error.code}]${store.analysis ? ' — the previous result is still shown.' : ''}`, 'error');
+    }
     store.setAnalysis(r.value, { ...request, file: rec.fileName });
     store.setHighlight(r.value.results.find((x) => x.status === 'ok')?.method ?? null);
     store.setFrame(r.value.atFrame - rec.trial.firstFrame);

@@ -48,8 +48,10 @@ export function mountResults(app) {
         vs = `<td>${ang}${fx(dist, 1)} mm</td>`;
       } else if (baseline === x) vs = '<td class="muted">baseline</td>';
       const sv = x.singularValues?.length === 6 ? `<td title="${esc(hingeReading(x))}">${fx(x.singularValues[5] / x.singularValues[4], 3)}</td>` : '<td class="muted">–</td>';
-      const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : '<td class="muted">–</td>';
-      const acc = x.accuracy ? accuracyCell(x) : '<td class="muted">–</td>';
+      // A staged answer (a long trial, estimate.js): its bootstrap and expected error are still running.
+      const pending = (n) => (store.asked?.pending && n > 0 ? '<td class="muted pending">computing…</td>' : '<td class="muted">–</td>');
+      const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : pending(store.asked?.bootstrap);
+      const acc = x.accuracy ? accuracyCell(x) : pending(store.asked?.accuracy);
       const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="11">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
       return `<tr data-method="${x.method}" class="${x.method === store.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
         `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}${acc}</tr>${warnings}`;
