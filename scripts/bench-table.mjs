@@ -11,7 +11,7 @@ for (const r of rows) {
     r.trials && `N=${r.trials}`, r.resamples && `x${r.resamples}`].filter(Boolean).join(' ');
   const extra = r.frames_per_s ? `${(r.frames_per_s / 1e6).toFixed(2)} M frames/s` : r.mb_per_s ? `${r.mb_per_s.toFixed(0)} MB/s` : r.status ?? '';
   let ratio = '';
-  if (r.impl === 'wasm') {
+  if (r.impl === 'wasm' || r.impl === 'wasm-core') {
     const n = byKey.get(key(r) + '|native');
     if (n) ratio = `${(r.median_s / n.median_s).toFixed(2)}x`;
   }

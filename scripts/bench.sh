@@ -12,6 +12,8 @@ done
 lines=$(mktemp)
 ./build-native/jointfit_bench --json $quick >> "$lines"
 [ -x build-native/jointfit_native_bench_readers ] && ./build-native/jointfit_native_bench_readers $quick >> "$lines" || true
+# The core's SARA rows compiled to wasm ("wasm-core": the same C++ as the native rows, in Node).
+cmake --build build-wasm --target jointfit_bench_wasm >&2 && node build-wasm/jointfit_bench_wasm.cjs --json --sara-only $quick >> "$lines"
 node tests/bench/wasm_bench.mjs $quick >> "$lines"
 [ -f tests/bench/wasm_readers_bench.mjs ] && node tests/bench/wasm_readers_bench.mjs $quick >> "$lines" || true
 # The page in headless Chromium (single file from file://): size, time to ready, the teaching grid.

@@ -206,10 +206,10 @@ TEST(AxisFits, LocalResultsDoNotChangeUnderAGlobalRigidTransform) {
   JointData moved = h.data;
   std::vector<Eigen::Matrix3Xd> lab = h.markersLab;
   for (int i = 0; i < moved.size(); ++i) {
-    moved.R[i] = G * h.data.R[i];
-    moved.t[i] = G * h.data.t[i] + g;
-    moved.S[i] = G * h.data.S[i];
-    moved.d[i] = G * h.data.d[i] + g;
+    moved.R.writable()[i] = G * h.data.R[i];
+    moved.t.writable()[i] = G * h.data.t[i] + g;
+    moved.S.writable()[i] = G * h.data.S[i];
+    moved.d.writable()[i] = G * h.data.d[i] + g;
     lab[i] = (G * h.markersLab[i]).colwise() + g;
   }
   refreshMovingInRef(moved, lab);
@@ -234,8 +234,8 @@ TEST(AxisFits, ReferenceResultMovesWithARigidChangeOfTheReferenceFrame) {
   const Vector3d g(35, -60, 12);
   JointData changed = h.data;
   for (int i = 0; i < changed.size(); ++i) {
-    changed.R[i] = h.data.R[i] * G;
-    changed.t[i] = h.data.t[i] + h.data.R[i] * g;
+    changed.R.writable()[i] = h.data.R[i] * G;
+    changed.t.writable()[i] = h.data.t[i] + h.data.R[i] * g;
   }
   refreshMovingInRef(changed, h.markersLab);
   changed.jointRef = G.transpose() * (h.data.jointRef - g);

@@ -168,10 +168,10 @@ TEST(SphereFits, LocalResultsDoNotChangeUnderAGlobalRigidTransform) {
   JointData moved = b.data;
   std::vector<Eigen::Matrix3Xd> lab = b.markersLab;
   for (int i = 0; i < moved.size(); ++i) {
-    moved.R[i] = G * b.data.R[i];
-    moved.t[i] = G * b.data.t[i] + g;
-    moved.S[i] = G * b.data.S[i];
-    moved.d[i] = G * b.data.d[i] + g;
+    moved.R.writable()[i] = G * b.data.R[i];
+    moved.t.writable()[i] = G * b.data.t[i] + g;
+    moved.S.writable()[i] = G * b.data.S[i];
+    moved.d.writable()[i] = G * b.data.d[i] + g;
     lab[i] = (G * b.markersLab[i]).colwise() + g;
   }
   refreshMovingInRef(moved, lab);
@@ -194,8 +194,8 @@ TEST(SphereFits, ReferenceResultMovesWithARigidChangeOfTheReferenceFrame) {
   const Vector3d g(35, -60, 12);
   JointData changed = b.data;
   for (int i = 0; i < changed.size(); ++i) {
-    changed.R[i] = b.data.R[i] * G;
-    changed.t[i] = b.data.t[i] + b.data.R[i] * g;
+    changed.R.writable()[i] = b.data.R[i] * G;
+    changed.t.writable()[i] = b.data.t[i] + b.data.R[i] * g;
   }
   refreshMovingInRef(changed, b.markersLab);
   changed.jointRef = G.transpose() * (b.data.jointRef - g);

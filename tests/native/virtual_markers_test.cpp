@@ -90,8 +90,8 @@ RigidTrack testTrack(const Trial& t) {
   SegmentPoses p = estimatePoses(t, cluster);
   RigidTrack track;
   if (p.status != Status::Ok || static_cast<int>(p.issue.size()) != t.frames) return track;
-  track.R = p.R;
-  track.t = p.t;
+  track.R.assign(p.R.begin(), p.R.end());
+  track.t.assign(p.t.begin(), p.t.end());
   for (int f = 0; f < t.frames; ++f) track.valid.push_back(p.hasPose(f) && f % 7 != 3);
   return track;
 }

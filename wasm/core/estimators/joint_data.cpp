@@ -16,10 +16,23 @@ JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const
   JointData data;
   if (reference.status != Status::Ok || moving.status != Status::Ok) return data;
   const int F = trial.frames;
-  int count = 0;
-  for (int f = 0; f < F; ++f) count += reference.hasPose(f) && moving.hasPose(f);
+  int count = 0, lo = F, hi = -1;
+  for (int f = 0; f < F; ++f)
+    if (reference.hasPose(f) && moving.hasPose(f)) {
+      ++count;
+      lo = std::min(lo, f);
+      hi = f;
+    }
+  // The frames with both poses are one contiguous range (the usual case: no gaps, perhaps a
+  // frame range chosen): the poses are viewed, not copied.
+  const bool contiguous = count > 0 && hi - lo + 1 == count;
   data.frames.reserve(count);
-  data.R.reserve(count); data.S.reserve(count); data.t.reserve(count); data.d.reserve(count);
+  if (contiguous) {
+    data.R = reference.R.view(lo, count); data.t = reference.t.view(lo, count);
+    data.S = moving.R.view(lo, count); data.d = moving.t.view(lo, count);
+  } else {
+    data.R.reserve(count); data.S.reserve(count); data.t.reserve(count); data.d.reserve(count);
+  }
   if (withMarkers) data.movingInRef.reserve(count);
   const int K = static_cast<int>(moving.markers.size());
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -29,8 +42,10 @@ JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const
     const Eigen::Matrix3d& R = reference.R[f];
     const Eigen::Vector3d& t = reference.t[f];
     data.frames.push_back(f);
-    data.R.push_back(R); data.t.push_back(t);
-    data.S.push_back(moving.R[f]); data.d.push_back(moving.t[f]);
+    if (!contiguous) {
+      data.R.push_back(R); data.t.push_back(t);
+      data.S.push_back(moving.R[f]); data.d.push_back(moving.t[f]);
+    }
     if (withMarkers) {
       Eigen::Matrix3Xd m(3, K);
       for (int k = 0; k < K; ++k) {

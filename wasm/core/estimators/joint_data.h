@@ -7,13 +7,16 @@
 
 #include "estimators/result.h"
 #include "pose/pose.h"
+#include "util/series.h"
 
 namespace jointfit {
 
 struct JointData {
   std::vector<int> frames;                   ///< trial frame index of each used frame
-  std::vector<Eigen::Matrix3d> R, S;         ///< reference / moving pose rotations (local -> lab)
-  std::vector<Eigen::Vector3d> t, d;         ///< reference / moving pose translations (mm)
+  /// Reference / moving pose rotations (local -> lab) and translations (mm): views of the
+  /// segments' poses when every frame of a range has both (makeJointData), copies otherwise.
+  Series<Eigen::Matrix3d> R, S;
+  Series<Eigen::Vector3d> t, d;
   /// Moving markers in reference coordinates, c_ref = R^T (x_lab - t); one column per marker of
   /// the moving segment, NaN where the marker is missing. Size = frames.size().
   std::vector<Eigen::Matrix3Xd> movingInRef;

@@ -80,8 +80,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   auto fail = [&](Status s, std::string msg) {
     out.status = s;
     out.message = std::move(msg);
-    for (Eigen::Matrix3d& R : out.R) R.setIdentity();  // no pose is defined (the arrays were only sized)
-    for (Eigen::Vector3d& t : out.t) t.setZero();
+    // No pose is defined (the arrays were only sized).
+    Eigen::Matrix3d* Rw = out.R.writable();
+    Eigen::Vector3d* tw = out.t.writable();
+    for (std::size_t f = 0; f < out.R.size(); ++f) { Rw[f].setIdentity(); tw[f].setZero(); }
     return out;
   };
   if (K < 3) return fail(Status::TooFewMarkers, "a segment needs at least 3 markers; " + std::to_string(K) + " given");
@@ -103,8 +105,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   // sized, not filled.
   out.R.resize(F);
   out.t.resize(F);
+  Eigen::Matrix3d* const poseR = out.R.writable();
+  Eigen::Vector3d* const poseT = out.t.writable();
   for (int f = 0; f < F; ++f)
-    if (f < first || f > last) { out.R[f].setIdentity(); out.t[f].setZero(); }
+    if (f < first || f > last) { poseR[f].setIdentity(); poseT[f].setZero(); }
   out.issue.assign(F, FrameIssue::Excluded);
   out.rmsResidualMm.assign(F, kNaN);
   out.maxResidualMm.assign(F, kNaN);
@@ -118,11 +122,18 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   std::vector<std::uint64_t> mask(F, 0);
   const std::uint64_t full = (K == 64) ? ~0ULL : ((1ULL << K) - 1);
   std::vector<int> fullFrames;
+  const double* const samples = trial.xyz.data();
   for (int f = first; f <= last; ++f) {
     std::uint64_t m = 0;
     int count = 0;
-    for (int k = 0; k < K; ++k)
-      if (trial.visible(f, markers[k])) { m |= 1ULL << k; ++count; }
+    const double* row = samples + static_cast<std::size_t>(f) * trial.markers * 3;
+    for (int k = 0; k < K; ++k) {
+      // Trial::visible without its branches: every coordinate finite.
+      const double* p = row + 3 * markers[k];
+      const int v = std::isfinite(p[0]) & std::isfinite(p[1]) & std::isfinite(p[2]);
+      m |= static_cast<std::uint64_t>(v) << k;
+      count += v;
+    }
     mask[f] = m;
     out.visibleCount[f] = static_cast<std::uint8_t>(count);
     if (m == full) fullFrames.push_back(f);
@@ -242,16 +253,17 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         for (int k = 0; k < K; ++k) labN.col(k) = labBuf[k];
         umeyamaRotation(shape, labN, R, t);
       }
+      // Residual R a_k + t - b_k = R (a_k - mean a) - (b_k - cb), as t = cb - R mean a.
       for (int k = 0; k < K; ++k) {
-        const double r2 = (R * shape.col(k) + t - labBuf[k]).squaredNorm();
+        const double r2 = (R * shapeCentred[k] - (labBuf[k] - cb)).squaredNorm();
         ss += r2;
         if (r2 > worst) { worst = r2; worstK = k; }
       }
     } else {
       if (n < 3 || subsetCollinear(m)) {
         out.issue[f] = n < 3 ? FrameIssue::TooFewMarkers : FrameIssue::Collinear;
-        out.R[f].setIdentity();
-        out.t[f].setZero();
+        poseR[f].setIdentity();
+        poseT[f].setZero();
         continue;
       }
       Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
@@ -286,8 +298,8 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         if (r2 > worst) { worst = r2; worstK = idx[c]; }
       }
     }
-    out.R[f] = R;
-    out.t[f] = t;
+    poseR[f] = R;
+    poseT[f] = t;
     out.rmsResidualMm[f] = std::sqrt(ss / n);
     out.maxResidualMm[f] = std::sqrt(worst);
     out.worstMarker[f] = worstK;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "trial/trial.h"
+#include "util/series.h"
 #include "util/status.h"
 
 namespace jointfit {
@@ -70,8 +71,8 @@ struct SegmentPoses {
 
   // Per trial frame (size = trial.frames). Frames without a pose have issue != None and an
   // identity pose; their residuals are NaN.
-  std::vector<Eigen::Matrix3d> R;
-  std::vector<Eigen::Vector3d> t;
+  Series<Eigen::Matrix3d> R;  ///< (the joint data views these: util/series.h)
+  Series<Eigen::Vector3d> t;
   std::vector<FrameIssue> issue;
   std::vector<double> rmsResidualMm;   ///< RMS marker fit residual per frame
   std::vector<double> maxResidualMm;   ///< largest marker fit residual per frame
