@@ -136,6 +136,32 @@ double pairPoses(const SegmentPoses& ref, const SegmentPoses& mov, int minFrames
 
 }  // namespace
 
+// Distances between two markers over n frames, each marker's coordinates as n x, then n y, then
+// n z values: a loop without branches, which the compiler vectorises (NaN where one is missing).
+void distances(const double* a, const double* b, int n, double* out) {
+  for (int s = 0; s < n; ++s) {
+    const double dx = a[s] - b[s], dy = a[n + s] - b[n + s], dz = a[2 * n + s] - b[2 * n + s];
+    out[s] = std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+}
+
+// Running sums of a pair's distance over the frames where both markers are visible, shifted by
+// the first distance for accuracy (the variance is (sum2 - sum^2 / n) / (n - 1)); frames in order.
+struct DistanceSums {
+  int n = 0;
+  double shift = 0, sum = 0, sum2 = 0;
+  void add(const double* d, const std::uint8_t* va, const std::uint8_t* vb, int count) {
+    for (int s = 0; s < count; ++s) {
+      if (!(va[s] & vb[s])) continue;
+      if (n == 0) shift = d[s];
+      const double e = d[s] - shift;
+      sum += e;
+      sum2 += e * e;
+      ++n;
+    }
+  }
+};
+
 std::string labelSubject(const std::string& label) {
   const std::size_t colon = label.find(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 >= label.size()) return "";
@@ -203,7 +229,8 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     return fail("too many markers (" + std::to_string(C) + ") for an automatic segment suggestion (limit " +
                 std::to_string(kMaxCandidates) + ")");
 
-  // Marker-major copy of the sampled positions, and visibility.
+  // Marker-major copy of the sampled positions (x, y and z apart: the distance loops vectorise),
+  // and visibility.
   std::vector<double> pos(static_cast<std::size_t>(C) * S * 3);
   std::vector<std::uint8_t> vis(static_cast<std::size_t>(C) * S);
   for (int c = 0; c < C; ++c)
@@ -211,8 +238,10 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       const std::size_t k = static_cast<std::size_t>(c) * S + s;
       vis[k] = trial.visible(sampled[s], cand[c]);
       const double* p = &trial.xyz[(static_cast<std::size_t>(sampled[s]) * M + cand[c]) * 3];
-      pos[k * 3] = p[0]; pos[k * 3 + 1] = p[1]; pos[k * 3 + 2] = p[2];
+      double* q = &pos[static_cast<std::size_t>(c) * S * 3];
+      q[s] = p[0]; q[S + s] = p[1]; q[2 * S + s] = p[2];
     }
+  std::vector<double> dist(static_cast<std::size_t>(S));
   std::vector<std::string> subj(C);
   for (int c = 0; c < C; ++c)
     subj[c] = static_cast<std::size_t>(cand[c]) < trial.labels.size() ? labelSubject(trial.labels[cand[c]]) : "";
@@ -226,19 +255,12 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       if (subj[i] != subj[j]) continue;
       const double* pj = &pos[static_cast<std::size_t>(j) * S * 3];
       const std::uint8_t* vj = &vis[static_cast<std::size_t>(j) * S];
-      int n = 0;
-      double shift = 0, sum = 0, sum2 = 0;
-      for (int s = 0; s < S; ++s) {
-        if (!(vi[s] & vj[s])) continue;
-        const double dx = pi[3 * s] - pj[3 * s], dy = pi[3 * s + 1] - pj[3 * s + 1], dz = pi[3 * s + 2] - pj[3 * s + 2];
-        const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
-        if (n == 0) shift = d;
-        const double e = d - shift;
-        sum += e;
-        sum2 += e * e;
-        ++n;
-      }
+      distances(pi, pj, S, dist.data());
+      DistanceSums ds;
+      ds.add(dist.data(), vi, vj, S);
+      const int n = ds.n;
       if (n < minCommon) continue;
+      const double sum = ds.sum, sum2 = ds.sum2;
       const double var = (sum2 - sum * sum / n) / (n - 1);
       const double sd = std::sqrt(std::max(0.0, var));
       if (std::isfinite(sd)) D[static_cast<std::size_t>(i) * C + j] = D[static_cast<std::size_t>(j) * C + i] = sd;
@@ -327,7 +349,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   for (int s = 0; s < S; ++s)
     for (int c = 0; c < C; ++c)
       for (int k = 0; k < 3; ++k)
-        sub.xyz[(static_cast<std::size_t>(s) * C + c) * 3 + k] = pos[(static_cast<std::size_t>(c) * S + s) * 3 + k];
+        sub.xyz[(static_cast<std::size_t>(s) * C + c) * 3 + k] = pos[(static_cast<std::size_t>(c) * 3 + k) * S + s];
 
   struct Work {
     Cluster cluster;
@@ -384,12 +406,12 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
         int k = 0;
         const double* pc = &pos[static_cast<std::size_t>(c) * S * 3];
         for (int s = 0; s < S; ++s)
-          if (vis[static_cast<std::size_t>(c) * S + s]) { mean += Eigen::Vector3d(pc[3 * s], pc[3 * s + 1], pc[3 * s + 2]); ++k; }
+          if (vis[static_cast<std::size_t>(c) * S + s]) { mean += Eigen::Vector3d(pc[s], pc[S + s], pc[2 * S + s]); ++k; }
         if (k == 0) continue;
         mean /= k;
         for (int s = 0; s < S; ++s)
           if (vis[static_cast<std::size_t>(c) * S + s]) {
-            ss += (Eigen::Vector3d(pc[3 * s], pc[3 * s + 1], pc[3 * s + 2]) - mean).squaredNorm();
+            ss += (Eigen::Vector3d(pc[s], pc[S + s], pc[2 * S + s]) - mean).squaredNorm();
             ++n;
           }
       }
@@ -565,37 +587,29 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     // sums run over the frames in order, as one pass would.
     constexpr int kBlock = 2048;
     const std::size_t K = cl.markers.size(), P = K * (K - 1) / 2;
-    std::vector<int> count(P, 0);
-    std::vector<double> shift(P, 0.0), sum(P, 0.0), sum2(P, 0.0);
-    std::vector<double> xyz(static_cast<std::size_t>(kBlock) * K * 3);
+    std::vector<DistanceSums> sums(P);
+    std::vector<double> xyz(static_cast<std::size_t>(kBlock) * K * 3), d(kBlock);  // per marker: x, y, z apart
     std::vector<std::uint8_t> vis(static_cast<std::size_t>(kBlock) * K);
     for (int f0 = 0; f0 < F; f0 += kBlock) {
       const int nf = std::min(kBlock, F - f0);
       for (int j = 0; j < nf; ++j)
         for (std::size_t k = 0; k < K; ++k) {
           const double* p = &trial.xyz[(static_cast<std::size_t>(f0 + j) * M + cl.markers[k]) * 3];
-          std::copy(p, p + 3, &xyz[(static_cast<std::size_t>(j) * K + k) * 3]);
-          vis[static_cast<std::size_t>(j) * K + k] = trial.visible(f0 + j, cl.markers[k]);
+          double* q = &xyz[k * 3 * nf];
+          q[j] = p[0]; q[nf + j] = p[1]; q[2 * nf + j] = p[2];
+          vis[k * nf + j] = trial.visible(f0 + j, cl.markers[k]);
         }
       std::size_t pr = 0;
       for (std::size_t x = 0; x < K; ++x)
-        for (std::size_t y = x + 1; y < K; ++y, ++pr)
-          for (int j = 0; j < nf; ++j) {
-            const std::size_t row = static_cast<std::size_t>(j) * K;
-            if (!vis[row + x] || !vis[row + y]) continue;
-            const double* a = &xyz[(row + x) * 3];
-            const double* b = &xyz[(row + y) * 3];
-            const double d = (Eigen::Vector3d(a[0], a[1], a[2]) - Eigen::Vector3d(b[0], b[1], b[2])).norm();
-            if (count[pr] == 0) shift[pr] = d;
-            sum[pr] += d - shift[pr];
-            sum2[pr] += (d - shift[pr]) * (d - shift[pr]);
-            ++count[pr];
-          }
+        for (std::size_t y = x + 1; y < K; ++y, ++pr) {
+          distances(&xyz[x * 3 * nf], &xyz[y * 3 * nf], nf, d.data());
+          sums[pr].add(d.data(), &vis[x * nf], &vis[y * nf], nf);
+        }
     }
     double worst = 0;
-    for (std::size_t pr = 0; pr < P; ++pr) {
-      const int n = count[pr];
-      if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (sum2[pr] - sum[pr] * sum[pr] / n) / (n - 1))));
+    for (const DistanceSums& ps : sums) {
+      const int n = ps.n;
+      if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (ps.sum2 - ps.sum * ps.sum / n) / (n - 1))));
     }
     cl.confirmedRigidityMm = worst;
     if (worst > 1.5 * thrExt)
