@@ -36,6 +36,13 @@ const page = ctx.pages()[0] ?? (await ctx.newPage());
 async function timeLargeDrop(file, name) {
   await page.goto('file://' + HTML + '?test&large=' + Date.now());
   await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('Ready'), null, { timeout: 60000 });
+  // The file is chosen once the worker has warmed the core (web/src/worker/handlers.js warmUp,
+  // started at "Ready"; a user takes longer than it to choose a file): warm_s is its time.
+  const warm = await page.evaluate(async () => {
+    const t = performance.now();
+    await window.jointfit.warm;
+    return (performance.now() - t) / 1000;
+  });
   await page.evaluate(() => {
     const el = document.getElementById('status');
     window.__marks = [];
@@ -57,7 +64,7 @@ async function timeLargeDrop(file, name) {
   const tRead = at(/^Reading/), tDecode = at(/^Decoding/), tSearch = at(/^Looking for rigid/), tEstimate = at(/Estimating/), tDone = at(/^Done/);
   // With the page's defaults a long trial's answer is drawn before its bootstrap and expected error.
   const tAxis = at(/the answer is drawn/) || tDone;
-  return { total: (tDone - t0) / 1000, axis: (tAxis - t0) / 1000, read: (tDecode - tRead) / 1000, decode: (tSearch - tDecode) / 1000,
+  return { warm, total: (tDone - t0) / 1000, axis: (tAxis - t0) / 1000, read: (tDecode - tRead) / 1000, decode: (tSearch - tDecode) / 1000,
     search: (tEstimate - tSearch) / 1000, estimate: (tDone - tEstimate) / 1000, status: marks.at(-1)[1] };
 }
 
@@ -70,7 +77,7 @@ if (largeFrames > 0) {
   for (let i = 0; i < (quick ? 1 : 3); i++) large.push(await timeLargeDrop(file, name));
   rmSync(dir, { recursive: true, force: true });
   const m = (k) => median(large.map((r) => r[k]));
-  out({ bench: 'app-large-c3d-to-axis', frames: largeFrames, markers: 130, bytes, median_s: m('total'), axis_drawn_s: m('axis'), read_s: m('read'), decode_s: m('decode'),
+  out({ bench: 'app-large-c3d-to-axis', frames: largeFrames, markers: 130, bytes, median_s: m('total'), axis_drawn_s: m('axis'), warm_up_wait_s: m('warm'), read_s: m('read'), decode_s: m('decode'),
     search_s: m('search'), estimate_s: m('estimate'), settings: largeDefaults ? 'page defaults' : 'bootstrap 0, expected error 0',
     status: large.at(-1).status });
 }

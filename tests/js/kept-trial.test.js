@@ -157,6 +157,18 @@ describe('a trial kept in the module', () => {
     expect((await jf.readTrial(bytes(), 'right_knee.c3d')).ok).toBe(true);
   });
 
+  it('warms the core on a trial of its own: the kept trial stays open and the memory is given back', async () => {
+    const opened = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));
+    expect(opened.outcome.ok).toBe(true);
+    const M = await jf.loadModule();
+    const before = M.memoryInUse();
+    const w = await runAll(handle('warmUp', {}));
+    expect(w.outcome).toEqual({ ok: true, value: 'warm' });
+    expect(M.memoryInUse()).toBeLessThan(before + 256 * 1024);
+    const r = await runAll(handle('estimate', { trial: meta(opened.outcome.value.trial), request: { ...SEG, method: 'sara' } }));
+    expect(r.outcome.ok, r.outcome.error?.message).toBe(true);
+  });
+
   it('is replaced in the worker by the next file, and estimates there post progress from inside one call', async () => {
     const first = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));
     const second = await runAll(handle('openTrial', { bytes: bytes().buffer, fileName: 'right_knee.c3d' }));

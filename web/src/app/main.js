@@ -34,6 +34,8 @@ app.openSession = mountSession(app).openSession;
 core.call('ping').then((r) => {
   if (r.ok) status('Ready. Drop a trial on the page (or several for a session), choose files, or try the example.');
   else status(`The WebAssembly core failed to load: ${r.error.message} [${r.error.code}]`, 'error');
+  // While the user picks a file, the worker warms the core's hot code (web/src/worker/handlers.js).
+  if (r.ok) app.warm = core.call('warmUp').then(() => performance.now());
 });
 
 // Modes: the teaching mode is built the first time it is opened.
@@ -52,4 +54,4 @@ document.querySelectorAll('#modes [data-mode]').forEach((b) => b.addEventListene
 }));
 
 // The end-to-end tests read the store, the viewer and the plots; only when the page is opened with ?test.
-if (new URLSearchParams(location.search).has('test')) window.jointfit = { store, get viewer() { return view.viewer(); }, get plots() { return view.plots; }, core };
+if (new URLSearchParams(location.search).has('test')) window.jointfit = { store, get viewer() { return view.viewer(); }, get plots() { return view.plots; }, core, get warm() { return app.warm; } };

@@ -27,6 +27,28 @@ async function openTrial({ bytes, fileName }) {
   return r;
 }
 
+// The core's hot code, warmed on a short simulated trial while the page waits for a file. V8
+// runs a WebAssembly function in its baseline tier until it has been called often enough, and a
+// long call stays in the tier it started in: a large trial's first cluster search took about
+// 1.5 times as long as its second (1.0 s against 0.65 s on the 208 MB C3D in Node). The trial is
+// opened under its own handle and released; the trial the page keeps is not touched.
+async function warmUp() {
+  const sim = await jf.simulate({ scenario: 'B', frames: 3000, noiseSdMm: 0.5, seed: 1 });
+  if (!sim.ok) return sim;
+  const csv = await jf.convert(sim.value.trial, 'csv');
+  if (!csv.ok) return csv;
+  const bytes = new TextEncoder().encode(csv.value);
+  for (let i = 0; i < 2; i++) {
+    const o = await jf.openTrial(bytes, 'warm-up.csv');
+    if (!o.ok) return o;
+    const s = await jf.detectSegments(o.value.trial);
+    const e = s.ok ? await jf.estimate(o.value.trial, { reference: s.value.referenceLabels, moving: s.value.movingLabels, method: 'sara', bootstrap: 0, accuracy: 0 }) : s;
+    await jf.releaseTrial(o.value.handle);
+    if (!e.ok) return e;
+  }
+  return { ok: true, value: 'warm' };
+}
+
 // A kept trial: every method in one call (the poses computed once), with progress per method
 // reported from inside it. A trial sent whole (stateless): one method at a time, so that the page
 // still sees progress; the results are the same (each method sees the same poses).
@@ -72,6 +94,7 @@ const simple = {
   // scored by Eq. 3 in the design frame, in one round trip.
   liveTrial: ({ options }) => liveTrial(jf, options),
   ping: async () => { await jf.loadModule(); return { ok: true, value: 'ready' }; },
+  warmUp,
 };
 
 /**
