@@ -5,7 +5,7 @@ const key = (r) => [r.bench, r.method ?? '', r.frames ?? '', r.bytes ?? '', r.tr
 const byKey = new Map();
 for (const r of rows) byKey.set(key(r) + '|' + r.impl, r);
 const fmtS = (s) => (s < 1e-3 ? `${(s * 1e6).toFixed(0)} us` : s < 1 ? `${(s * 1e3).toFixed(2)} ms` : `${s.toFixed(2)} s`);
-console.log(`${'bench'.padEnd(44)}impl     median        extra                 wasm/native`);
+console.log(`${'bench'.padEnd(44)}impl      median        extra                 wasm/native`);
 for (const r of rows) {
   const label = [r.bench, r.method, r.frames && `${r.frames} frames`, r.bytes && `${(r.bytes / 1e6).toFixed(0)} MB`,
     r.trials && `N=${r.trials}`, r.resamples && `x${r.resamples}`].filter(Boolean).join(' ');
@@ -15,5 +15,5 @@ for (const r of rows) {
     const n = byKey.get(key(r) + '|native');
     if (n) ratio = `${(r.median_s / n.median_s).toFixed(2)}x`;
   }
-  console.log(`${label.padEnd(44)}${r.impl.padEnd(9)}${(r.median_s === 0 && r.bytes ? '–' : fmtS(r.median_s)).padEnd(14)}${String(extra).padEnd(22)}${ratio}`);
+  console.log(`${label.padEnd(44)}${r.impl.padEnd(10)}${(r.median_s === 0 && r.bytes ? '–' : fmtS(r.median_s)).padEnd(14)}${String(extra).padEnd(22)}${ratio}`);
 }
