@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "analysis/accuracy.h"
@@ -207,4 +209,39 @@ TEST(Accuracy, RightKneeExpectedErrorExceedsTheBootstrapCone) {
   EXPECT_GT(acc.angleDeg.p95, r.bootstrap.coneHalfAngleDeg);
   EXPECT_GT(acc.eq3Mm.p95, r.bootstrap.pointSpreadMm);
   EXPECT_GE(r.bootstrap.blockLength, 2);  // the real residuals are correlated in time
+}
+
+// On a long trial the simulated trials report their count as they run, within the step the
+// expected error already has (analysis.cpp); a short trial's progress is the steps alone.
+TEST(Accuracy, ReportsTheSimulatedTrialsAsTheyRunOnALongTrial) {
+  for (int frames : {2000, 25000}) {
+    SimulationOptions so;
+    so.scenario = Scenario::B;
+    so.frames = frames;
+    so.noiseSdMm = 0.5;
+    so.seed = 8;
+    const SimulatedTrial sim = simulateHinge(so);
+    AnalysisRequest q;
+    q.reference = sim.reference;
+    q.moving = sim.moving;
+    q.methods = {Method::Sara};
+    q.estimate.accuracy = 40;
+    std::vector<std::tuple<int, int, std::string>> calls;
+    q.progress = [&](int done, int total, const std::string& stage) { calls.emplace_back(done, total, stage); };
+    const Analysis a = analyse(sim.trial, q);
+    ASSERT_EQ(a.status, Status::Ok) << a.message;
+    ASSERT_GE(calls.size(), 2u);
+    EXPECT_EQ(calls[0], std::make_tuple(0, 2, std::string("sara")));
+    EXPECT_EQ(calls[1], std::make_tuple(1, 2, std::string("sara: expected error (40 simulated trials)")));
+    if (frames < 20000) {
+      EXPECT_EQ(calls.size(), 2u);
+      continue;
+    }
+    ASSERT_EQ(calls.size(), 2u + 19u);  // every 2nd of 40, from the 2nd to the 38th
+    for (std::size_t i = 2; i < calls.size(); ++i) {
+      const int k = 2 * static_cast<int>(i - 1);
+      EXPECT_EQ(calls[i], std::make_tuple(1, 2, "sara: expected error (" + std::to_string(k) + " of 40 simulated trials)"));
+    }
+    EXPECT_EQ(a.outputs[0].result.accuracy.trials, 40);
+  }
 }

@@ -349,7 +349,7 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
 
 AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
                                   const JointData& data, Method method, const Result& r, const EstimateOptions& o,
-                                  const PoseOptions& pose) {
+                                  const PoseOptions& pose, const std::function<void(int, int)>& onTrial) {
   AccuracySummary out;
   out.trials = std::max(0, o.accuracy);
   const int n = data.size();
@@ -489,6 +489,7 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   const Line truth{pRef, r.isAxis ? r.axisRef.direction.normalized() : Eigen::Vector3d::UnitZ()};
   std::vector<double> eq3, angle, centre;
   for (int k = 0; k < out.trials; ++k) {
+    if (onTrial) onTrial(k, out.trials);
     const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kAccuracyStream),
                                     withMarkers, pose);
     if (!v.ok) { ++out.failed; continue; }

@@ -49,6 +49,7 @@
 // correlation, and the split of the translation between the clusters is not observable; the
 // kept rotations, which carry the real noise of the flexion already, get it once more.
 #pragma once
+#include <functional>
 #include <Eigen/Core>
 #include <cstdint>
 #include <vector>
@@ -104,8 +105,11 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
 
 /// The simulated accuracy of `r` (a successful result of `method` on `data`, built from `trial`
 /// with the poses `reference`, `moving`): o.accuracy trials seeded by o.accuracySeed.
+/// onTrial(k, K), when given, is called before each of the K simulated trials (a long trial's
+/// take minutes: the page shows how far they are).
 AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
                                   const JointData& data, Method method, const Result& r, const EstimateOptions& o,
-                                  const PoseOptions& pose = {});
+                                  const PoseOptions& pose = {},
+                                  const std::function<void(int, int)>& onTrial = {});
 
 }  // namespace jointfit

@@ -3,12 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 
 #include "analysis/accuracy.h"
 #include "estimators/joint_reading.h"
 
 namespace jointfit {
+namespace {
+// Above this many frames the expected error's simulated trials report their count (progress).
+constexpr int kTrialProgressFrames = 20000;
+}  // namespace
 
 Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   Analysis a;
@@ -128,7 +133,16 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
       if (q.progress)
         q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +
                                                                    std::to_string(q.estimate.accuracy) + " simulated trials)");
-      out.result.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose);
+      // On a long trial the simulated trials take minutes: their count is reported as they run
+      // (the first, then about every 5 % of them), within the same progress step.
+      std::function<void(int, int)> onTrial;
+      if (q.progress && a.data.size() > kTrialProgressFrames)
+        onTrial = [&, k](int done, int total) {
+          if (done == 0 || done % std::max(1, total / 20) != 0) return;
+          q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +
+                                                                     std::to_string(done) + " of " + std::to_string(total) + " simulated trials)");
+        };
+      out.result.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose, onTrial);
     }
     if (out.result.ok()) {
       if (out.result.isAxis) out.labAxis = labAxisAt(out.result, a.data, i, midpoint);
