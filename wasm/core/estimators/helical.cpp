@@ -49,6 +49,10 @@
 #include "estimators/geometry.h"
 #include "util/rng.h"
 
+#ifdef __wasm_simd128__
+#include <wasm_simd128.h>
+#endif
+
 namespace jointfit {
 namespace {
 
@@ -86,6 +90,26 @@ inline double pairAxis(double iw, double ix, double iy, double iz, double jw, do
   sz = 0.5 * ((tz - nz * nt) + cot * (nx * ty - ny * tx));
   sinHalf2 = sinHalf * sinHalf;
   return sinHalf >= minSinHalf ? 1.0 : 0.0;
+}
+
+// One row of pairs: frame i (pi = its quaternion w, x, y, z and translation) with the len
+// frames after it, into the columns n, s, sin^2(theta/2) and the flags ok (1 kept, 0 below the
+// minimum angle); returns the number below. Every buffer is distinct (__restrict, on parameters
+// where the compilers honour it), so the loop vectorises: two pairs per 128-bit register in wasm
+// SIMD and SSE2, the same IEEE operations in each lane as one pair at a time.
+std::size_t pairRow(std::size_t len, const double (&pi)[7], const double* __restrict jw, const double* __restrict jx,
+                    const double* __restrict jy, const double* __restrict jz, const double* __restrict qjx,
+                    const double* __restrict qjy, const double* __restrict qjz, double minSinHalf,
+                    double* __restrict nx, double* __restrict ny, double* __restrict nz, double* __restrict sx,
+                    double* __restrict sy, double* __restrict sz, double* __restrict sh, double* __restrict ok) {
+  const double iw = pi[0], ix = pi[1], iy = pi[2], iz = pi[3], qix = pi[4], qiy = pi[5], qiz = pi[6];
+  std::size_t below = 0;
+  for (std::size_t j = 0; j < len; ++j) {
+    ok[j] = pairAxis(iw, ix, iy, iz, jw[j], jx[j], jy[j], jz[j], qix, qiy, qiz, qjx[j], qjy[j], qjz[j], minSinHalf, nx[j],
+                     ny[j], nz[j], sx[j], sy[j], sz[j], sh[j]);
+    below += ok[j] == 0.0;
+  }
+  return below;
 }
 
 // The sums the mean helical axis needs for one weighting, from the pairs in pair order, split
@@ -177,33 +201,29 @@ void helicalPairs(const JointData& data, const std::vector<int>& sel, const Esti
          *csz = csy + out.stride, *csh = csz + out.stride;
   std::size_t m = 0;
   if (total <= o.maxPairs) {
-    // Row i (pairs (i, j > i)): computed for every j in one branch-free loop into row buffers,
-    // then the pairs at or above the minimum angle are packed into the columns in order.
-    double* rx = atLeast(scratch.row, 8 * n);
-    double *ry = rx + n, *rz = ry + n, *rsx = rz + n, *rsy = rsx + n, *rsz = rsy + n, *rsh = rsz + n, *rok = rsh + n;
+    // Row i (pairs (i, j > i)) is computed in one branch-free loop straight into the columns
+    // after the pairs kept so far; the pairs below the minimum angle (rare: none in the grid)
+    // are then squeezed out in place, in order.
+    double* rok = atLeast(scratch.row, n);
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const std::size_t len = n - i - 1;
-      const double iw = uw[i], ix = ux[i], iy = uy[i], iz = uz[i], qix = qx[i], qiy = qy[i], qiz = qz[i];
-      const double *jw = &uw[i + 1], *jx = &ux[i + 1], *jy = &uy[i + 1], *jz = &uz[i + 1];
-      const double *qjx = &qx[i + 1], *qjy = &qy[i + 1], *qjz = &qz[i + 1];
-      double* __restrict ox = rx;
-      double* __restrict oy = ry;
-      double* __restrict oz = rz;
-      double* __restrict osx = rsx;
-      double* __restrict osy = rsy;
-      double* __restrict osz = rsz;
-      double* __restrict osh = rsh;
-      double* __restrict ook = rok;
-      for (std::size_t j = 0; j < len; ++j)
-        ook[j] = pairAxis(iw, ix, iy, iz, jw[j], jx[j], jy[j], jz[j], qix, qiy, qiz, qjx[j], qjy[j], qjz[j], minSinHalf,
-                          ox[j], oy[j], oz[j], osx[j], osy[j], osz[j], osh[j]);
-      // Branch-free packing: a dropped pair is overwritten by the next (m <= the pairs so far < total).
-      for (std::size_t j = 0; j < len; ++j) {
-        cnx[m] = rx[j]; cny[m] = ry[j]; cnz[m] = rz[j];
-        csx[m] = rsx[j]; csy[m] = rsy[j]; csz[m] = rsz[j];
-        csh[m] = rsh[j];
-        m += rok[j] != 0.0;
+      const double pi[7] = {uw[i], ux[i], uy[i], uz[i], qx[i], qy[i], qz[i]};
+      const std::size_t dropped =
+          pairRow(len, pi, uw + i + 1, ux + i + 1, uy + i + 1, uz + i + 1, qx + i + 1, qy + i + 1, qz + i + 1, minSinHalf,
+                  cnx + m, cny + m, cnz + m, csx + m, csy + m, csz + m, csh + m, rok);
+      if (dropped == 0) {
+        m += len;
+        continue;
       }
+      std::size_t w = m;
+      for (std::size_t j = 0; j < len; ++j) {
+        const std::size_t r = m + j;  // w <= r: in place
+        cnx[w] = cnx[r]; cny[w] = cny[r]; cnz[w] = cnz[r];
+        csx[w] = csx[r]; csy[w] = csy[r]; csz[w] = csz[r];
+        csh[w] = csh[r];
+        w += rok[j] != 0.0;
+      }
+      m = w;
     }
     out.considered = total;
   } else {
@@ -337,6 +357,129 @@ inline void countInto(const std::uint16_t* index, std::size_t n, std::uint32_t* 
   }
 }
 
+// The per-sample passes of the averages. Each is written once as scalar arithmetic, and in
+// WebAssembly also with 128-bit SIMD (two samples per register): V8 lowers a scalar
+// float-to-integer conversion to a checked sequence and does not vectorise it, which made the two
+// index passes cost 6 ns a sample against 1.6 with the vector conversion. The SIMD lanes are the
+// scalar code's even and odd samples, with the same IEEE operations and the same selects
+// (std::min(a, b) = b < a ? b : a = pmin(a, b)), so both give the same bits.
+
+// Sum, minimum and maximum of v[0..n), n >= 1, over even and odd samples (two accumulators,
+// added at the end).
+void sumAndRange(const double* __restrict v, std::size_t n, double& total, double& lo, double& hi) {
+  std::size_t k = 0;
+  double sum[2] = {0.0, 0.0}, vmin[2] = {v[0], v[0]}, vmax[2] = {v[0], v[0]};
+#ifdef __wasm_simd128__
+  {
+    v128_t s = wasm_f64x2_splat(0.0), mn = wasm_f64x2_splat(v[0]), mx = mn;
+    for (; k + 1 < n; k += 2) {
+      const v128_t x = wasm_v128_load(v + k);
+      s = wasm_f64x2_add(s, x);
+      mn = wasm_f64x2_pmin(mn, x);
+      mx = wasm_f64x2_pmax(mx, x);
+    }
+    sum[0] = wasm_f64x2_extract_lane(s, 0); sum[1] = wasm_f64x2_extract_lane(s, 1);
+    vmin[0] = wasm_f64x2_extract_lane(mn, 0); vmin[1] = wasm_f64x2_extract_lane(mn, 1);
+    vmax[0] = wasm_f64x2_extract_lane(mx, 0); vmax[1] = wasm_f64x2_extract_lane(mx, 1);
+  }
+#endif
+  for (; k + 1 < n; k += 2)
+    for (int l = 0; l < 2; ++l) {
+      const double x = v[k + l];
+      sum[l] += x;
+      vmin[l] = std::min(vmin[l], x);
+      vmax[l] = std::max(vmax[l], x);
+    }
+  if (k < n) {
+    sum[0] += v[k];
+    vmin[0] = std::min(vmin[0], v[k]);
+    vmax[0] = std::max(vmax[0], v[k]);
+  }
+  total = sum[0] + sum[1];
+  lo = std::min(vmin[0], vmin[1]);
+  hi = std::max(vmax[0], vmax[1]);
+}
+
+// index[k] = min(top, (v[k] - lo) * scale) truncated, for v[k] >= lo (the coarse buckets).
+void bucketIndices(const double* __restrict v, std::size_t n, double lo, double scale, double top,
+                   std::uint16_t* __restrict index) {
+  std::size_t k = 0;
+#ifdef __wasm_simd128__
+  const v128_t vlo = wasm_f64x2_splat(lo), vscale = wasm_f64x2_splat(scale), vtop = wasm_f64x2_splat(top);
+  auto one = [&](std::size_t at) {
+    return wasm_i32x4_trunc_sat_f64x2_zero(wasm_f64x2_pmin(vtop, wasm_f64x2_mul(wasm_f64x2_sub(wasm_v128_load(v + at), vlo), vscale)));
+  };
+  for (; k + 8 <= n; k += 8) {
+    const v128_t a = wasm_i32x4_shuffle(one(k), one(k + 2), 0, 1, 4, 5);
+    const v128_t b = wasm_i32x4_shuffle(one(k + 4), one(k + 6), 0, 1, 4, 5);
+    wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
+  }
+#endif
+  for (; k < n; ++k) index[k] = static_cast<std::uint16_t>(std::min(top, (v[k] - lo) * scale));
+}
+
+// index[k] = min(last, (v[k] - lo) / h) truncated for lo <= v[k] < hi, else outside (the mode's bins).
+void binIndices(const double* __restrict v, std::size_t n, double lo, double hi, double h, double last, double outside,
+                std::uint16_t* __restrict index) {
+  std::size_t k = 0;
+#ifdef __wasm_simd128__
+  const v128_t vlo = wasm_f64x2_splat(lo), vhi = wasm_f64x2_splat(hi), vh = wasm_f64x2_splat(h),
+               vlast = wasm_f64x2_splat(last), vout = wasm_f64x2_splat(outside);
+  auto one = [&](std::size_t at) {
+    const v128_t x = wasm_v128_load(v + at);
+    const v128_t in = wasm_v128_and(wasm_f64x2_ge(x, vlo), wasm_f64x2_lt(x, vhi));
+    const v128_t b = wasm_f64x2_pmin(vlast, wasm_f64x2_div(wasm_f64x2_sub(x, vlo), vh));
+    return wasm_i32x4_trunc_sat_f64x2_zero(wasm_v128_bitselect(b, vout, in));
+  };
+  for (; k + 8 <= n; k += 8) {
+    const v128_t a = wasm_i32x4_shuffle(one(k), one(k + 2), 0, 1, 4, 5);
+    const v128_t b = wasm_i32x4_shuffle(one(k + 4), one(k + 6), 0, 1, 4, 5);
+    wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
+  }
+#endif
+  for (; k < n; ++k) {
+    const double x = v[k];
+    const bool in = x >= lo && x < hi;
+    index[k] = static_cast<std::uint16_t>(in ? std::min(last, (x - lo) / h) : outside);
+  }
+}
+
+// Sum and number of the samples within h of centre, over even and odd samples (two
+// accumulators, added at the end); a sample outside adds 0.0.
+void sumNear(const double* __restrict v, std::size_t n, double centre, double h, double& total, std::size_t& count) {
+  double sum[2] = {0.0, 0.0};
+  std::size_t near[2] = {0, 0};
+  std::size_t k = 0;
+#ifdef __wasm_simd128__
+  {
+    const v128_t vc = wasm_f64x2_splat(centre), vh = wasm_f64x2_splat(h);
+    v128_t s = wasm_f64x2_splat(0.0), c = wasm_i64x2_splat(0);
+    for (; k + 1 < n; k += 2) {
+      const v128_t x = wasm_v128_load(v + k);
+      const v128_t in = wasm_f64x2_le(wasm_f64x2_abs(wasm_f64x2_sub(x, vc)), vh);
+      s = wasm_f64x2_add(s, wasm_v128_and(x, in));
+      c = wasm_i64x2_sub(c, in);  // in is all ones (-1) or 0
+    }
+    sum[0] = wasm_f64x2_extract_lane(s, 0); sum[1] = wasm_f64x2_extract_lane(s, 1);
+    near[0] = static_cast<std::size_t>(wasm_i64x2_extract_lane(c, 0));
+    near[1] = static_cast<std::size_t>(wasm_i64x2_extract_lane(c, 1));
+  }
+#endif
+  for (; k + 1 < n; k += 2)
+    for (int l = 0; l < 2; ++l) {
+      const bool in = std::abs(v[k + l] - centre) <= h;
+      sum[l] += in ? v[k + l] : 0.0;
+      near[l] += in;
+    }
+  if (k < n) {
+    const bool in = std::abs(v[k] - centre) <= h;
+    sum[0] += in ? v[k] : 0.0;
+    near[0] += in;
+  }
+  total = sum[0] + sum[1];
+  count = near[0] + near[1];
+}
+
 // The median and the mode of a sample v[0..n) (n >= 1, its minimum lo < its maximum hi), in
 // O(n); v is not reordered. Every pass but the counting is branch-free arithmetic over the
 // array, which the compiler vectorises: the coarse buckets; the median's candidates with the
@@ -354,11 +497,7 @@ void medianAndMode(const double* __restrict v, std::size_t n, double vmin, doubl
                    AveragingScratch& ws, double& median, double& mode) {
   CoarseHistogram hist(vmin, vmax);
   std::uint16_t* __restrict bucket = atLeastOf(ws.bucket, n);
-  {
-    const double lo = hist.lo, scale = hist.scale;
-    const double top = CoarseHistogram::kBuckets - 1;
-    for (std::size_t k = 0; k < n; ++k) bucket[k] = static_cast<std::uint16_t>(std::min(top, (v[k] - lo) * scale));
-  }
+  bucketIndices(v, n, hist.lo, hist.scale, CoarseHistogram::kBuckets - 1, bucket);
   std::uint32_t* lanes = atLeastOf(ws.fdCount, static_cast<std::size_t>(kLanes) * 4097);
   countInto(bucket, n, lanes, CoarseHistogram::kBuckets, hist.count);
   const std::size_t upperRank = n / 2, lowerRank = n % 2 == 1 ? upperRank : upperRank - 1;
@@ -383,14 +522,7 @@ void medianAndMode(const double* __restrict v, std::size_t n, double vmin, doubl
   }
   // Each sample's bin, `bins` for one outside [lo, hi).
   std::uint16_t* __restrict bin = atLeastOf(ws.bin, n);
-  if (fd) {
-    const double last = bins - 1, outside = bins;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double x = v[k];
-      const bool in = x >= lo && x < hi;
-      bin[k] = static_cast<std::uint16_t>(in ? std::min(last, (x - lo) / h) : outside);
-    }
-  }
+  if (fd) binIndices(v, n, lo, hi, h, bins - 1, bins, bin);
   // The median's candidates, packed without branching (a value outside the two buckets is
   // overwritten by the next).
   double* __restrict c = atLeastOf(ws.candidates, n);
@@ -418,24 +550,11 @@ void medianAndMode(const double* __restrict v, std::size_t n, double vmin, doubl
     if (cnt > bestCount) { bestCount = cnt; best = b; }
   }
   const double centre = lo + (best + 0.5) * h;
-  // The samples within h of the centre, summed over even and odd samples (two accumulators,
-  // added at the end); a sample outside adds 0.0.
-  double sum[2] = {0.0, 0.0};
-  std::size_t near[2] = {0, 0};
-  std::size_t k = 0;
-  for (; k + 1 < n; k += 2)
-    for (int l = 0; l < 2; ++l) {
-      const bool in = std::abs(v[k + l] - centre) <= h;
-      sum[l] += in ? v[k + l] : 0.0;
-      near[l] += in;
-    }
-  if (k < n) {
-    const bool in = std::abs(v[k] - centre) <= h;
-    sum[0] += in ? v[k] : 0.0;
-    near[0] += in;
-  }
-  const std::size_t picked = near[0] + near[1];
-  mode = picked > 0 ? (sum[0] + sum[1]) / static_cast<double>(picked) : centre;
+  // The samples within h of the centre.
+  double sum = 0.0;
+  std::size_t picked = 0;
+  sumNear(v, n, centre, h, sum, picked);
+  mode = picked > 0 ? sum / static_cast<double>(picked) : centre;
 }
 }  // namespace
 
@@ -521,27 +640,13 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   }
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
-    // Sum (for the mean) and range (for the histograms), over even and odd samples (two
-    // accumulators, added at the end).
+    // Sum (for the mean) and range (for the histograms).
     const double* __restrict v = c0 + c * n;
-    double sum[2] = {0.0, 0.0}, vmin[2] = {v[0], v[0]}, vmax[2] = {v[0], v[0]};
-    std::size_t k = 0;
-    for (; k + 1 < n; k += 2)
-      for (int l = 0; l < 2; ++l) {
-        const double x = v[k + l];
-        sum[l] += x;
-        vmin[l] = std::min(vmin[l], x);
-        vmax[l] = std::max(vmax[l], x);
-      }
-    if (k < n) {
-      sum[0] += v[k];
-      vmin[0] = std::min(vmin[0], v[k]);
-      vmax[0] = std::max(vmax[0], v[k]);
-    }
-    const double lo = std::min(vmin[0], vmin[1]), hi = std::max(vmax[0], vmax[1]);
+    double total = 0.0, lo = 0.0, hi = 0.0;
+    sumAndRange(v, n, total, lo, hi);
     double median = lo, mode = lo;  // if all values are equal
     if (wantMedian && hi > lo) medianAndMode(v, n, lo, hi, wantMode, scratch, median, mode);
-    const double mean = (sum[0] + sum[1]) / static_cast<double>(n);
+    const double mean = total / static_cast<double>(n);
     for (int w = 0; w < count; ++w) {
       const double a = which[w] == Averaging::Mean ? mean : which[w] == Averaging::Median ? median : mode;
       (c < 3 ? dir[w][c] : point[w][c - 3]) = a;
