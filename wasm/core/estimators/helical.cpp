@@ -113,8 +113,8 @@ std::size_t pairRow(std::size_t len, const double (&pi)[7], const double* __rest
 }
 
 // The sums the mean helical axis needs for one weighting, from the pairs in pair order, split
-// over two interleaved accumulators (even and odd pairs, added at the end) so that the compiler
-// can keep them in one SIMD register each. P = sum w (I - n n^T) = (sum w) I - sum w n n^T.
+// over two interleaved accumulators (even and odd pairs, added at the end), which are the two
+// lanes of one register in wasm SIMD. P = sum w (I - n n^T) = (sum w) I - sum w n n^T.
 template <bool kWeighted>
 HelicalSums helicalSums(const HelicalPairs& pairs) {
   const std::size_t n = pairs.size();
@@ -135,6 +135,36 @@ HelicalSums helicalSums(const HelicalPairs& pairs) {
     c[10] += w;
   };
   std::size_t k = 0;
+#ifdef __wasm_simd128__
+  {
+    // The two accumulators as the two lanes of one register (the same operations, lane by lane).
+    v128_t c[11];
+    for (v128_t& x : c) x = wasm_f64x2_splat(0.0);
+    for (; k + 1 < n; k += 2) {
+      const v128_t w = kWeighted ? wasm_v128_load(psh + k) : wasm_f64x2_splat(1.0);
+      const v128_t nx = wasm_v128_load(pnx + k), ny = wasm_v128_load(pny + k), nz = wasm_v128_load(pnz + k);
+      const v128_t sx = wasm_v128_load(psx + k), sy = wasm_v128_load(psy + k), sz = wasm_v128_load(psz + k);
+      const v128_t wx = wasm_f64x2_mul(w, nx), wy = wasm_f64x2_mul(w, ny), wz = wasm_f64x2_mul(w, nz);
+      const v128_t ns = wasm_f64x2_add(wasm_f64x2_add(wasm_f64x2_mul(nx, sx), wasm_f64x2_mul(ny, sy)), wasm_f64x2_mul(nz, sz));
+      c[0] = wasm_f64x2_add(c[0], wasm_f64x2_mul(wx, nx));
+      c[1] = wasm_f64x2_add(c[1], wasm_f64x2_mul(wx, ny));
+      c[2] = wasm_f64x2_add(c[2], wasm_f64x2_mul(wx, nz));
+      c[3] = wasm_f64x2_add(c[3], wasm_f64x2_mul(wy, ny));
+      c[4] = wasm_f64x2_add(c[4], wasm_f64x2_mul(wy, nz));
+      c[5] = wasm_f64x2_add(c[5], wasm_f64x2_mul(wz, nz));
+      c[6] = wasm_f64x2_add(c[6], wasm_f64x2_mul(w, wasm_f64x2_sub(sx, wasm_f64x2_mul(nx, ns))));
+      c[7] = wasm_f64x2_add(c[7], wasm_f64x2_mul(w, wasm_f64x2_sub(sy, wasm_f64x2_mul(ny, ns))));
+      c[8] = wasm_f64x2_add(c[8], wasm_f64x2_mul(w, wasm_f64x2_sub(sz, wasm_f64x2_mul(nz, ns))));
+      c[9] = wasm_f64x2_add(
+          c[9], wasm_f64x2_mul(w, wasm_f64x2_add(wasm_f64x2_add(wasm_f64x2_mul(sx, sx), wasm_f64x2_mul(sy, sy)), wasm_f64x2_mul(sz, sz))));
+      c[10] = wasm_f64x2_add(c[10], w);
+    }
+    for (int i = 0; i < 11; ++i) {
+      acc[0][i] = wasm_f64x2_extract_lane(c[i], 0);
+      acc[1][i] = wasm_f64x2_extract_lane(c[i], 1);
+    }
+  }
+#endif
   for (; k + 1 < n; k += 2) {
     add(k, acc[0]);
     add(k + 1, acc[1]);
