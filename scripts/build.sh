@@ -15,10 +15,10 @@ if [ "${JOINTFIT_SKIP_WASM:-0}" != 1 ]; then
   fi
   cmake --build build-wasm -j "$JOBS"
 fi
-# The core's registries for JavaScript (web/src/generated/: the methods and the error codes;
+# The core's registries for JavaScript (web/src/generated/: the methods, the error codes and limits;
 # committed, so that vite and the tests work from a checkout). Rewritten only when they changed.
 mkdir -p web/src/generated
-for what in methods error-codes; do
+for what in methods error-codes limits; do
   build-native/jointfit_native_registry_json "$what" > "build-native/$what.json"
   cmp -s "build-native/$what.json" "web/src/generated/$what.json" || cp "build-native/$what.json" "web/src/generated/$what.json"
 done

@@ -44,3 +44,18 @@ describe('method registry', () => {
     for (const m of committed) expect(m.needsMarkers, m.id).toBe(m.family === 'fit');
   });
 });
+
+// The core's thresholds the page applies too cross the same way (web/src/generated/limits.json).
+describe('core limits', () => {
+  const limits = JSON.parse(readFileSync(new URL('../../web/src/generated/limits.json', import.meta.url), 'utf8'));
+  it('the committed limits.json equals the bound limits() of the wasm module', () => {
+    expect(limits).toEqual({ ...M.limits() });
+    expect(limits.longTrialFrames).toBe(20000);
+  });
+
+  it('the page stages its answer by that threshold, and keeps no number of its own', () => {
+    const page = readFileSync(new URL('../../web/src/app/panels/estimate.js', import.meta.url), 'utf8');
+    expect(page).toMatch(/STAGED_FRAMES = LIMITS\.longTrialFrames/);
+    expect(page).not.toMatch(/\b20000\b|\b20 000\b/);
+  });
+});

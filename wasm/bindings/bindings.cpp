@@ -842,6 +842,13 @@ val writeTextKept(int handle, std::string format) {
   });
 }
 
+// The core's thresholds the page applies too, as web/src/generated/limits.json.
+val limits() {
+  val o = val::object();
+  o.set("longTrialFrames", kLongTrialFrames);
+  return o;
+}
+
 // Bytes of the wasm heap in use by malloc (for the leak test and the memory benchmarks).
 double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
 
@@ -850,6 +857,7 @@ double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
 EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("methods", &methods);
   emscripten::function("errorCodes", &errorCodes);
+  emscripten::function("limits", &limits);
   emscripten::function("readFile", &readFile);
   emscripten::function("analyse", &analyseTrial);
   emscripten::function("simulate", &simulate);

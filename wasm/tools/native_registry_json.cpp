@@ -4,13 +4,16 @@
 //       the method registry (estimators/method_registry.h): results.js, teaching mode and the CLI
 //       import it and keep no list of their own;
 //   jointfit_native_registry_json error-codes  > web/src/generated/error-codes.json
-//       the error codes (util/error_codes.h): web/src/lib/errors.js.
+//       the error codes (util/error_codes.h): web/src/lib/errors.js;
+//   jointfit_native_registry_json limits       > web/src/generated/limits.json
+//       the core's thresholds that the page applies too (analysis/analysis.h): the long trial.
 // tests/js/methods.test.js and tests/js/errors.test.js hold them equal to the wasm module's bound
-// methods() and errorCodes().
+// methods(), errorCodes() and limits().
 #include <cstdio>
 #include <cstring>
 #include <string>
 
+#include "analysis/analysis.h"
 #include "estimators/method_registry.h"
 #include "util/error_codes.h"
 
@@ -51,13 +54,16 @@ void errorCodes() {
   std::printf("]\n");
 }
 
+void limits() { std::printf("{\"longTrialFrames\": %d}\n", jointfit::kLongTrialFrames); }
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc == 2 && !std::strcmp(argv[1], "methods")) methods();
   else if (argc == 2 && !std::strcmp(argv[1], "error-codes")) errorCodes();
+  else if (argc == 2 && !std::strcmp(argv[1], "limits")) limits();
   else {
-    std::fprintf(stderr, "usage: jointfit_native_registry_json methods|error-codes\n");
+    std::fprintf(stderr, "usage: jointfit_native_registry_json methods|error-codes|limits\n");
     return 2;
   }
   return 0;

@@ -10,10 +10,6 @@
 #include "estimators/joint_reading.h"
 
 namespace jointfit {
-namespace {
-// Above this many frames the expected error's simulated trials report their count (progress).
-constexpr int kTrialProgressFrames = 20000;
-}  // namespace
 
 Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   Analysis a;
@@ -136,7 +132,7 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
       // On a long trial the simulated trials take minutes: their count is reported as they run
       // (the first, then about every 5 % of them), within the same progress step.
       std::function<void(int, int)> onTrial;
-      if (q.progress && a.data.size() > kTrialProgressFrames)
+      if (q.progress && a.data.size() > kLongTrialFrames)
         onTrial = [&, k](int done, int total) {
           if (done == 0 || done % std::max(1, total / 20) != 0) return;
           q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +

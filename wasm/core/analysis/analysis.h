@@ -13,6 +13,11 @@
 
 namespace jointfit {
 
+/// A trial of more than this many frames is long: the expected error's simulated trials report
+/// their count as they run, and the page draws the answer before its bootstrap and expected error
+/// (web/src/app/panels/estimate.js, through web/src/generated/limits.json).
+constexpr int kLongTrialFrames = 20000;
+
 struct AnalysisRequest {
   std::vector<int> reference, moving;  ///< marker indices of the two segments
   int first = -1, last = -1;           ///< trial frame range (0-based, inclusive); -1: whole trial

@@ -98,14 +98,12 @@ JointFit fitJoint(const JointData& jd, const SegmentPoses& ref, const SegmentPos
   return out;
 }
 
-// The part of makeJointData that the screening needs (poses at the frames where both segments
-// have one, and the joint midpoint), without the moving markers in reference coordinates: the
-// screening builds one per cluster pair, so it avoids the per-frame allocations. Returns the
-// mean distance between the two cluster centroids (+inf when fewer than `minFrames` frames).
-double pairPoses(const SegmentPoses& ref, const SegmentPoses& mov, int minFrames, JointData& jd) {
-  jd.frames.clear();
-  jd.R.clear(); jd.S.clear(); jd.t.clear(); jd.d.clear();
-  jd.movingInRef.clear();
+// The screening's joint data of one cluster pair: the mean distance between the two cluster
+// centroids over the frames where both have a pose is checked first (cheap, and most pairs stop
+// there), then makeJointData pairs the poses (viewed when contiguous) without the moving markers.
+// Returns that distance (+inf when fewer than `minFrames` frames have both poses).
+double pairPoses(const Trial& trial, const SegmentPoses& ref, const SegmentPoses& mov, int minFrames, JointData& jd) {
+  jd = JointData();
   const int F = static_cast<int>(ref.issue.size());
   int count = 0;
   double dist = 0;
@@ -117,20 +115,7 @@ double pairPoses(const SegmentPoses& ref, const SegmentPoses& mov, int minFrames
   if (count < minFrames) return kInf;
   dist /= count;
   if (!(dist < kMaxCentroidDistanceMm)) return dist;
-  jd.frames.reserve(count);
-  jd.R.reserve(count); jd.S.reserve(count); jd.t.reserve(count); jd.d.reserve(count);
-  Eigen::Vector3d sumRef = Eigen::Vector3d::Zero(), sumMov = Eigen::Vector3d::Zero();
-  for (int f = 0; f < F; ++f) {
-    if (!ref.hasPose(f) || !mov.hasPose(f)) continue;
-    jd.frames.push_back(f);
-    jd.R.push_back(ref.R[f]); jd.t.push_back(ref.t[f]);
-    jd.S.push_back(mov.R[f]); jd.d.push_back(mov.t[f]);
-    const Eigen::Vector3d mid = 0.5 * (ref.t[f] + mov.t[f]);
-    sumRef += ref.R[f].transpose() * (mid - ref.t[f]);
-    sumMov += mov.R[f].transpose() * (mid - mov.t[f]);
-  }
-  jd.jointRef = sumRef / count;
-  jd.jointMov = sumMov / count;
+  jd = makeJointData(trial, ref, mov, /*withMarkers=*/false);
   return dist;
 }
 
@@ -498,7 +483,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       } else if (work[b].cluster.labRotationDeg < work[a].cluster.labRotationDeg) {
         std::swap(r, m);
       }
-      if (!(pairPoses(work[r].poses, work[m].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm)) continue;
+      if (!(pairPoses(sub, work[r].poses, work[m].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm)) continue;
       ++eligiblePairs;
       double rom = motionRange(jd).primaryDeg;
       if (!std::isfinite(rom)) rom = 0;
@@ -533,7 +518,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
                 " deg relative to each other (largest " + fmt(bestRom) + " deg)");
   // The chosen pair against its own joint angle: markers that slide with it leave their
   // cluster (when >= 3 markers remain).
-  if (pairPoses(work[bestRef].poses, work[bestMov].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm) {
+  if (pairPoses(sub, work[bestRef].poses, work[bestMov].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm) {
     const MotionRange mr = motionRange(jd);
     std::vector<double> angle(static_cast<std::size_t>(S), std::numeric_limits<double>::quiet_NaN());
     for (std::size_t k = 0; k < mr.angleDeg.size() && k < jd.frames.size(); ++k)

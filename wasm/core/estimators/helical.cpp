@@ -559,7 +559,21 @@ void medianAndMode(const double* __restrict v, std::size_t n, double vmin, doubl
   std::size_t m = 0;
   {
     const unsigned first = static_cast<unsigned>(bLower), span = static_cast<unsigned>(bUpper - bLower);
-    for (std::size_t k = 0; k < n; ++k) {
+    std::size_t k = 0;
+#ifdef __wasm_simd128__
+    // Eight buckets tested at once; the rare group that holds a candidate is packed one by one.
+    const v128_t vfirst = wasm_i16x8_splat(static_cast<std::int16_t>(first)),
+                 vspan = wasm_i16x8_splat(static_cast<std::int16_t>(span));
+    for (; k + 8 <= n; k += 8) {
+      const v128_t b = wasm_v128_load(bucket + k);
+      if (!wasm_v128_any_true(wasm_u16x8_le(wasm_i16x8_sub(b, vfirst), vspan))) continue;
+      for (std::size_t j = k; j < k + 8; ++j) {
+        c[m] = v[j];
+        m += static_cast<unsigned>(bucket[j] - first) <= span;
+      }
+    }
+#endif
+    for (; k < n; ++k) {
       c[m] = v[k];
       m += static_cast<unsigned>(bucket[k] - first) <= span;
     }
@@ -660,7 +674,29 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   {
     double *__restrict dx = c0, *__restrict dy = c0 + n, *__restrict dz = c0 + 2 * n, *__restrict px = c0 + 3 * n,
            *__restrict py = c0 + 4 * n, *__restrict pz = c0 + 5 * n;
-    for (std::size_t k = 0; k < n; ++k) {
+    std::size_t k = 0;
+#ifdef __wasm_simd128__
+    {
+      const v128_t vOx = wasm_f64x2_splat(Ox), vOy = wasm_f64x2_splat(Oy), vOz = wasm_f64x2_splat(Oz);
+      const v128_t vrx = wasm_f64x2_splat(rx), vry = wasm_f64x2_splat(ry), vrz = wasm_f64x2_splat(rz);
+      const v128_t minus = wasm_f64x2_splat(-1.0), plus = wasm_f64x2_splat(1.0), zero = wasm_f64x2_splat(0.0);
+      auto dot = [](v128_t ax, v128_t ay, v128_t az, v128_t bx, v128_t by, v128_t bz) {
+        return wasm_f64x2_add(wasm_f64x2_add(wasm_f64x2_mul(ax, bx), wasm_f64x2_mul(ay, by)), wasm_f64x2_mul(az, bz));
+      };
+      for (; k + 1 < n; k += 2) {
+        const v128_t nx = wasm_v128_load(pnx + k), ny = wasm_v128_load(pny + k), nz = wasm_v128_load(pnz + k);
+        const v128_t sign = wasm_v128_bitselect(minus, plus, wasm_f64x2_lt(dot(nx, ny, nz, vrx, vry, vrz), zero));
+        const v128_t nO = dot(nx, ny, nz, vOx, vOy, vOz);
+        wasm_v128_store(dx + k, wasm_f64x2_mul(sign, nx));
+        wasm_v128_store(dy + k, wasm_f64x2_mul(sign, ny));
+        wasm_v128_store(dz + k, wasm_f64x2_mul(sign, nz));
+        wasm_v128_store(px + k, wasm_f64x2_sub(wasm_f64x2_add(wasm_v128_load(psx + k), wasm_f64x2_mul(nx, nO)), vOx));
+        wasm_v128_store(py + k, wasm_f64x2_sub(wasm_f64x2_add(wasm_v128_load(psy + k), wasm_f64x2_mul(ny, nO)), vOy));
+        wasm_v128_store(pz + k, wasm_f64x2_sub(wasm_f64x2_add(wasm_v128_load(psz + k), wasm_f64x2_mul(nz, nO)), vOz));
+      }
+    }
+#endif
+    for (; k < n; ++k) {
       const double nx = pnx[k], ny = pny[k], nz = pnz[k];
       const double sign = nx * rx + ny * ry + nz * rz < 0 ? -1.0 : 1.0;
       const double nO = nx * Ox + ny * Oy + nz * Oz;

@@ -73,6 +73,7 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& p) {
   if (p.status != Status::Ok || p.shapeLocal.cols() < 3) return Eigen::Matrix3d::Zero();
   // Per frame: sum of squared residuals / degrees of freedom (3m - 6 for m >= 3 markers).
   std::vector<double> v;
+  v.reserve(p.issue.size());
   int dofSum = 0;
   for (std::size_t f = 0; f < p.issue.size(); ++f) {
     if (p.issue[f] != FrameIssue::None || !std::isfinite(p.rmsResidualMm[f])) continue;

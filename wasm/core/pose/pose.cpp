@@ -122,15 +122,11 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   std::vector<std::uint64_t> mask(F, 0);
   const std::uint64_t full = (K == 64) ? ~0ULL : ((1ULL << K) - 1);
   std::vector<int> fullFrames;
-  const double* const samples = trial.xyz.data();
   for (int f = first; f <= last; ++f) {
     std::uint64_t m = 0;
     int count = 0;
-    const double* row = samples + static_cast<std::size_t>(f) * trial.markers * 3;
     for (int k = 0; k < K; ++k) {
-      // Trial::visible without its branches: every coordinate finite.
-      const double* p = row + 3 * markers[k];
-      const int v = std::isfinite(p[0]) & std::isfinite(p[1]) & std::isfinite(p[2]);
+      const int v = trial.visible(f, markers[k]);
       m |= static_cast<std::uint64_t>(v) << k;
       count += v;
     }

@@ -22,9 +22,10 @@ struct Trial {
     const double* p = &xyz[(static_cast<std::size_t>(f) * markers + m) * 3];
     return {p[0], p[1], p[2]};
   }
+  /// Every coordinate finite; without branches (the pose loop tests every marker of every frame).
   bool visible(int f, int m) const {
     const double* p = &xyz[(static_cast<std::size_t>(f) * markers + m) * 3];
-    return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+    return std::isfinite(p[0]) & std::isfinite(p[1]) & std::isfinite(p[2]);
   }
   /// Index of the marker with this label, or -1.
   int find(const std::string& label) const {

@@ -3,6 +3,7 @@
 import { $, esc, fx, split, parseFrameRange } from '../dom.js';
 import { status, progress } from '../status.js';
 import { ALL_METHODS, AXIS_METHODS, METHOD_NAMES } from '../../lib/results.js';
+import LIMITS from '../../generated/limits.json' with { type: 'json' };
 
 /** " Right knee (side from the labels); axis points to the subject's right, centre by RLFE, RMFE." */
 function anatomyNote(x) {
@@ -15,8 +16,9 @@ function anatomyNote(x) {
   return parts.length ? ` ${parts.join('; ')}.` : '';
 }
 
-/** Trials longer than this get their answer before its bootstrap and expected error. */
-export const STAGED_FRAMES = 20000;
+/** Trials longer than this get their answer before its bootstrap and expected error (the core's
+ *  kLongTrialFrames, above which its simulated trials also report their count). */
+export const STAGED_FRAMES = LIMITS.longTrialFrames;
 
 export function mountEstimate(app) {
   const { store, core } = app;
