@@ -45,6 +45,13 @@ target_compile_definitions(jointfit_core PUBLIC EIGEN_MPL2_ONLY)
 if(NOT EMSCRIPTEN AND NOT JOINTFIT_FUZZ)
   target_compile_options(jointfit_core PRIVATE -Wall -Wextra)
 endif()
+if(NOT EMSCRIPTEN)
+  # The core never reads errno: without it g++ computes std::sqrt as one instruction, with no
+  # call for a negative argument, and can vectorise loops that take square roots (the frame
+  # pairs' helical axes: 69 -> 27 ns a pair). The values are the same (IEEE square root). Clang
+  # for WebAssembly has no math errno by default.
+  target_compile_options(jointfit_core PRIVATE -fno-math-errno)
+endif()
 
 if(EMSCRIPTEN)
   # ---- the WebAssembly module: one self-contained ES module (wasm embedded) -------------
