@@ -34,8 +34,10 @@
 // the pairs are kept as a structure of arrays (in storage and per-thread scratch that the grid
 // reuses from trial to trial: no allocation or zero-fill per trial), the sums the mean helical
 // axis needs are gathered once when the pairs are formed, and each Schwartz component is
-// summarised in branch-free passes the compiler vectorises (range and sum; coarse buckets; the
-// mode's bins; median candidates; the mode's refinement), with the histogram counts in four lanes.
+// summarised in branch-free passes (range and sum; coarse buckets; the mode's bins; median
+// candidates; the mode's refinement), with the histogram counts in four lanes. The pairs' row
+// loop is vectorised by the compiler; the other passes are also written in wasm SIMD, lane for
+// lane the scalar code's even and odd samples (the same bits as the scalar code natively).
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
