@@ -151,53 +151,26 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   auto frameMatrix = [&](int f, Eigen::Matrix3Xd& X) {
     for (int k = 0; k < K; ++k) X.col(k) = trial.at(f, markers[k]);
   };
-  Eigen::Matrix3Xd firstLab(3, K), X(3, K);
+  Eigen::Matrix3Xd firstLab(3, K), X(3, K), aligned(3, K);
   frameMatrix(fullFrames.front(), firstLab);
   const Eigen::Matrix3Xd firstCentred = firstLab.colwise() - firstLab.rowwise().mean();
   Eigen::Matrix3Xd shape = firstCentred;
   if (planarity(shape) < options.collinearToleranceMm)
     return fail(Status::Collinear, "the segment's markers are (nearly) collinear: its orientation is undefined");
   std::vector<std::uint8_t> outlier(shapeFrames.size(), 0);
-  std::vector<Eigen::Vector3d> labPass(K), shapeCentredPass(K);
   for (int pass = 0; pass < std::max(1, options.shapePasses); ++pass) {
     Eigen::Matrix3Xd sum = Eigen::Matrix3Xd::Zero(3, K);
     std::vector<double> maxRes(shapeFrames.size(), 0.0);
     int used = 0;
-    // fitPose(shape, frame) with the shape's centred columns computed once per pass and
-    // fixed-size arithmetic per marker (the same operations in the same order).
-    const Eigen::Vector3d ca = shape.rowwise().mean();
-    for (int k = 0; k < K; ++k) shapeCentredPass[k] = shape.col(k) - ca;
     for (std::size_t s = 0; s < shapeFrames.size(); ++s) {
-      const int f = shapeFrames[s];
-      Eigen::Vector3d cb = Eigen::Vector3d::Zero();
-      for (int k = 0; k < K; ++k) {
-        labPass[k] = trial.at(f, markers[k]);
-        cb += labPass[k];
-      }
-      cb /= K;
-      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-      double G = 0.0;
-      for (int k = 0; k < K; ++k) {
-        const Eigen::Vector3d b = labPass[k] - cb;
-        H.noalias() += shapeCentredPass[k] * b.transpose();
-        G += shapeCentredPass[k].squaredNorm() + b.squaredNorm();
-      }
+      frameMatrix(shapeFrames[s], X);
       Eigen::Matrix3d R;
       Eigen::Vector3d t;
-      if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
-        t = cb - R * ca;
-      } else {
-        frameMatrix(f, X);
-        umeyamaRotation(shape, X, R, t);
-      }
-      double worst = 0.0;
-      for (int k = 0; k < K; ++k) {
-        const Eigen::Vector3d a = R.transpose() * (labPass[k] - t);  // the frame in local coordinates
-        worst = std::max(worst, (a - shape.col(k)).norm());
-        if (!outlier[s]) sum.col(k) += a;
-      }
-      maxRes[s] = worst;
-      used += !outlier[s];
+      fitPose(shape, X, options.fastRotation, R, t);
+      X.colwise() -= t;  // in place: R^T (X - t) would evaluate X - t into a new matrix first
+      aligned.noalias() = R.transpose() * X;  // frame in local coordinates
+      maxRes[s] = (aligned - shape).colwise().norm().maxCoeff();
+      if (!outlier[s]) { sum += aligned; ++used; }
     }
     if (used == 0) break;
     Eigen::Matrix3Xd mean = sum / used;
