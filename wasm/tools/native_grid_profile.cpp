@@ -57,37 +57,53 @@ int main(int argc, char** argv) {
   std::vector<double> secs(names.size(), 0.0);
   double sink = 0.0;
   int trials = 0;
+  // One trial's stages; `lap(t, k)` charges the time since t to stage k. The frame pairs' storage
+  // is kept from trial to trial, as the grid keeps it (cellAxes).
+  const auto& grid = reproductionGrid();
+  HelicalPairs pairs;
+  auto runTrial = [&](int cell, int trial, auto&& lap) {
+    const GridCell& c = grid[static_cast<std::size_t>(cell)];
+    double t = cpuSeconds();
+    const SimulatedTrial sim = simulateHinge(gridTrialOptions(o, c, cell, trial));
+    lap(t, 0);
+    const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
+    const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);
+    lap(t, 1);
+    const JointData data = makeJointData(sim.trial, ref, mov);
+    const std::vector<int> sel = allFrames(data);
+    lap(t, 2);
+    helicalPairs(data, sel, o.estimate, pairs);
+    lap(t, 3);
+    const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, false);
+    lap(t, 4);
+    const Result mha = meanHelicalAxis(data, sel, pairs, true), mhu = meanHelicalAxis(data, sel, pairs, false);
+    lap(t, 5);
+    sink += sz[2].axisRef.point.x() + mha.axisRef.point.x() + mhu.axisRef.point.x();
+    for (std::size_t k = 0; k < others.size(); ++k) {
+      const Result r = runMethod(others[k], data, sel, o.estimate);
+      lap(t, 6 + k);
+      sink += r.axisRef.point.x();
+    }
+  };
+  auto noLap = [](double&, std::size_t) {};
   auto lap = [&](double& t, std::size_t k) {
     const double now = cpuSeconds();
     secs[k] += now - t;
     t = now;
   };
-  const auto& grid = reproductionGrid();
+  // A warm-up pass first: WebAssembly starts in V8's baseline compiler and is optimised as it
+  // runs, and the first pass over the grid would charge that to whichever stages ran early.
+  for (int cell = 0; cell < static_cast<int>(grid.size()); ++cell)
+    for (int trial = 0; trial < o.trials; ++trial) runTrial(cell, trial, noLap);
+  for (int cell = 0; cell < static_cast<int>(grid.size()); ++cell)
+    for (int trial = 0; trial < o.trials; ++trial, ++trials) runTrial(cell, trial, lap);
+  // The same trials again with one clock reading per cell: the stages' clock readings (15 a
+  // trial) cost time of their own, most of all in WebAssembly, where each is a call into Node.
+  double whole = 0.0;
   for (int cell = 0; cell < static_cast<int>(grid.size()); ++cell) {
-    const GridCell& c = grid[static_cast<std::size_t>(cell)];
-    for (int trial = 0; trial < o.trials; ++trial, ++trials) {
-      double t = cpuSeconds();
-      const SimulatedTrial sim = simulateHinge(gridTrialOptions(o, c, cell, trial));
-      lap(t, 0);
-      const SegmentPoses ref = estimatePoses(sim.trial, sim.reference);
-      const SegmentPoses mov = estimatePoses(sim.trial, sim.moving);
-      lap(t, 1);
-      const JointData data = makeJointData(sim.trial, ref, mov);
-      const std::vector<int> sel = allFrames(data);
-      lap(t, 2);
-      const HelicalPairs pairs = helicalPairs(data, sel, o.estimate);
-      lap(t, 3);
-      const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, false);
-      lap(t, 4);
-      const Result mha = meanHelicalAxis(data, sel, pairs, true), mhu = meanHelicalAxis(data, sel, pairs, false);
-      lap(t, 5);
-      sink += sz[2].axisRef.point.x() + mha.axisRef.point.x() + mhu.axisRef.point.x();
-      for (std::size_t k = 0; k < others.size(); ++k) {
-        const Result r = runMethod(others[k], data, sel, o.estimate);
-        lap(t, 6 + k);
-        sink += r.axisRef.point.x();
-      }
-    }
+    const double t0 = cpuSeconds();
+    for (int trial = 0; trial < o.trials; ++trial) runTrial(cell, trial, noLap);
+    whole += cpuSeconds() - t0;
   }
   double total = 0.0;
   for (double s : secs) total += s;
@@ -95,6 +111,8 @@ int main(int argc, char** argv) {
   for (std::size_t k = 0; k < names.size(); ++k)
     std::printf("%-28s %8.3f s %9.1f us/trial %5.1f%%\n", names[k].c_str(), secs[k], 1e6 * secs[k] / trials,
                 100.0 * secs[k] / total);
-  std::printf("%-28s %8.3f s %9.1f us/trial  (checksum %.6g)\n", "total", total, 1e6 * total / trials, sink);
+  std::printf("%-28s %8.3f s %9.1f us/trial\n", "total", total, 1e6 * total / trials);
+  std::printf("%-28s %8.3f s %9.1f us/trial  (checksum %.6g)\n", "whole trials, unstaged", whole, 1e6 * whole / trials,
+              sink);
   return 0;
 }
