@@ -39,6 +39,7 @@
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "estimators/marker_samples.h"
+#include "util/lanes.h"
 
 namespace jointfit {
 namespace {
@@ -122,72 +123,150 @@ using AxisModel = QuadraticModel<4>;
 /// and the Hessian of the projected cost / 2 is exactly J^T J + sum_i e_i Hess(f_i)       (F13)
 /// (the mean of Hess f drops out because sum_i e_i = 0 per marker). Two passes per marker: the
 /// first for the means, the second with exact centred residuals (the first pass keeps each
-/// sample's coordinates a, x1, x2 and rho for the second). Scalar accumulators: this is the hot
-/// loop of the reproduction program.
+/// sample's coordinates a, x1, x2 and rho for the second). This is the hot loop of the
+/// reproduction program: both passes take two samples at a time (lanes::F64x2: wasm SIMD, or
+/// two scalars natively, the same bits), the even and odd samples of a marker in the two lanes
+/// and an odd last sample added after them; a sample nearer the axis than kTinyRadiusMm has
+/// 1/rho and e rho masked to zero, so its radial derivatives vanish.
+
+/// The samples in structure-of-arrays form (x, y, z arrays, marker by marker as in
+/// MarkerSamples), built once per fit, and the per-sample coordinates of evaluateAxis.
+struct AxisSamples {
+  std::vector<double> xyz;     // x[count], y[count], z[count]
+  std::vector<double> coords;  // a[count], x1[count], x2[count], rho[count]
+  explicit AxisSamples(const MarkerSamples& s) : xyz(3 * s.p.size()), coords(4 * s.p.size()) {
+    const std::size_t n = s.p.size();
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) xyz[c * n + i] = s.p[i][c];
+  }
+};
+
+/// An axis's frame (p0, n, u1, u2) in every lane.
+template <class V>
+struct AxisFrame {
+  V p0[3], n[3], u1[3], u2[3];
+  AxisFrame(const Axis& axis, const Eigen::Vector3d& u1v, const Eigen::Vector3d& u2v) {
+    for (int c = 0; c < 3; ++c) {
+      p0[c] = lanes::broadcast<V>(axis.p0[c]);
+      n[c] = lanes::broadcast<V>(axis.n[c]);
+      u1[c] = lanes::broadcast<V>(u1v[c]);
+      u2[c] = lanes::broadcast<V>(u2v[c]);
+    }
+  }
+};
+
+/// Eq. (F7) for a sample at (x, y, z): v = p - p0, a = n.v, (x1, x2) = (u1.v, u2.v), rho.
+template <class V>
+inline void axisCoordinates(const AxisFrame<V>& f, V x, V y, V z, V& a, V& x1, V& x2, V& rho) {
+  const V vx = x - f.p0[0], vy = y - f.p0[1], vz = z - f.p0[2];
+  a = f.n[0] * vx + f.n[1] * vy + f.n[2] * vz;
+  x1 = f.u1[0] * vx + f.u1[1] * vy + f.u1[2] * vz;
+  x2 = f.u2[0] * vx + f.u2[1] * vy + f.u2[2] * vz;
+  rho = lanes::sqrt(x1 * x1 + x2 * x2);
+}
+
+/// One marker's sums for Eq. (F11)-(F13), in lanes (or one sample's, as doubles).
+template <class V>
+struct AxisSums {
+  // Radial residual: jr = (a q1, a q2, q1, q2) with q = -xi.
+  V sq1, sq2, saq1, saq2;                      // sum jr
+  V s11, s12, s22, sa11, sa12, sa22;           // sum q q^T a^m
+  V saa11, saa12, saa22;
+  V n0_11, n0_12, n0_22, n1_11, n1_12, n1_22;  // sum e/rho a^m eta eta^T
+  V n2_11, n2_12, n2_22, p11, p12, p22;        // ..., sum e rho xi xi^T
+  // Axial residual: ja = (x1, x2, 0, 0).
+  V sx1, sx2, sxx11, sxx12, sxx22, sea2;
+  V cost, g0, g1, g2, g3;
+  AxisSums() {
+    V* all[] = {&sq1, &sq2, &saq1, &saq2, &s11, &s12, &s22, &sa11, &sa12, &sa22, &saa11, &saa12, &saa22,
+                &n0_11, &n0_12, &n0_22, &n1_11, &n1_12, &n1_22, &n2_11, &n2_12, &n2_22, &p11, &p12, &p22,
+                &sx1, &sx2, &sxx11, &sxx12, &sxx22, &sea2, &cost, &g0, &g1, &g2, &g3};
+    for (V* x : all) *x = lanes::broadcast<V>(0.0);
+  }
+};
+
+/// One sample's (or two samples') terms of the sums, given the marker's r and h (Eq. F9).
+template <bool kPlaneTerm, class V>
+inline void addAxisSample(V a, V x1, V x2, V rho, V r, V h, AxisSums<V>& s) {
+  const V zero = lanes::broadcast<V>(0.0);
+  const V e = rho - r;  // Eq. (F8)/(F10): radial residual
+  s.cost += e * e;
+  const auto radial = lanes::greater(rho, lanes::broadcast<V>(kTinyRadiusMm));
+  const V inv = lanes::select(radial, lanes::broadcast<V>(1.0) / rho, zero);
+  const V q1 = -x1 * inv, q2 = -x2 * inv;
+  const V q11 = q1 * q1, q12 = q1 * q2, q22 = q2 * q2;
+  s.sq1 += q1; s.sq2 += q2; s.saq1 += a * q1; s.saq2 += a * q2;
+  s.s11 += q11; s.s12 += q12; s.s22 += q22;
+  s.sa11 += a * q11; s.sa12 += a * q12; s.sa22 += a * q22;
+  s.saa11 += a * a * q11; s.saa12 += a * a * q12; s.saa22 += a * a * q22;
+  s.g0 += e * a * q1; s.g1 += e * a * q2; s.g2 += e * q1; s.g3 += e * q2;  // Eq. (F11)
+  // Eq. (F12), eta eta^T = (q22, -q12, q11).
+  const V w0 = e * inv, w1 = w0 * a, w2 = w1 * a, wp = lanes::select(radial, e * rho, zero);
+  s.n0_11 += w0 * q22; s.n0_12 = s.n0_12 - w0 * q12; s.n0_22 += w0 * q11;
+  s.n1_11 += w1 * q22; s.n1_12 = s.n1_12 - w1 * q12; s.n1_22 += w1 * q11;
+  s.n2_11 += w2 * q22; s.n2_12 = s.n2_12 - w2 * q12; s.n2_22 += w2 * q11;
+  s.p11 += wp * q11; s.p12 += wp * q12; s.p22 += wp * q22;
+  if (kPlaneTerm) {
+    const V ea = a - h;  // Eq. (F8): axial residual
+    s.cost += ea * ea;
+    s.sx1 += x1; s.sx2 += x2;
+    s.sxx11 += x1 * x1; s.sxx12 += x1 * x2; s.sxx22 += x2 * x2;
+    s.g0 += ea * x1; s.g1 += ea * x2;  // Eq. (F11)
+    s.sea2 += ea * ea;
+  }
+}
+
 template <bool kPlaneTerm>
-void evaluateAxis(const MarkerSamples& s, const Axis& axis, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2,
-                  AxisModel& model, std::vector<double>& scratch) {
-  scratch.resize(4 * s.p.size());  // allocates on the first call only
-  double* coords = scratch.data();  // per sample: a, x1, x2, rho
+void evaluateAxis(const MarkerSamples& s, AxisSamples& soa, const Axis& axis, const Eigen::Vector3d& u1,
+                  const Eigen::Vector3d& u2, AxisModel& model) {
+  using lanes::F64x2;
+  const std::size_t count = s.p.size();
+  const double *px = soa.xyz.data(), *py = px + count, *pz = py + count;
+  double *ca = soa.coords.data(), *cx1 = ca + count, *cx2 = cx1 + count, *crho = cx2 + count;
+  const AxisFrame<F64x2> frame2(axis, u1, u2);
+  const AxisFrame<double> frame1(axis, u1, u2);
   model = AxisModel();
   Eigen::Matrix4d& H = model.gaussNewton;
   Eigen::Matrix4d& N = model.newton;  // holds the second-order part until the end
   Eigen::Vector4d& g = model.g;
-  const Eigen::Vector3d& n = axis.n;
   for (int k = 0; k < s.markers(); ++k) {
     const int b0 = s.begin[k], b1 = s.begin[k + 1];
     const double nk = b1 - b0;
-    double sumRho = 0, sumA = 0;
-    for (int i = b0; i < b1; ++i) {
-      const Eigen::Vector3d v = s.p[i] - axis.p0;
-      double* c = coords + 4 * i;
-      c[0] = n.dot(v);  // Eq. (F7)
-      c[1] = u1.dot(v);
-      c[2] = u2.dot(v);
-      c[3] = std::sqrt(c[1] * c[1] + c[2] * c[2]);
-      sumRho += c[3];
-      sumA += c[0];
+    const bool odd = (b1 - b0) % 2 == 1;
+    const int pairsEnd = odd ? b1 - 1 : b1;  // samples [b0, pairsEnd) two at a time
+    F64x2 sumRho2 = F64x2::splat(0.0), sumA2 = sumRho2;
+    for (int i = b0; i < pairsEnd; i += 2) {
+      F64x2 a, x1, x2, rho;
+      axisCoordinates(frame2, F64x2::load(px + i), F64x2::load(py + i), F64x2::load(pz + i), a, x1, x2, rho);
+      a.store(ca + i); x1.store(cx1 + i); x2.store(cx2 + i); rho.store(crho + i);
+      sumRho2 += rho;
+      sumA2 += a;
+    }
+    double sumRho = lanes::total(sumRho2), sumA = lanes::total(sumA2);
+    if (odd) {
+      const int i = b1 - 1;
+      axisCoordinates(frame1, px[i], py[i], pz[i], ca[i], cx1[i], cx2[i], crho[i]);
+      sumRho += crho[i];
+      sumA += ca[i];
     }
     const double r = sumRho / nk, h = sumA / nk;  // Eq. (F9)
-    // Radial residual: jr = (a q1, a q2, q1, q2) with q = -xi.
-    double sq1 = 0, sq2 = 0, saq1 = 0, saq2 = 0;                       // sum jr
-    double s11 = 0, s12 = 0, s22 = 0, sa11 = 0, sa12 = 0, sa22 = 0;     // sum q q^T a^m
-    double saa11 = 0, saa12 = 0, saa22 = 0;
-    double n0_11 = 0, n0_12 = 0, n0_22 = 0, n1_11 = 0, n1_12 = 0, n1_22 = 0;  // sum e/rho a^m eta eta^T
-    double n2_11 = 0, n2_12 = 0, n2_22 = 0, p11 = 0, p12 = 0, p22 = 0;        // ..., sum e rho xi xi^T
-    // Axial residual: ja = (x1, x2, 0, 0).
-    double sx1 = 0, sx2 = 0, sxx11 = 0, sxx12 = 0, sxx22 = 0, sea2 = 0;
-    double cost = 0, g0 = 0, g1 = 0, g2 = 0, g3 = 0;  // locals: the compiler keeps them in registers
-    for (int i = b0; i < b1; ++i) {
-      const double* c = coords + 4 * i;
-      const double a = c[0], x1 = c[1], x2 = c[2], rho = c[3];
-      const double e = rho - r;  // Eq. (F8)/(F10): radial residual
-      cost += e * e;
-      if (rho > kTinyRadiusMm) {
-        const double inv = 1.0 / rho;
-        const double q1 = -x1 * inv, q2 = -x2 * inv;
-        const double q11 = q1 * q1, q12 = q1 * q2, q22 = q2 * q2;
-        sq1 += q1; sq2 += q2; saq1 += a * q1; saq2 += a * q2;
-        s11 += q11; s12 += q12; s22 += q22;
-        sa11 += a * q11; sa12 += a * q12; sa22 += a * q22;
-        saa11 += a * a * q11; saa12 += a * a * q12; saa22 += a * a * q22;
-        g0 += e * a * q1; g1 += e * a * q2; g2 += e * q1; g3 += e * q2;  // Eq. (F11)
-        // Eq. (F12), eta eta^T = (q22, -q12, q11).
-        const double w0 = e * inv, w1 = w0 * a, w2 = w1 * a, wp = e * rho;
-        n0_11 += w0 * q22; n0_12 -= w0 * q12; n0_22 += w0 * q11;
-        n1_11 += w1 * q22; n1_12 -= w1 * q12; n1_22 += w1 * q11;
-        n2_11 += w2 * q22; n2_12 -= w2 * q12; n2_22 += w2 * q11;
-        p11 += wp * q11; p12 += wp * q12; p22 += wp * q22;
-      }
-      if (kPlaneTerm) {
-        const double ea = a - h;  // Eq. (F8): axial residual
-        cost += ea * ea;
-        sx1 += x1; sx2 += x2;
-        sxx11 += x1 * x1; sxx12 += x1 * x2; sxx22 += x2 * x2;
-        g0 += ea * x1; g1 += ea * x2;  // Eq. (F11)
-        sea2 += ea * ea;
-      }
-    }
+    AxisSums<F64x2> lanesSum;
+    const F64x2 r2 = F64x2::splat(r), h2 = F64x2::splat(h);
+    for (int i = b0; i < pairsEnd; i += 2)
+      addAxisSample<kPlaneTerm>(F64x2::load(ca + i), F64x2::load(cx1 + i), F64x2::load(cx2 + i), F64x2::load(crho + i),
+                                r2, h2, lanesSum);
+    AxisSums<double> last;
+    if (odd) addAxisSample<kPlaneTerm>(ca[b1 - 1], cx1[b1 - 1], cx2[b1 - 1], crho[b1 - 1], r, h, last);
+    auto sum = [](F64x2 pair, double one) { return lanes::total(pair) + one; };
+#define JF_SUM(x) const double x = sum(lanesSum.x, last.x)
+    JF_SUM(sq1); JF_SUM(sq2); JF_SUM(saq1); JF_SUM(saq2);
+    JF_SUM(s11); JF_SUM(s12); JF_SUM(s22); JF_SUM(sa11); JF_SUM(sa12); JF_SUM(sa22);
+    JF_SUM(saa11); JF_SUM(saa12); JF_SUM(saa22);
+    JF_SUM(n0_11); JF_SUM(n0_12); JF_SUM(n0_22); JF_SUM(n1_11); JF_SUM(n1_12); JF_SUM(n1_22);
+    JF_SUM(n2_11); JF_SUM(n2_12); JF_SUM(n2_22); JF_SUM(p11); JF_SUM(p12); JF_SUM(p22);
+    JF_SUM(sx1); JF_SUM(sx2); JF_SUM(sxx11); JF_SUM(sxx12); JF_SUM(sxx22); JF_SUM(sea2);
+    JF_SUM(cost); JF_SUM(g0); JF_SUM(g1); JF_SUM(g2); JF_SUM(g3);
+#undef JF_SUM
     // J^T J of the projected residuals: sum j j^T - (sum j)(sum j)^T / n_k.
     const Eigen::Vector4d sj(saq1, saq2, sq1, sq2);
     Eigen::Matrix4d Hk;
@@ -288,8 +367,8 @@ struct AxisProblem {
   static constexpr bool kExtrapolateCreep = true;
   const MarkerSamples& s;
   double scale;
-  std::vector<double> scratch;
-  void evaluate(const AxisChart& c, AxisModel& model) { evaluateAxis<kPlaneTerm>(s, c.axis, c.u1, c.u2, model, scratch); }
+  AxisSamples soa;
+  void evaluate(const AxisChart& c, AxisModel& model) { evaluateAxis<kPlaneTerm>(s, soa, c.axis, c.u1, c.u2, model); }
   AxisChart step(const AxisChart& c, const Eigen::Vector4d& dx) const {
     AxisChart next;
     next.axis = stepAxis(c.axis, c.u1, c.u2, dx);
@@ -313,7 +392,7 @@ struct AxisProblem {
 /// `scale`: RMS distance of the samples from their centroid, for the step tolerance.
 template <bool kPlaneTerm>
 LmOutcome minimiseAxis(const MarkerSamples& s, const Axis& start, double scale, const EstimateOptions& o) {
-  AxisProblem<kPlaneTerm> problem{s, scale, {}};
+  AxisProblem<kPlaneTerm> problem{s, scale, AxisSamples(s)};
   AxisChart chart;
   chart.axis = start;
   tangentBasis(start.n, chart.u1, chart.u2);
