@@ -14,9 +14,10 @@
 // Solution paths: SARA and SCoRE by default accumulate the 6x6 normal matrix
 //   N = A^T A = [ n I, -sum Q_i ; -sum Q_i^T, n I ],   g = A^T b,
 // in one pass (constant memory) and take its eigen-decomposition (sigma_k = sqrt(lambda_k));
-// options.stackedSvd forces the SVD of the stacked system, which ATT always uses. Tests check
-// that both paths agree on ill-conditioned cases.
+// options.stackedSvd forces the SVD of the stacked system (through its QR factor), which ATT
+// always uses. Tests check that both paths agree on ill-conditioned cases.
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -75,12 +76,17 @@ Decomposition decomposeStacked(const JointData& data, const std::vector<int>& se
       b.segment<3>(3 * r) = data.d[i] - data.t[i];
     }
   }
+  // The SVD of A through its QR factorisation A = Q R (3n x 6 = orthonormal times 6 x 6 upper
+  // triangular): R = U_R S V^T gives A = (Q U_R) S V^T, so A has R's singular values and right
+  // vectors, computed on a 6 x 6 matrix. U is never formed: sigma_k u_k^T b = v_k^T A^T b.
   Decomposition dec;
   dec.n = static_cast<int>(n);
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+  const Matrix6d R = qr.matrixQR().topRows<6>().triangularView<Eigen::Upper>();
+  const Eigen::JacobiSVD<Matrix6d> svd(R, Eigen::ComputeFullV);
   dec.sigma = svd.singularValues();
   dec.V = svd.matrixV();
-  dec.Utb = dec.sigma.asDiagonal() * (svd.matrixU().transpose() * b);
+  dec.Utb = dec.V.transpose() * (A.transpose() * b);
   return dec;
 }
 
