@@ -6,8 +6,11 @@
 //   jointfit_native_grid_profile [--trials N (per cell, default 10)] [--seed S]
 // The same program builds to WebAssembly for Node (in build-wasm, not built by default):
 //   cmake --build build-wasm --target jointfit_grid_profile && node build-wasm/jointfit_grid_profile.cjs
-// Prints one line per stage: total seconds over all 36 cells and microseconds per trial, in
-// this thread's CPU time (the machine is shared: wall time would count other processes' turns).
+// After one unmeasured pass over the same trials (the warm-up: V8 runs WebAssembly in its
+// baseline tier until it has optimised it), prints one line per stage: total seconds over all 36
+// cells and microseconds per trial, in this thread's CPU time (the machine is shared: wall time
+// would count other processes' turns); then the whole trials again with one clock reading per
+// cell, since the stages' own readings cost time.
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
