@@ -81,6 +81,10 @@ export class GridRunner {
       let trialsDone = 0, cellsDone = 0, error = null;
       const total = cells * trials;
 
+      // A completed cell's summary is asked for without waiting for it: the worker answers it
+      // before its next chunk (a worker takes its messages in order), and the page draws the cell
+      // while that chunk runs, so neither the round trip nor the drawing leaves a core idle.
+      const summaries = [];
       const work = async (w) => {
         while (queue.length && !error && live()) {
           const job = queue.shift();
@@ -95,16 +99,19 @@ export class GridRunner {
           const all = new Float64Array(trials * methods);
           for (const p of pieces[job.cell]) all.set(p.distances, p.begin * methods);
           pieces[job.cell] = null;
-          const s = await w.call('summariseCell', { cell: job.cell, distances: all, trials }, { transfer: true });
-          if (!live()) return;
-          if (!s.ok) { error = error ?? s.error; return; }
-          rows[job.cell] = s.value;
-          cellsDone++;
-          onCell(job.cell, s.value);
-          onProgress(trialsDone, total, cellsDone);
+          const cell = job.cell;
+          summaries.push(w.call('summariseCell', { cell, distances: all, trials }, { transfer: true }).then((s) => {
+            if (!live()) return;
+            if (!s.ok) { error = error ?? s.error; return; }
+            rows[cell] = s.value;
+            cellsDone++;
+            onCell(cell, s.value);
+            onProgress(trialsDone, total, cellsDone);
+          }));
         }
       };
       await Promise.all(this.workersReady().map(work));
+      await Promise.all(summaries);
       if (!live()) return CANCELLED;
       if (error) {
         this.stopWorkers();
