@@ -21,6 +21,7 @@ import { el, download } from '../app/dom.js';
 import './teach.css';
 
 const DEBOUNCE_MS = 150;
+const PROGRESS_MS = 250;  // the experiment's progress line, at most this often
 const BIAS_TRIALS = 16;  // further trials for the live view's mean SARA axis
 const PAPER = 'Ehrig et al. 2007, J Biomech 40:2150–2157';
 
@@ -363,6 +364,18 @@ export function mountTeaching(root, { core } = {}) {
     delete grid.dataset.elapsedMs;
     const all = [];
     const t0 = performance.now();
+    let lastProgress = -Infinity, lastDraw = -Infinity, drawTimer = 0;
+    const pendingCells = [];
+    const drawCells = () => {
+      clearTimeout(drawTimer);
+      drawTimer = 0;
+      lastDraw = performance.now();
+      if (!pendingCells.length || disposed) return;
+      for (const cellRows of pendingCells.splice(0)) plots.addCell(cellRows);
+      const ix = indexRows(all);
+      plots.updateNotes(ix);
+      updateHeadline(ix);
+    };
     progress.value = 0;
     setGrid('running', `Starting ${runner.size} workers…`);
     // The 3D sweep pauses meanwhile, so every core goes to the experiment.
@@ -370,20 +383,25 @@ export function mountTeaching(root, { core } = {}) {
     // The verdicts under each plot are the checks of annotations.js on this run's rows, so they
     // are recomputed for whichever variant was chosen.
     const r = await runner.run({ trials, seed, ...choices }, {
+      // Drawn in batches, at most every PROGRESS_MS (see onProgress).
       onCell: (c, cellRows) => {
         all.push(...cellRows);
-        plots.addCell(cellRows);
-        const ix = indexRows(all);
-        plots.updateNotes(ix);
-        updateHeadline(ix);
+        pendingCells.push(cellRows);
+        if (!drawTimer) drawTimer = setTimeout(drawCells, Math.max(0, PROGRESS_MS - (performance.now() - lastDraw)));
       },
+      // At most every PROGRESS_MS: each repaint of the page costs the main thread time that the
+      // workers, on the same cores, would otherwise have.
       onProgress: (done, total, cells) => {
+        const now = performance.now();
+        if (now - lastProgress < PROGRESS_MS && done < total) return;
+        lastProgress = now;
         progress.value = done / total;
-        const s = (performance.now() - t0) / 1000;
+        const s = (now - t0) / 1000;
         const left = done > 0 ? (s * (total - done)) / done : NaN;
         setGrid('running', `${cells} of 36 cells, ${done.toLocaleString('en')} of ${total.toLocaleString('en')} trials, ${formatS(s)}${done < total && Number.isFinite(left) ? `, about ${formatS(left)} left` : ''} on ${runner.size} workers`);
       },
     });
+    drawCells();
     const elapsed = performance.now() - t0;
     view.setAnimate($('teach-animate').checked);
     $('teach-run').disabled = false;
