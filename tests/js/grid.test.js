@@ -43,6 +43,34 @@ describe('the grid on a pool of core workers', () => {
     expect(plan.map((p) => [p.cell, p.begin, p.end])).toEqual([[0, 0, 4], [0, 4, 8], [0, 8, 10], [1, 0, 4], [1, 4, 8], [1, 8, 10], [2, 0, 4], [2, 4, 8], [2, 8, 10]]);
   });
 
+  it('asks for the next chunk before the finished cell\'s summary has come back (no core idles on the round trip)', async () => {
+    // One worker, one trial per chunk: after cell c's only chunk the runner posts summariseCell
+    // for c and, without waiting for its reply, reproduceCell for c + 1.
+    const log = [];
+    const spawn = () => {
+      const w = spawnNodeCoreWorker();
+      const facade = {
+        onmessage: null, onerror: null,
+        postMessage: (msg, transfer) => { log.push(`post ${msg.type} ${msg.data.cell}`); w.postMessage(msg, transfer); },
+        terminate: () => w.terminate(),
+      };
+      w.onmessage = (e) => { if (e.data.type !== 'progress') log.push(`reply ${e.data.id}`); facade.onmessage?.(e); };
+      w.onerror = (e) => facade.onerror?.(e);
+      return facade;
+    };
+    const r = new GridRunner({ workers: 1, spawn });
+    runners.push(r);
+    const cells = [];
+    const out = await r.run({ trials: 1, seed: SEED }, { onCell: (c) => cells.push(c) });
+    expect(out.ok).toBe(true);
+    expect(cells).toEqual([...Array(36).keys()]);
+    const posts = log.filter((l) => l.startsWith('post'));
+    expect(posts.slice(1, 5)).toEqual(['post reproduceCell 0', 'post summariseCell 0', 'post reproduceCell 1', 'post summariseCell 1']);
+    // Between posting cell 0's summary and cell 1's chunk, no reply arrived.
+    const a = log.indexOf('post summariseCell 0'), b = log.indexOf('post reproduceCell 1');
+    expect(log.slice(a + 1, b)).toEqual([]);
+  });
+
   it('gives the same CSV, byte for byte, as `jointfit reproduce` with the same seed and trials, each cell reported once', async () => {
     const cells = [], progress = [];
     const r = await runner({ workers: 2 }).run({ trials: TRIALS, seed: SEED }, {
