@@ -364,17 +364,33 @@ export function mountTeaching(root, { core } = {}) {
     delete grid.dataset.elapsedMs;
     const all = [];
     const t0 = performance.now();
-    let lastProgress = -Infinity, lastDraw = -Infinity, drawTimer = 0;
+    // The page repaints at most every PROGRESS_MS: each repaint costs the main thread time that
+    // the workers, on the same cores, would otherwise have. The callbacks below only record;
+    // paint() draws the cells finished since the last one and the latest progress.
     const pendingCells = [];
-    const drawCells = () => {
-      clearTimeout(drawTimer);
-      drawTimer = 0;
-      lastDraw = performance.now();
-      if (!pendingCells.length || disposed) return;
-      for (const cellRows of pendingCells.splice(0)) plots.addCell(cellRows);
-      const ix = indexRows(all);
-      plots.updateNotes(ix);
-      updateHeadline(ix);
+    let latest = null, lastPaint = -Infinity, paintTimer = 0;
+    const paint = () => {
+      clearTimeout(paintTimer);
+      paintTimer = 0;
+      lastPaint = performance.now();
+      if (disposed) return;
+      if (pendingCells.length) {
+        for (const cellRows of pendingCells.splice(0)) plots.addCell(cellRows);
+        const ix = indexRows(all);
+        plots.updateNotes(ix);
+        updateHeadline(ix);
+      }
+      if (latest) {
+        const { done, total, cells } = latest;
+        progress.value = done / total;
+        const s = (lastPaint - t0) / 1000;
+        const left = done > 0 ? (s * (total - done)) / done : NaN;
+        setGrid('running', `${cells} of 36 cells, ${done.toLocaleString('en')} of ${total.toLocaleString('en')} trials, ${formatS(s)}${done < total && Number.isFinite(left) ? `, about ${formatS(left)} left` : ''} on ${runner.size} workers`);
+        latest = null;
+      }
+    };
+    const schedule = () => {
+      if (!paintTimer) paintTimer = setTimeout(paint, Math.max(0, PROGRESS_MS - (performance.now() - lastPaint)));
     };
     progress.value = 0;
     setGrid('running', `Starting ${runner.size} workers…`);
@@ -383,25 +399,17 @@ export function mountTeaching(root, { core } = {}) {
     // The verdicts under each plot are the checks of annotations.js on this run's rows, so they
     // are recomputed for whichever variant was chosen.
     const r = await runner.run({ trials, seed, ...choices }, {
-      // Drawn in batches, at most every PROGRESS_MS (see onProgress).
       onCell: (c, cellRows) => {
         all.push(...cellRows);
         pendingCells.push(cellRows);
-        if (!drawTimer) drawTimer = setTimeout(drawCells, Math.max(0, PROGRESS_MS - (performance.now() - lastDraw)));
+        schedule();
       },
-      // At most every PROGRESS_MS: each repaint of the page costs the main thread time that the
-      // workers, on the same cores, would otherwise have.
       onProgress: (done, total, cells) => {
-        const now = performance.now();
-        if (now - lastProgress < PROGRESS_MS && done < total) return;
-        lastProgress = now;
-        progress.value = done / total;
-        const s = (now - t0) / 1000;
-        const left = done > 0 ? (s * (total - done)) / done : NaN;
-        setGrid('running', `${cells} of 36 cells, ${done.toLocaleString('en')} of ${total.toLocaleString('en')} trials, ${formatS(s)}${done < total && Number.isFinite(left) ? `, about ${formatS(left)} left` : ''} on ${runner.size} workers`);
+        latest = { done, total, cells };
+        schedule();
       },
     });
-    drawCells();
+    paint();  // what is left, before the run's time is taken
     const elapsed = performance.now() - t0;
     view.setAnimate($('teach-animate').checked);
     $('teach-run').disabled = false;
