@@ -151,29 +151,80 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   auto frameMatrix = [&](int f, Eigen::Matrix3Xd& X) {
     for (int k = 0; k < K; ++k) X.col(k) = trial.at(f, markers[k]);
   };
-  Eigen::Matrix3Xd firstLab(3, K), X(3, K), aligned(3, K);
+  // Buffers of the fixed-size hot loops below (no heap traffic per frame).
+  std::vector<Eigen::Vector3d> labBuf(K), localBuf(K), shapeCentred(K);
+  std::vector<int> idx(K);
+  Eigen::Matrix3Xd localN(3, K), labN(3, K);
+  Eigen::Vector3d shapeMean;
+  double shapeSs = 0.0;
+  const double* xyz = trial.xyz.data();
+  const std::size_t rowStride = static_cast<std::size_t>(trial.markers) * 3;
+  // The reference shape's centred columns and their sum of squares are the same in every frame
+  // with all markers visible: computed once per shape.
+  auto setShape = [&](const Eigen::Matrix3Xd& sh) {
+    shapeMean = sh.rowwise().mean();
+    shapeSs = 0.0;
+    for (int k = 0; k < K; ++k) {
+      shapeCentred[k] = sh.col(k) - shapeMean;
+      shapeSs += shapeCentred[k].squaredNorm();
+    }
+  };
+  // Pose of `sh` (set by setShape) in full frame f: the markers read straight from the trial
+  // into labBuf, their centroid cb; QCP, with umeyama as the fallback.
+  auto fullFramePose = [&](const Eigen::Matrix3Xd& sh, int f, Eigen::Vector3d& cb, Eigen::Matrix3d& R, Eigen::Vector3d& t) {
+    const double* row = xyz + static_cast<std::size_t>(f) * rowStride;
+    cb.setZero();
+    for (int k = 0; k < K; ++k) {
+      const double* p = row + 3 * markers[k];
+      labBuf[k] = Eigen::Vector3d(p[0], p[1], p[2]);
+      cb += labBuf[k];
+    }
+    cb /= K;
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    double G = shapeSs;
+    for (int k = 0; k < K; ++k) {
+      const Eigen::Vector3d b = labBuf[k] - cb;
+      H.noalias() += shapeCentred[k] * b.transpose();
+      G += b.squaredNorm();
+    }
+    if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
+      t = cb - R * shapeMean;
+    } else {
+      for (int k = 0; k < K; ++k) labN.col(k) = labBuf[k];
+      umeyamaRotation(sh, labN, R, t);
+    }
+  };
+  Eigen::Matrix3Xd firstLab(3, K);
   frameMatrix(fullFrames.front(), firstLab);
   const Eigen::Matrix3Xd firstCentred = firstLab.colwise() - firstLab.rowwise().mean();
   Eigen::Matrix3Xd shape = firstCentred;
   if (planarity(shape) < options.collinearToleranceMm)
     return fail(Status::Collinear, "the segment's markers are (nearly) collinear: its orientation is undefined");
   std::vector<std::uint8_t> outlier(shapeFrames.size(), 0);
+  std::vector<double> maxRes(shapeFrames.size()), dev(shapeFrames.size());
+  std::vector<Eigen::Vector3d> sum(K);
   for (int pass = 0; pass < std::max(1, options.shapePasses); ++pass) {
-    Eigen::Matrix3Xd sum = Eigen::Matrix3Xd::Zero(3, K);
-    std::vector<double> maxRes(shapeFrames.size(), 0.0);
+    setShape(shape);
+    std::fill(sum.begin(), sum.end(), Eigen::Vector3d::Zero());
     int used = 0;
     for (std::size_t s = 0; s < shapeFrames.size(); ++s) {
-      frameMatrix(shapeFrames[s], X);
       Eigen::Matrix3d R;
-      Eigen::Vector3d t;
-      fitPose(shape, X, options.fastRotation, R, t);
-      X.colwise() -= t;  // in place: R^T (X - t) would evaluate X - t into a new matrix first
-      aligned.noalias() = R.transpose() * X;  // frame in local coordinates
-      maxRes[s] = (aligned - shape).colwise().norm().maxCoeff();
-      if (!outlier[s]) { sum += aligned; ++used; }
+      Eigen::Vector3d t, cb;
+      fullFramePose(shape, shapeFrames[s], cb, R, t);
+      // The frame in local coordinates, R^T (b_k - t), and its largest distance from the shape.
+      double worst = 0.0;
+      const bool keep = !outlier[s];
+      for (int k = 0; k < K; ++k) {
+        const Eigen::Vector3d aligned = R.transpose() * (labBuf[k] - t);
+        worst = std::max(worst, (aligned - shape.col(k)).squaredNorm());
+        if (keep) sum[k] += aligned;
+      }
+      maxRes[s] = std::sqrt(worst);
+      used += keep;
     }
     if (used == 0) break;
-    Eigen::Matrix3Xd mean = sum / used;
+    Eigen::Matrix3Xd mean(3, K);
+    for (int k = 0; k < K; ++k) mean.col(k) = sum[k] / used;
     mean = mean.colwise() - mean.rowwise().mean();
     // Express the mean in the orientation of the first full frame (local axes = lab axes there).
     Eigen::Matrix3d R0;
@@ -181,7 +232,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     fitPose(mean, firstCentred, options.fastRotation, R0, t0);
     shape = R0 * mean;
     // Frames far from the mean shape do not shape the next pass.
-    std::vector<double> dev = maxRes;
+    dev = maxRes;
     const double med = medianInPlace(dev);
     for (std::size_t s = 0; s < maxRes.size(); ++s) dev[s] = std::abs(maxRes[s] - med);
     const double thr = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * medianInPlace(dev));
@@ -205,22 +256,11 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     return c;
   };
   // Hot loop: plain fixed-size arithmetic over the visible markers, no heap traffic. Frames with
-  // every marker visible (the usual case) take a fast path: the reference shape's centred
-  // columns and their sum of squares are the same in every such frame, so they are computed
-  // once, and the markers are read straight from the trial with no gather.
-  std::vector<Eigen::Vector3d> labBuf(K), localBuf(K), shapeCentred(K);
-  std::vector<int> idx(K);
+  // every marker visible (the usual case) take the fast path above (fullFramePose): the markers
+  // are read straight from the trial with no gather.
   std::vector<double> maxima;
   maxima.reserve(static_cast<std::size_t>(last - first + 1));
-  Eigen::Matrix3Xd localN(3, K), labN(3, K);
-  const Eigen::Vector3d shapeMean = shape.rowwise().mean();
-  double shapeSs = 0.0;
-  for (int k = 0; k < K; ++k) {
-    shapeCentred[k] = shape.col(k) - shapeMean;
-    shapeSs += shapeCentred[k].squaredNorm();
-  }
-  const double* xyz = trial.xyz.data();
-  const std::size_t rowStride = static_cast<std::size_t>(trial.markers) * 3;
+  setShape(shape);
   for (int f = first; f <= last; ++f) {
     const std::uint64_t m = mask[f];
     const int n = out.visibleCount[f];
@@ -229,27 +269,8 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     double ss = 0.0, worst = -1.0;
     int worstK = -1;
     if (m == full) {
-      const double* row = xyz + static_cast<std::size_t>(f) * rowStride;
-      Eigen::Vector3d cb = Eigen::Vector3d::Zero();
-      for (int k = 0; k < K; ++k) {
-        const double* p = row + 3 * markers[k];
-        labBuf[k] = Eigen::Vector3d(p[0], p[1], p[2]);
-        cb += labBuf[k];
-      }
-      cb /= K;
-      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-      double G = shapeSs;
-      for (int k = 0; k < K; ++k) {
-        const Eigen::Vector3d b = labBuf[k] - cb;
-        H.noalias() += shapeCentred[k] * b.transpose();
-        G += b.squaredNorm();
-      }
-      if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
-        t = cb - R * shapeMean;
-      } else {
-        for (int k = 0; k < K; ++k) labN.col(k) = labBuf[k];
-        umeyamaRotation(shape, labN, R, t);
-      }
+      Eigen::Vector3d cb;
+      fullFramePose(shape, f, cb, R, t);
       // Residual R a_k + t - b_k = R (a_k - mean a) - (b_k - cb), as t = cb - R mean a.
       for (int k = 0; k < K; ++k) {
         const double r2 = (R * shapeCentred[k] - (labBuf[k] - cb)).squaredNorm();
