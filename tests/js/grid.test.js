@@ -86,6 +86,35 @@ describe('the grid on a pool of core workers', () => {
     expect(progress.at(-1)).toEqual([36 * TRIALS, 36 * TRIALS]);
   });
 
+  it('warms every worker once (two trials of one cell), and a run after the warm-up gives the CLI\'s CSV', async () => {
+    const posts = [];
+    const spawn = () => {
+      const w = spawnNodeCoreWorker();
+      const facade = {
+        onmessage: null, onerror: null,
+        postMessage: (msg, transfer) => { posts.push(msg.type); w.postMessage(msg, transfer); },
+        terminate: () => w.terminate(),
+      };
+      w.onmessage = (e) => facade.onmessage?.(e);
+      w.onerror = (e) => facade.onerror?.(e);
+      return facade;
+    };
+    const g = runner({ workers: 2, spawn });
+    const [a, b] = [g.warm(), g.warm()];
+    expect(b).toBe(a);  // one warm-up, however often asked
+    expect(await a).toEqual({ ok: true, value: 'warm' });
+    expect(posts).toEqual(['warmGrid', 'warmGrid']);
+    const r = await g.run({ trials: TRIALS, seed: SEED });
+    expect(r.ok).toBe(true);
+    expect(reproductionCsv(r.value)).toBe(cliCsv());
+    expect(posts.filter((t) => t === 'warmGrid').length).toBe(2);
+    // Cancelling replaces the workers with cold ones: the next warm() warms those.
+    g.cancel();
+    g.stopWorkers();
+    expect(await g.warm()).toEqual({ ok: true, value: 'warm' });
+    expect(posts.filter((t) => t === 'warmGrid').length).toBe(4);
+  });
+
   it('gives the same numbers on one worker with whole cells as on two with one-trial chunks', async () => {
     const one = await runner({ workers: 1 }).run({ trials: 3, seed: 11, chunk: 3 });
     const two = await runner({ workers: 2 }).run({ trials: 3, seed: 11, chunk: 1 });

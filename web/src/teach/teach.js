@@ -194,6 +194,7 @@ export function mountTeaching(root, { core } = {}) {
   if (root.teaching) return root.teaching;
   root.classList.add('teach-root');
   let disposed = false;
+  let runner = null;  // the experiment's pool of workers (section 2), started once the first live trial is drawn
   const ownCore = !core;
   core = core ?? new CoreWorker();
   const $ = (id) => root.querySelector(`#${id}`);
@@ -298,6 +299,8 @@ export function mountTeaching(root, { core } = {}) {
     if (!r.ok && r.error.code === 'cancelled') { schedule(); return; }
     if (!r.ok) { setLive('error', `Failed: ${r.error.message} [${r.error.code}]`); return; }
     draw(r.value);
+    // Once the first trial is drawn, the experiment's workers start and warm up meanwhile.
+    warmGrid();
   }
   const schedule = () => { showOutputs(); clearTimeout(timer); timer = setTimeout(send, DEBOUNCE_MS); };
   $('teach-controls').addEventListener('input', schedule);
@@ -338,7 +341,9 @@ export function mountTeaching(root, { core } = {}) {
   const headline = $('teach-headline');
   const gridStatus = $('teach-grid-status'), progress = $('teach-progress');
   const csvBox = $('teach-csv');
-  let runner = null, csv = '', csvName = '';
+  let csv = '', csvName = '';
+  function gridRunner() { return (runner = runner ?? new GridRunner({ spawn: spawnCoreWorker })); }
+  function warmGrid() { if (!disposed && !runner?.running) gridRunner().warm(); }
   const setGrid = (state, text) => { grid.dataset.state = state; gridStatus.textContent = text; gridStatus.classList.toggle('error', state === 'error'); };
   const updateHeadline = (ix) => {
     const c = HEADLINE.check(ix);
@@ -355,7 +360,7 @@ export function mountTeaching(root, { core } = {}) {
     const chosen = readChoices(root, 'teach-grid');
     if (chosen.error) { setGrid('error', `Not run: ${chosen.error}.`); return; }
     const choices = chosen.choices;
-    runner = runner ?? new GridRunner({ spawn: spawnCoreWorker });
+    gridRunner();
     plots.reset();
     csv = ''; csvBox.value = '';
     $('teach-export').disabled = true;
@@ -429,6 +434,7 @@ export function mountTeaching(root, { core } = {}) {
       grid.dataset.variant = `${choices.layout}/${choices.angleLaw}/${choices.fitStart}/${choices.planeOffsetMm}`;
       setGrid('done', `Done: 36 cells × ${trials.toLocaleString('en')} trials in ${formatS(elapsed / 1000)} on ${runner.size} workers (seed ${seed}; ${describeChoices(choices)}).`);
     } else if (r.error.code === 'cancelled') {
+      warmGrid();  // (cancelling replaced the workers)
       setGrid('cancelled', `Cancelled after ${formatS(elapsed / 1000)}; the plots keep the cells that finished. Export needs a complete run.`);
     } else {
       setGrid('error', `The experiment stopped: ${r.error.message} [${r.error.code}]`);

@@ -38,11 +38,29 @@ export class GridRunner {
     this.generation = 0;
     this.running = false;
     this.grid = null;
+    this.warming = null;
   }
 
   workersReady() {
     while (this.pool.length < this.size) this.pool.push(new CoreWorker(this.spawn));
     return this.pool;
+  }
+
+  /**
+   * Starts the workers and warms their grid code (two trials each), so that the first run does
+   * not pay for compiling and for the baseline tier. Resolves { ok } when every worker is warm;
+   * a run started meanwhile simply queues behind the warm-up.
+   */
+  warm() {
+    if (!this.warming) {
+      const pool = this.workersReady();
+      this.warming = Promise.all(pool.map((w) => w.call('warmGrid'))).then((all) => {
+        const bad = all.find((r) => !r.ok);
+        if (bad) this.warming = null;  // (cancelled or failed: the next warm() tries again)
+        return bad ?? { ok: true, value: 'warm' };
+      });
+    }
+    return this.warming;
   }
 
   /** { cells: [{scenario, noise, romDeg}], methods } from the core (asked once). */
@@ -124,6 +142,7 @@ export class GridRunner {
   }
 
   stopWorkers() {
+    this.warming = null;  // (the workers are replaced by cold ones)
     for (const w of this.pool) w.cancel();
   }
 

@@ -49,6 +49,15 @@ async function warmUp() {
   return { ok: true, value: 'warm' };
 }
 
+// The grid's hot code, warmed on two trials of one cell (teaching mode asks for it when it opens,
+// before the user runs the experiment). A chunk of the grid is one long core call, so the first
+// chunk a worker runs would otherwise start every function in the baseline tier: a cold worker's
+// first 25 trials took about 3 times as long as the next 25 (0.4-0.5 s against 0.15 in Node).
+async function warmGrid() {
+  const r = await jf.reproduceCell({ trials: 2, seed: 1 }, 0, 0, 2);
+  return r.ok ? { ok: true, value: 'warm' } : r;
+}
+
 // A kept trial: every method in one call (the poses computed once), with progress per method
 // reported from inside it. A trial sent whole (stateless): one method at a time, so that the page
 // still sees progress; the results are the same (each method sees the same poses).
@@ -95,6 +104,7 @@ const simple = {
   liveTrial: ({ options }) => liveTrial(jf, options),
   ping: async () => { await jf.loadModule(); return { ok: true, value: 'ready' }; },
   warmUp,
+  warmGrid,
 };
 
 /**

@@ -21,6 +21,7 @@ export type Requests = {
   ping: { data: undefined; value: 'ready' };
   /** runs the core's hot paths once on a short simulated trial (the page asks when it is ready) */
   warmUp: { data: undefined; value: 'warm' };
+  warmGrid: { data: undefined; value: 'warm' };
   readTrial: { data: { bytes: ArrayBuffer; fileName: string }; value: RecordingData & { fileName: string; gaps: number[] } };
   /** readTrial, keeping the decoded trial in the worker's module (the previous one is released);
    *  trial.xyz is the page's copy to draw with, as float32 (computations use the handle) */
