@@ -36,8 +36,9 @@
 // axis needs are gathered once when the pairs are formed, and each Schwartz component is
 // summarised in branch-free passes (range and sum; coarse buckets; the mode's bins; median
 // candidates; the mode's refinement), with the histogram counts in four lanes. The pairs' row
-// loop is vectorised by the compiler; the other passes are also written in wasm SIMD, lane for
-// lane the scalar code's even and odd samples (the same bits as the scalar code natively).
+// loop is vectorised by the compiler; the passes that accumulate are written once over
+// lanes::F64x2 (util/lanes.h: wasm SIMD, or two scalars natively, the same bits), and the two
+// index passes in wasm SIMD beside their scalar loop.
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -46,9 +47,11 @@
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
+#include <type_traits>
 
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
+#include "util/lanes.h"
 #include "util/rng.h"
 
 #ifdef __wasm_simd128__
@@ -115,65 +118,37 @@ std::size_t pairRow(std::size_t len, const double (&pi)[7], const double* __rest
 }
 
 // The sums the mean helical axis needs for one weighting, from the pairs in pair order, split
-// over two interleaved accumulators (even and odd pairs, added at the end), which are the two
-// lanes of one register in wasm SIMD. P = sum w (I - n n^T) = (sum w) I - sum w n n^T.
+// over two interleaved accumulators (even and odd pairs, lanes::F64x2), an odd last pair added
+// into the even one, then the two added. P = sum w (I - n n^T) = (sum w) I - sum w n n^T.
 template <bool kWeighted>
 HelicalSums helicalSums(const HelicalPairs& pairs) {
+  using lanes::F64x2;
   const std::size_t n = pairs.size();
   const double *pnx = pairs.column(HelicalPairs::Nx), *pny = pairs.column(HelicalPairs::Ny),
                *pnz = pairs.column(HelicalPairs::Nz), *psx = pairs.column(HelicalPairs::Sx),
                *psy = pairs.column(HelicalPairs::Sy), *psz = pairs.column(HelicalPairs::Sz),
                *psh = pairs.column(HelicalPairs::SinHalf2);
-  double acc[2][11] = {};  // xx xy xz yy yz zz, v (3), s2, w
-  auto add = [&](std::size_t k, double* c) {
-    const double w = kWeighted ? psh[k] : 1.0;
-    const double nx = pnx[k], ny = pny[k], nz = pnz[k], sx = psx[k], sy = psy[k], sz = psz[k];
-    const double wx = w * nx, wy = w * ny, wz = w * nz;
-    const double ns = nx * sx + ny * sy + nz * sz;
+  // One pair's (or two pairs') terms into c: xx xy xz yy yz zz, v (3), s2, w.
+  auto add = [](auto w, auto nx, auto ny, auto nz, auto sx, auto sy, auto sz, auto* c) {
+    const auto wx = w * nx, wy = w * ny, wz = w * nz;
+    const auto ns = nx * sx + ny * sy + nz * sz;
     c[0] += wx * nx; c[1] += wx * ny; c[2] += wx * nz;
     c[3] += wy * ny; c[4] += wy * nz; c[5] += wz * nz;
     c[6] += w * (sx - nx * ns); c[7] += w * (sy - ny * ns); c[8] += w * (sz - nz * ns);
     c[9] += w * (sx * sx + sy * sy + sz * sz);
     c[10] += w;
   };
+  F64x2 acc[11];
+  for (F64x2& x : acc) x = F64x2::splat(0.0);
   std::size_t k = 0;
-#ifdef __wasm_simd128__
-  {
-    // The two accumulators as the two lanes of one register (the same operations, lane by lane).
-    v128_t c[11];
-    for (v128_t& x : c) x = wasm_f64x2_splat(0.0);
-    for (; k + 1 < n; k += 2) {
-      const v128_t w = kWeighted ? wasm_v128_load(psh + k) : wasm_f64x2_splat(1.0);
-      const v128_t nx = wasm_v128_load(pnx + k), ny = wasm_v128_load(pny + k), nz = wasm_v128_load(pnz + k);
-      const v128_t sx = wasm_v128_load(psx + k), sy = wasm_v128_load(psy + k), sz = wasm_v128_load(psz + k);
-      const v128_t wx = wasm_f64x2_mul(w, nx), wy = wasm_f64x2_mul(w, ny), wz = wasm_f64x2_mul(w, nz);
-      const v128_t ns = wasm_f64x2_add(wasm_f64x2_add(wasm_f64x2_mul(nx, sx), wasm_f64x2_mul(ny, sy)), wasm_f64x2_mul(nz, sz));
-      c[0] = wasm_f64x2_add(c[0], wasm_f64x2_mul(wx, nx));
-      c[1] = wasm_f64x2_add(c[1], wasm_f64x2_mul(wx, ny));
-      c[2] = wasm_f64x2_add(c[2], wasm_f64x2_mul(wx, nz));
-      c[3] = wasm_f64x2_add(c[3], wasm_f64x2_mul(wy, ny));
-      c[4] = wasm_f64x2_add(c[4], wasm_f64x2_mul(wy, nz));
-      c[5] = wasm_f64x2_add(c[5], wasm_f64x2_mul(wz, nz));
-      c[6] = wasm_f64x2_add(c[6], wasm_f64x2_mul(w, wasm_f64x2_sub(sx, wasm_f64x2_mul(nx, ns))));
-      c[7] = wasm_f64x2_add(c[7], wasm_f64x2_mul(w, wasm_f64x2_sub(sy, wasm_f64x2_mul(ny, ns))));
-      c[8] = wasm_f64x2_add(c[8], wasm_f64x2_mul(w, wasm_f64x2_sub(sz, wasm_f64x2_mul(nz, ns))));
-      c[9] = wasm_f64x2_add(
-          c[9], wasm_f64x2_mul(w, wasm_f64x2_add(wasm_f64x2_add(wasm_f64x2_mul(sx, sx), wasm_f64x2_mul(sy, sy)), wasm_f64x2_mul(sz, sz))));
-      c[10] = wasm_f64x2_add(c[10], w);
-    }
-    for (int i = 0; i < 11; ++i) {
-      acc[0][i] = wasm_f64x2_extract_lane(c[i], 0);
-      acc[1][i] = wasm_f64x2_extract_lane(c[i], 1);
-    }
-  }
-#endif
-  for (; k + 1 < n; k += 2) {
-    add(k, acc[0]);
-    add(k + 1, acc[1]);
-  }
-  if (k < n) add(k, acc[0]);
+  for (; k + 1 < n; k += 2)
+    add(kWeighted ? F64x2::load(psh + k) : F64x2::splat(1.0), F64x2::load(pnx + k), F64x2::load(pny + k),
+        F64x2::load(pnz + k), F64x2::load(psx + k), F64x2::load(psy + k), F64x2::load(psz + k), acc);
+  double even[11], odd[11];
+  for (int i = 0; i < 11; ++i) { even[i] = acc[i].lane0(); odd[i] = acc[i].lane1(); }
+  if (k < n) add(kWeighted ? psh[k] : 1.0, pnx[k], pny[k], pnz[k], psx[k], psy[k], psz[k], even);
   double t[11];
-  for (int i = 0; i < 11; ++i) t[i] = acc[0][i] + acc[1][i];
+  for (int i = 0; i < 11; ++i) t[i] = even[i] + odd[i];
   HelicalSums sums;
   sums.nn << t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5];
   sums.P = t[10] * Eigen::Matrix3d::Identity() - sums.nn;
@@ -389,47 +364,34 @@ inline void countInto(const std::uint16_t* index, std::size_t n, std::uint32_t* 
   }
 }
 
-// The per-sample passes of the averages. Each is written once as scalar arithmetic, and in
-// WebAssembly also with 128-bit SIMD (two samples per register): V8 lowers a scalar
-// float-to-integer conversion to a checked sequence and does not vectorise it, which made the two
-// index passes cost 6 ns a sample against 1.6 with the vector conversion. The SIMD lanes are the
-// scalar code's even and odd samples, with the same IEEE operations and the same selects
-// (std::min(a, b) = b < a ? b : a = pmin(a, b)), so both give the same bits.
+// The per-sample passes of the averages, two samples at a time. The sums and ranges are written
+// once over lanes::F64x2. The two index passes are written as scalar arithmetic and, in
+// WebAssembly, also with 128-bit SIMD: V8 lowers a scalar float-to-integer conversion to a
+// checked sequence and does not vectorise it, which made them cost 6 ns a sample against 1.6
+// with the vector conversion (lanes.h has no integer lanes); each element is independent, so
+// both loops give the same indices.
 
 // Sum, minimum and maximum of v[0..n), n >= 1, over even and odd samples (two accumulators,
-// added at the end).
+// lanes::F64x2; an odd last sample goes into the even one; the two are added at the end).
 void sumAndRange(const double* __restrict v, std::size_t n, double& total, double& lo, double& hi) {
+  using lanes::F64x2;
+  F64x2 sum = F64x2::splat(0.0), vmin = F64x2::splat(v[0]), vmax = vmin;
   std::size_t k = 0;
-  double sum[2] = {0.0, 0.0}, vmin[2] = {v[0], v[0]}, vmax[2] = {v[0], v[0]};
-#ifdef __wasm_simd128__
-  {
-    v128_t s = wasm_f64x2_splat(0.0), mn = wasm_f64x2_splat(v[0]), mx = mn;
-    for (; k + 1 < n; k += 2) {
-      const v128_t x = wasm_v128_load(v + k);
-      s = wasm_f64x2_add(s, x);
-      mn = wasm_f64x2_pmin(mn, x);
-      mx = wasm_f64x2_pmax(mx, x);
-    }
-    sum[0] = wasm_f64x2_extract_lane(s, 0); sum[1] = wasm_f64x2_extract_lane(s, 1);
-    vmin[0] = wasm_f64x2_extract_lane(mn, 0); vmin[1] = wasm_f64x2_extract_lane(mn, 1);
-    vmax[0] = wasm_f64x2_extract_lane(mx, 0); vmax[1] = wasm_f64x2_extract_lane(mx, 1);
+  for (; k + 1 < n; k += 2) {
+    const F64x2 x = F64x2::load(v + k);
+    sum += x;
+    vmin = lanes::min(vmin, x);
+    vmax = lanes::max(vmax, x);
   }
-#endif
-  for (; k + 1 < n; k += 2)
-    for (int l = 0; l < 2; ++l) {
-      const double x = v[k + l];
-      sum[l] += x;
-      vmin[l] = std::min(vmin[l], x);
-      vmax[l] = std::max(vmax[l], x);
-    }
+  double sum0 = sum.lane0(), min0 = vmin.lane0(), max0 = vmax.lane0();
   if (k < n) {
-    sum[0] += v[k];
-    vmin[0] = std::min(vmin[0], v[k]);
-    vmax[0] = std::max(vmax[0], v[k]);
+    sum0 += v[k];
+    min0 = lanes::min(min0, v[k]);
+    max0 = lanes::max(max0, v[k]);
   }
-  total = sum[0] + sum[1];
-  lo = std::min(vmin[0], vmin[1]);
-  hi = std::max(vmax[0], vmax[1]);
+  total = sum0 + sum.lane1();
+  lo = std::min(min0, vmin.lane1());
+  hi = std::max(max0, vmax.lane1());
 }
 
 // index[k] = min(top, (v[k] - lo) * scale) truncated, for v[k] >= lo (the coarse buckets).
@@ -476,40 +438,27 @@ void binIndices(const double* __restrict v, std::size_t n, double lo, double hi,
   }
 }
 
-// Sum and number of the samples within h of centre, over even and odd samples (two
-// accumulators, added at the end); a sample outside adds 0.0.
+// Sum and number of the samples within h of centre, over even and odd samples (as
+// sumAndRange); a sample outside adds 0.0. (The counts are kept as doubles: exact to 2^53.)
 void sumNear(const double* __restrict v, std::size_t n, double centre, double h, double& total, std::size_t& count) {
-  double sum[2] = {0.0, 0.0};
-  std::size_t near[2] = {0, 0};
+  using lanes::F64x2;
+  const F64x2 c = F64x2::splat(centre), hh = F64x2::splat(h), zero = F64x2::splat(0.0), one = F64x2::splat(1.0);
+  F64x2 sum = zero, near = zero;
   std::size_t k = 0;
-#ifdef __wasm_simd128__
-  {
-    const v128_t vc = wasm_f64x2_splat(centre), vh = wasm_f64x2_splat(h);
-    v128_t s = wasm_f64x2_splat(0.0), c = wasm_i64x2_splat(0);
-    for (; k + 1 < n; k += 2) {
-      const v128_t x = wasm_v128_load(v + k);
-      const v128_t in = wasm_f64x2_le(wasm_f64x2_abs(wasm_f64x2_sub(x, vc)), vh);
-      s = wasm_f64x2_add(s, wasm_v128_and(x, in));
-      c = wasm_i64x2_sub(c, in);  // in is all ones (-1) or 0
-    }
-    sum[0] = wasm_f64x2_extract_lane(s, 0); sum[1] = wasm_f64x2_extract_lane(s, 1);
-    near[0] = static_cast<std::size_t>(wasm_i64x2_extract_lane(c, 0));
-    near[1] = static_cast<std::size_t>(wasm_i64x2_extract_lane(c, 1));
+  for (; k + 1 < n; k += 2) {
+    const F64x2 x = F64x2::load(v + k);
+    const auto in = lanes::lessEqual(lanes::abs(x - c), hh);
+    sum += lanes::select(in, x, zero);
+    near += lanes::select(in, one, zero);
   }
-#endif
-  for (; k + 1 < n; k += 2)
-    for (int l = 0; l < 2; ++l) {
-      const bool in = std::abs(v[k + l] - centre) <= h;
-      sum[l] += in ? v[k + l] : 0.0;
-      near[l] += in;
-    }
+  double sum0 = sum.lane0(), near0 = near.lane0();
   if (k < n) {
     const bool in = std::abs(v[k] - centre) <= h;
-    sum[0] += in ? v[k] : 0.0;
-    near[0] += in;
+    sum0 += in ? v[k] : 0.0;
+    near0 += in ? 1.0 : 0.0;
   }
-  total = sum[0] + sum[1];
-  count = near[0] + near[1];
+  total = sum0 + sum.lane1();
+  count = static_cast<std::size_t>(near0 + near.lane1());
 }
 
 // The median and the mode of a sample v[0..n) (n >= 1, its minimum lo < its maximum hi), in
@@ -676,35 +625,25 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   {
     double *__restrict dx = c0, *__restrict dy = c0 + n, *__restrict dz = c0 + 2 * n, *__restrict px = c0 + 3 * n,
            *__restrict py = c0 + 4 * n, *__restrict pz = c0 + 5 * n;
+    // One pair (doubles) or two (lanes::F64x2): no accumulation, so the lanes are independent.
+    auto put = [](auto x, double* p) {
+      if constexpr (std::is_same_v<decltype(x), double>) *p = x;
+      else x.store(p);
+    };
+    auto align = [&](auto nx, auto ny, auto nz, auto sx, auto sy, auto sz, std::size_t at) {
+      using V = decltype(nx);
+      const auto b = [](double x) { return lanes::broadcast<V>(x); };
+      const V sign = lanes::select(lanes::less(nx * b(rx) + ny * b(ry) + nz * b(rz), b(0.0)), b(-1.0), b(1.0));
+      const V nO = nx * b(Ox) + ny * b(Oy) + nz * b(Oz);
+      put(sign * nx, dx + at); put(sign * ny, dy + at); put(sign * nz, dz + at);
+      put(sx + nx * nO - b(Ox), px + at); put(sy + ny * nO - b(Oy), py + at); put(sz + nz * nO - b(Oz), pz + at);
+    };
+    using lanes::F64x2;
     std::size_t k = 0;
-#ifdef __wasm_simd128__
-    {
-      const v128_t vOx = wasm_f64x2_splat(Ox), vOy = wasm_f64x2_splat(Oy), vOz = wasm_f64x2_splat(Oz);
-      const v128_t vrx = wasm_f64x2_splat(rx), vry = wasm_f64x2_splat(ry), vrz = wasm_f64x2_splat(rz);
-      const v128_t minus = wasm_f64x2_splat(-1.0), plus = wasm_f64x2_splat(1.0), zero = wasm_f64x2_splat(0.0);
-      auto dot = [](v128_t ax, v128_t ay, v128_t az, v128_t bx, v128_t by, v128_t bz) {
-        return wasm_f64x2_add(wasm_f64x2_add(wasm_f64x2_mul(ax, bx), wasm_f64x2_mul(ay, by)), wasm_f64x2_mul(az, bz));
-      };
-      for (; k + 1 < n; k += 2) {
-        const v128_t nx = wasm_v128_load(pnx + k), ny = wasm_v128_load(pny + k), nz = wasm_v128_load(pnz + k);
-        const v128_t sign = wasm_v128_bitselect(minus, plus, wasm_f64x2_lt(dot(nx, ny, nz, vrx, vry, vrz), zero));
-        const v128_t nO = dot(nx, ny, nz, vOx, vOy, vOz);
-        wasm_v128_store(dx + k, wasm_f64x2_mul(sign, nx));
-        wasm_v128_store(dy + k, wasm_f64x2_mul(sign, ny));
-        wasm_v128_store(dz + k, wasm_f64x2_mul(sign, nz));
-        wasm_v128_store(px + k, wasm_f64x2_sub(wasm_f64x2_add(wasm_v128_load(psx + k), wasm_f64x2_mul(nx, nO)), vOx));
-        wasm_v128_store(py + k, wasm_f64x2_sub(wasm_f64x2_add(wasm_v128_load(psy + k), wasm_f64x2_mul(ny, nO)), vOy));
-        wasm_v128_store(pz + k, wasm_f64x2_sub(wasm_f64x2_add(wasm_v128_load(psz + k), wasm_f64x2_mul(nz, nO)), vOz));
-      }
-    }
-#endif
-    for (; k < n; ++k) {
-      const double nx = pnx[k], ny = pny[k], nz = pnz[k];
-      const double sign = nx * rx + ny * ry + nz * rz < 0 ? -1.0 : 1.0;
-      const double nO = nx * Ox + ny * Oy + nz * Oz;
-      dx[k] = sign * nx; dy[k] = sign * ny; dz[k] = sign * nz;
-      px[k] = psx[k] + nx * nO - Ox; py[k] = psy[k] + ny * nO - Oy; pz[k] = psz[k] + nz * nO - Oz;
-    }
+    for (; k + 1 < n; k += 2)
+      align(F64x2::load(pnx + k), F64x2::load(pny + k), F64x2::load(pnz + k), F64x2::load(psx + k), F64x2::load(psy + k),
+            F64x2::load(psz + k), k);
+    if (k < n) align(pnx[k], pny[k], pnz[k], psx[k], psy[k], psz[k], k);
   }
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
