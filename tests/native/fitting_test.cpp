@@ -513,3 +513,76 @@ TEST(AxisFits, FitStartNamesRoundTrip) {
 
 }  // namespace
 }  // namespace jointfit
+
+// axisFits (the reproduction grid's call): the three fits from one gathering of the samples and
+// one SARA solve are each exactly what the fit's own function gives, for every choice of start;
+// on a short, noisy arc the two starts reach different minima, so a wrong start would show. A
+// degenerate selection gives each fit's own failure.
+TEST(AxisFits, TheSharedCallGivesEachFitExactlyAsAlone) {
+  using namespace jointfit;
+  SimulationOptions so;
+  so.scenario = Scenario::B;
+  so.noise = Noise::Independent;
+  so.romDeg = 5;
+  so.seed = 1;
+  const SimulatedTrial sim = simulateHinge(so);
+  const SegmentPoses ref = estimatePoses(sim.trial, sim.reference), mov = estimatePoses(sim.trial, sim.moving);
+  const JointData data = makeJointData(sim.trial, ref, mov);
+  const std::vector<int> sel = allFrames(data);
+  int startsDiffered = 0;
+  for (FitStart start : {FitStart::Best, FitStart::Algebraic, FitStart::Sara}) {
+    EstimateOptions o;
+    o.fitStart = start;
+    const Result saraResult = sara(data, sel, o);
+    ASSERT_TRUE(saraResult.ok());
+    const Result alone[3] = {algebraicAxisFit(data, sel, o), geometricAxisFit(data, sel, o), cylinderAxisFit(data, sel, o)};
+    for (const std::array<Result, 3>& shared : {jointfit::axisFits(data, sel, o, &saraResult), jointfit::axisFits(data, sel, o)})
+      for (int k = 0; k < 3; ++k) {
+        SCOPED_TRACE(std::string(fitStartName(start)) + " " + methodName(alone[k].method));
+        EXPECT_EQ(shared[k].method, alone[k].method);
+        EXPECT_EQ(shared[k].status, alone[k].status);
+        EXPECT_EQ(shared[k].axisRef.point, alone[k].axisRef.point);
+        EXPECT_EQ(shared[k].axisRef.direction, alone[k].axisRef.direction);
+        EXPECT_EQ(shared[k].axisMov.point, alone[k].axisMov.point);
+        EXPECT_EQ(shared[k].residualRmsMm, alone[k].residualRmsMm);
+        EXPECT_EQ(shared[k].iterations, alone[k].iterations);
+        ASSERT_EQ(shared[k].fitStarts.size(), alone[k].fitStarts.size());
+        for (std::size_t s = 0; s < alone[k].fitStarts.size(); ++s) EXPECT_EQ(shared[k].fitStarts[s].cost, alone[k].fitStarts[s].cost);
+        EXPECT_EQ(shared[k].warnings, alone[k].warnings);
+      }
+    for (int k = 1; k < 3; ++k)
+      if (alone[k].fitStarts.size() == 2 && std::abs(alone[k].fitStarts[0].cost - alone[k].fitStarts[1].cost) > 1e-6)
+        ++startsDiffered;
+  }
+  EXPECT_GT(startsDiffered, 0);  // (the case is one where the start matters)
+  const std::vector<int> two = {0, 1};
+  const std::array<Result, 3> few = jointfit::axisFits(data, two, EstimateOptions{});
+  const Result fewAlone[3] = {algebraicAxisFit(data, two), geometricAxisFit(data, two), cylinderAxisFit(data, two)};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_FALSE(few[k].ok());
+    EXPECT_EQ(few[k].method, fewAlone[k].method);
+    EXPECT_EQ(few[k].message, fewAlone[k].message);
+  }
+}
+
+// The Schwartz origin from a SARA result the caller already has is the one solved inside.
+TEST(HelicalPairs, SchwartzOriginFromTheCallersSaraEqualsTheOneSolvedInside) {
+  using namespace jointfit;
+  SimulationOptions so;
+  so.scenario = Scenario::B;
+  so.noise = Noise::Combined;
+  so.romDeg = 20;
+  so.seed = 3;
+  const SimulatedTrial sim = simulateHinge(so);
+  const SegmentPoses ref = estimatePoses(sim.trial, sim.reference), mov = estimatePoses(sim.trial, sim.moving);
+  const JointData data = makeJointData(sim.trial, ref, mov);
+  const std::vector<int> sel = allFrames(data);
+  const EstimateOptions o;
+  const Result s = sara(data, sel, o);
+  HelicalPairs inside, given;
+  helicalPairs(data, sel, o, inside);
+  helicalPairs(data, sel, o, given, &s);
+  EXPECT_EQ(given.schwartzOrigin, inside.schwartzOrigin);
+  EXPECT_EQ(given.schwartzOrigin, s.axisRef.point);
+  EXPECT_EQ(schwartz(data, sel, given, Averaging::Median).axisRef.point, schwartz(data, sel, inside, Averaging::Median).axisRef.point);
+}

@@ -1,8 +1,9 @@
 // jointfit_native_grid_profile: where one trial of the paper's grid spends its time, by stage,
 // on one thread. The stages are those of the grid's trial (simulation/reproduction.cpp): the
-// simulated markers, the two segments' poses, the joint data, the frame pairs' helical axes
-// (with the mean helical axis's sums and the Schwartz origin, itself a SARA solve), the three
-// Schwartz averages, and each remaining axis method.
+// simulated markers, the two segments' poses, the joint data, SARA (solved once: also the
+// Schwartz origin and the iterative fits' second start), the frame pairs' helical axes (with the
+// mean helical axis's sums), the three Schwartz averages, the mean helical axes, the three axis
+// fits (axisFits: the samples and the algebraic axis shared), and each remaining axis method.
 //   jointfit_native_grid_profile [--trials N (per cell, default 10)] [--seed S]
 // The same program builds to WebAssembly for Node (in build-wasm, not built by default):
 //   cmake --build build-wasm --target jointfit_grid_profile && node build-wasm/jointfit_grid_profile.cjs
@@ -48,12 +49,14 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--trials")) o.trials = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seed")) o.seed = std::strtoull(argv[i + 1], nullptr, 10);
   }
-  std::vector<std::string> names = {"simulate", "poses", "joint data", "helical pairs", "schwartz x3", "mha x2"};
+  std::vector<std::string> names = {"simulate", "poses", "joint data", "sara", "helical pairs", "schwartz x3", "mha x2",
+                                     "axis fits x3"};
   const std::vector<Method>& methods = axisMethods();
   std::vector<Method> others;
   for (Method m : methods)
     if (m != Method::Mha && m != Method::MhaUnweighted && m != Method::SchwartzMean && m != Method::SchwartzMedian &&
-        m != Method::SchwartzMode) {
+        m != Method::SchwartzMode && m != Method::Sara && m != Method::AlgebraicAxis && m != Method::GeometricAxis &&
+        m != Method::CylinderAxis) {
       others.push_back(m);
       names.push_back(methodName(m));
     }
@@ -75,16 +78,21 @@ int main(int argc, char** argv) {
     const JointData data = makeJointData(sim.trial, ref, mov);
     const std::vector<int> sel = allFrames(data);
     lap(t, 2);
-    helicalPairs(data, sel, o.estimate, pairs);
+    const Result sara = runMethod(Method::Sara, data, sel, o.estimate);
     lap(t, 3);
-    const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, false);
+    helicalPairs(data, sel, o.estimate, pairs, &sara);
     lap(t, 4);
-    const Result mha = meanHelicalAxis(data, sel, pairs, true), mhu = meanHelicalAxis(data, sel, pairs, false);
+    const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, false);
     lap(t, 5);
-    sink += sz[2].axisRef.point.x() + mha.axisRef.point.x() + mhu.axisRef.point.x();
+    const Result mha = meanHelicalAxis(data, sel, pairs, true), mhu = meanHelicalAxis(data, sel, pairs, false);
+    lap(t, 6);
+    const std::array<Result, 3> fits = axisFits(data, sel, o.estimate, &sara);
+    lap(t, 7);
+    sink += sara.axisRef.point.x() + sz[2].axisRef.point.x() + mha.axisRef.point.x() + mhu.axisRef.point.x() +
+            fits[2].axisRef.point.x();
     for (std::size_t k = 0; k < others.size(); ++k) {
       const Result r = runMethod(others[k], data, sel, o.estimate);
-      lap(t, 6 + k);
+      lap(t, 8 + k);
       sink += r.axisRef.point.x();
     }
   };

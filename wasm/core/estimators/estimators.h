@@ -115,11 +115,16 @@ struct HelicalPairs {
   /// point nearest it (EstimateOptions::schwartzOrigin; see schwartzOriginPoint).
   Eigen::Vector3d schwartzOrigin = Eigen::Vector3d::Zero();
 };
-/// The point EstimateOptions::schwartzOrigin names, in reference coordinates, for the selected frames.
-Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
+/// The point EstimateOptions::schwartzOrigin names, in reference coordinates, for the selected
+/// frames. `sara`, when given, is SARA on the same data, frames and options (the joint origin's
+/// line; else it is solved here when the origin needs it).
+Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o,
+                                    const Result* sara = nullptr);
 HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
-/// The same into `out`, reusing its storage (the grid fills one object per trial).
-void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out);
+/// The same into `out`, reusing its storage (the grid fills one object per trial); `sara` as for
+/// schwartzOriginPoint.
+void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out,
+                  const Result* sara = nullptr);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted);
 Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging);
 /// Mean, median and mode at once (shared sign alignment and component arrays). residuals = false
@@ -131,6 +136,11 @@ std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>&
 Result algebraicAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result geometricAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result cylinderAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
+/// The algebraic, geometric and cylinder fits at once, each as its own function gives it, with the
+/// samples gathered and the algebraic axis (the iterative fits' first start) solved once; `sara`,
+/// when given, is SARA on the same data, frames and options (the iterative fits' other start).
+std::array<Result, 3> axisFits(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o,
+                               const Result* sara = nullptr);
 Result sphereFitAlgebraic(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result sphereFitBiasCompensated(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result sphereFitGeometric(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});

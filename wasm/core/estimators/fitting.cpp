@@ -29,6 +29,7 @@
 // Units: millimetres (positions, residuals), radians internally.
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -412,17 +413,21 @@ constexpr double kStartsDifferMm = 1.0;
 /// Relative cost difference below this: the starts reached the same minimum.
 constexpr double kSameCostRelative = 1e-9;
 
-/// The SARA line as a start in the samples' centred coordinates; false when SARA has no line.
-bool saraStart(const JointData& data, const std::vector<int>& sel, const MarkerSamples& s, const EstimateOptions& o,
-               Axis& axis) {
-  EstimateOptions plain = o;
-  plain.bootstrap = 0;
-  const Result r = sara(data, sel, plain);
-  if (!r.ok()) return false;
-  axis.n = r.axisRef.direction.normalized();
-  axis.p0 = r.axisRef.point - s.origin;
+/// The SARA line (a SARA result on the same data and frames) as a start in the samples' centred
+/// coordinates; false when SARA has no line.
+bool saraStart(const Result& sara, const MarkerSamples& s, Axis& axis) {
+  if (!sara.ok()) return false;
+  axis.n = sara.axisRef.direction.normalized();
+  axis.p0 = sara.axisRef.point - s.origin;
   axis.p0 -= axis.n * axis.n.dot(axis.p0);
   return axis.p0.allFinite() && axis.n.allFinite();
+}
+
+/// SARA on the selected frames, as the fits' start (no bootstrap).
+Result saraForStart(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
+  EstimateOptions plain = o;
+  plain.bootstrap = 0;
+  return sara(data, sel, plain);
 }
 
 /// The iterative fit from the starts o.fitStart asks for (the algebraic fit, Eq. F5-F6, and the
@@ -433,20 +438,18 @@ bool saraStart(const JointData& data, const std::vector<int>& sel, const MarkerS
 /// 5 degrees and 22 at 10; the cylinder fit in 12 and 111), so one start is not enough.
 /// Every start's end is recorded in Result::fitStarts; a warning says when the kept line differs
 /// materially from another start's.
+/// `sara`, when given, is SARA on the same data and frames (the caller's; else it is solved here
+/// if o.fitStart asks for it).
 template <bool kPlaneTerm>
-Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  MarkerSamples s;
-  Result fail;
-  if (!gatherSamples(data, sel, m, "a fit", s, fail)) return fail;
-  Axis algebraic;
-  if (!algebraicAxis(s, m, algebraic, fail)) return fail;
-
+Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o,
+                        const MarkerSamples& s, const Axis& algebraic, const Result* sara) {
   const double scale = rmsRadius(s);  // for the step tolerance
 
   struct Start { const char* from; Axis axis; };
   std::vector<Start> starts;
   Axis fromSara;
-  const bool haveSara = o.fitStart != FitStart::Algebraic && saraStart(data, sel, s, o, fromSara);
+  const bool haveSara = o.fitStart != FitStart::Algebraic &&
+                        saraStart(sara ? *sara : saraForStart(data, sel, o), s, fromSara);
   if (o.fitStart != FitStart::Sara || !haveSara) starts.push_back({"algebraic", algebraic});
   if (haveSara) starts.push_back({"sara", fromSara});
   std::vector<LmOutcome> ends;
@@ -481,7 +484,37 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
   return r;
 }
 
+template <bool kPlaneTerm>
+Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
+  MarkerSamples s;
+  Result fail;
+  if (!gatherSamples(data, sel, m, "a fit", s, fail)) return fail;
+  Axis algebraic;
+  if (!algebraicAxis(s, m, algebraic, fail)) return fail;
+  return iterativeAxisFit<kPlaneTerm>(m, data, sel, o, s, algebraic, nullptr);
+}
+
+Result algebraicResult(const JointData& data, const std::vector<int>& sel, const MarkerSamples& s, const Axis& axis) {
+  return axisResult(Method::AlgebraicAxis, data, sel, s, axis, std::sqrt(circleCost(s, axis) / s.count()), 0);
+}
+
 }  // namespace
+
+std::array<Result, 3> axisFits(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o,
+                               const Result* sara) {
+  MarkerSamples s;
+  Result fail;
+  Axis algebraic;
+  // Degenerate samples: each method's own failure, in its own words.
+  if (!gatherSamples(data, sel, Method::AlgebraicAxis, "a fit", s, fail) ||
+      !algebraicAxis(s, Method::AlgebraicAxis, algebraic, fail))
+    return {algebraicAxisFit(data, sel, o), geometricAxisFit(data, sel, o), cylinderAxisFit(data, sel, o)};
+  const Result saraHere = sara || o.fitStart == FitStart::Algebraic ? Result() : saraForStart(data, sel, o);
+  const Result* start = sara ? sara : &saraHere;
+  return {algebraicResult(data, sel, s, algebraic),
+          iterativeAxisFit<true>(Method::GeometricAxis, data, sel, o, s, algebraic, start),
+          iterativeAxisFit<false>(Method::CylinderAxis, data, sel, o, s, algebraic, start)};
+}
 
 /// Algebraic axis fit: closed-form axis of the circles traced by the moving markers.
 ///
@@ -504,7 +537,7 @@ Result algebraicAxisFit(const JointData& data, const std::vector<int>& sel, cons
   if (!gatherSamples(data, sel, m, "a fit", s, fail)) return fail;
   Axis axis;
   if (!algebraicAxis(s, m, axis, fail)) return fail;
-  return axisResult(m, data, sel, s, axis, std::sqrt(circleCost(s, axis) / s.count()), 0);
+  return algebraicResult(data, sel, s, axis);
 }
 
 /// Geometric axis fit: the axis minimising the geometric distances of all samples to their circles.

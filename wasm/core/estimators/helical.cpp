@@ -186,7 +186,8 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
   return out;
 }
 
-void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out) {
+void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out,
+                  const Result* sara) {
   out.minPairAngleDeg = o.minPairAngleDeg;
   const std::size_t n = sel.size();
   PairScratch& scratch = pairScratch();
@@ -252,12 +253,13 @@ void helicalPairs(const JointData& data, const std::vector<int>& sel, const Esti
     out.considered = o.maxPairs;
   }
   out.count = m;
-  out.schwartzOrigin = schwartzOriginPoint(data, sel, o);
+  out.schwartzOrigin = schwartzOriginPoint(data, sel, o, sara);
   out.weighted = helicalSums<true>(out);
   out.unweighted = helicalSums<false>(out);
 }
 
-Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
+Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o,
+                                    const Result* sara) {
   switch (o.schwartzOrigin) {
     case SchwartzOrigin::ReferenceCentroid: return Eigen::Vector3d::Zero();  // the reference frame's origin
     case SchwartzOrigin::MovingCentroid: {
@@ -268,9 +270,10 @@ Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int
     case SchwartzOrigin::Midpoint: return data.jointRef;
     case SchwartzOrigin::Joint: break;
   }
+  if (sara) return sara->ok() ? sara->axisRef.point : data.jointRef;
   EstimateOptions plain = o;
   plain.bootstrap = 0;
-  const Result r = sara(data, sel, plain);
+  const Result r = jointfit::sara(data, sel, plain);
   return r.ok() ? r.axisRef.point : data.jointRef;
 }
 

@@ -81,9 +81,13 @@ std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell
   if (ref.status != Status::Ok || mov.status != Status::Ok) return std::vector<Line>(methods.size(), failed);
   const JointData data = makeJointData(sim.trial, ref, mov);
   const std::vector<int> sel = allFrames(data);
-  helicalPairs(data, sel, o.estimate, pairs);  // shared by five methods
+  // Work several methods share, done once: SARA (also the Schwartz origin and the iterative fits'
+  // second start), the frame pairs (five methods), the fits' samples and algebraic axis (three).
+  const Result saraResult = runMethod(Method::Sara, data, sel, o.estimate);
+  helicalPairs(data, sel, o.estimate, pairs, &saraResult);
   // The grid scores the axes only: the Schwartz residuals (a pass over the pairs each) are skipped.
   const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, /*residuals=*/false);
+  const std::array<Result, 3> fits = axisFits(data, sel, o.estimate, &saraResult);
   std::vector<Line> local;
   std::vector<bool> ok;
   for (Method m : methods) {
@@ -94,6 +98,10 @@ std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell
       case Method::SchwartzMean: r = sz[0]; break;
       case Method::SchwartzMedian: r = sz[1]; break;
       case Method::SchwartzMode: r = sz[2]; break;
+      case Method::Sara: r = saraResult; break;
+      case Method::AlgebraicAxis: r = fits[0]; break;
+      case Method::GeometricAxis: r = fits[1]; break;
+      case Method::CylinderAxis: r = fits[2]; break;
       default: r = runMethod(m, data, sel, o.estimate);
     }
     ok.push_back(r.ok());
