@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "pose/rigid_fit.h"
+#include "util/lanes.h"
 
 namespace jointfit {
 
@@ -151,46 +152,70 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   auto frameMatrix = [&](int f, Eigen::Matrix3Xd& X) {
     for (int k = 0; k < K; ++k) X.col(k) = trial.at(f, markers[k]);
   };
-  // Buffers of the fixed-size hot loops below (no heap traffic per frame).
-  std::vector<Eigen::Vector3d> labBuf(K), localBuf(K), shapeCentred(K);
+  // Buffers of the fixed-size hot loops below (no heap traffic per frame). A full frame's markers
+  // and the shape's centred columns are kept as coordinate arrays (structure of arrays), so that
+  // the sums over markers take two markers at a time (lanes::F64x2: wasm SIMD, or two scalars
+  // natively, the same bits): lane 0 the even markers, lane 1 the odd ones, an odd last marker
+  // added into lane 0, then the two lanes added.
+  std::vector<Eigen::Vector3d> labBuf(K), localBuf(K);
+  std::vector<double> coords(6 * static_cast<std::size_t>(K));
+  double *const ax = coords.data(), *const ay = ax + K, *const az = ay + K;  // shape, centred
+  double *const bx = az + K, *const by = bx + K, *const bz = by + K;         // the frame's markers, lab
   std::vector<int> idx(K);
   Eigen::Matrix3Xd localN(3, K), labN(3, K);
   Eigen::Vector3d shapeMean;
   double shapeSs = 0.0;
   const double* xyz = trial.xyz.data();
   const std::size_t rowStride = static_cast<std::size_t>(trial.markers) * 3;
+  using lanes::F64x2;
   // The reference shape's centred columns and their sum of squares are the same in every frame
   // with all markers visible: computed once per shape.
   auto setShape = [&](const Eigen::Matrix3Xd& sh) {
     shapeMean = sh.rowwise().mean();
     shapeSs = 0.0;
     for (int k = 0; k < K; ++k) {
-      shapeCentred[k] = sh.col(k) - shapeMean;
-      shapeSs += shapeCentred[k].squaredNorm();
+      const Eigen::Vector3d c = sh.col(k) - shapeMean;
+      ax[k] = c.x(); ay[k] = c.y(); az[k] = c.z();
+      shapeSs += c.squaredNorm();
     }
   };
   // Pose of `sh` (set by setShape) in full frame f: the markers read straight from the trial
-  // into labBuf, their centroid cb; QCP, with umeyama as the fallback.
+  // into bx, by, bz, their centroid cb; H = sum_k a_k (b_k - cb)^T and G = sum |a_k|^2 + |b_k - cb|^2
+  // two markers at a time; QCP, with umeyama as the fallback.
   auto fullFramePose = [&](const Eigen::Matrix3Xd& sh, int f, Eigen::Vector3d& cb, Eigen::Matrix3d& R, Eigen::Vector3d& t) {
     const double* row = xyz + static_cast<std::size_t>(f) * rowStride;
-    cb.setZero();
+    double cx = 0.0, cy = 0.0, cz = 0.0;
     for (int k = 0; k < K; ++k) {
       const double* p = row + 3 * markers[k];
-      labBuf[k] = Eigen::Vector3d(p[0], p[1], p[2]);
-      cb += labBuf[k];
+      bx[k] = p[0]; by[k] = p[1]; bz[k] = p[2];
+      cx += p[0]; cy += p[1]; cz += p[2];
     }
-    cb /= K;
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    double G = shapeSs;
-    for (int k = 0; k < K; ++k) {
-      const Eigen::Vector3d b = labBuf[k] - cb;
-      H.noalias() += shapeCentred[k] * b.transpose();
-      G += b.squaredNorm();
-    }
+    cb = Eigen::Vector3d(cx, cy, cz) / K;
+    // One marker (doubles) or two (F64x2) into the nine sums of H (row-major) and G's.
+    auto add = [](auto xa, auto ya, auto za, auto ux, auto uy, auto uz, auto* h, auto& g) {
+      h[0] += xa * ux; h[1] += xa * uy; h[2] += xa * uz;
+      h[3] += ya * ux; h[4] += ya * uy; h[5] += ya * uz;
+      h[6] += za * ux; h[7] += za * uy; h[8] += za * uz;
+      g += ux * ux + uy * uy + uz * uz;
+    };
+    F64x2 h2[9], g2 = F64x2::splat(0.0);
+    for (F64x2& v : h2) v = F64x2::splat(0.0);
+    const F64x2 cx2 = F64x2::splat(cb.x()), cy2 = F64x2::splat(cb.y()), cz2 = F64x2::splat(cb.z());
+    int k = 0;
+    for (; k + 1 < K; k += 2)
+      add(F64x2::load(ax + k), F64x2::load(ay + k), F64x2::load(az + k), F64x2::load(bx + k) - cx2,
+          F64x2::load(by + k) - cy2, F64x2::load(bz + k) - cz2, h2, g2);
+    double h[9], g = g2.lane0();
+    for (int i = 0; i < 9; ++i) h[i] = h2[i].lane0();
+    if (k < K) add(ax[k], ay[k], az[k], bx[k] - cb.x(), by[k] - cb.y(), bz[k] - cb.z(), h, g);
+    Eigen::Matrix3d H;
+    H << h[0] + h2[0].lane1(), h[1] + h2[1].lane1(), h[2] + h2[2].lane1(), h[3] + h2[3].lane1(), h[4] + h2[4].lane1(),
+        h[5] + h2[5].lane1(), h[6] + h2[6].lane1(), h[7] + h2[7].lane1(), h[8] + h2[8].lane1();
+    const double G = shapeSs + (g + g2.lane1());
     if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
       t = cb - R * shapeMean;
     } else {
-      for (int k = 0; k < K; ++k) labN.col(k) = labBuf[k];
+      for (int j = 0; j < K; ++j) labN.col(j) = Eigen::Vector3d(bx[j], by[j], bz[j]);
       umeyamaRotation(sh, labN, R, t);
     }
   };
@@ -215,7 +240,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       double worst = 0.0;
       const bool keep = !outlier[s];
       for (int k = 0; k < K; ++k) {
-        const Eigen::Vector3d aligned = R.transpose() * (labBuf[k] - t);
+        const Eigen::Vector3d aligned = R.transpose() * (Eigen::Vector3d(bx[k], by[k], bz[k]) - t);
         worst = std::max(worst, (aligned - shape.col(k)).squaredNorm());
         if (keep) sum[k] += aligned;
       }
@@ -271,12 +296,42 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     if (m == full) {
       Eigen::Vector3d cb;
       fullFramePose(shape, f, cb, R, t);
-      // Residual R a_k + t - b_k = R (a_k - mean a) - (b_k - cb), as t = cb - R mean a.
-      for (int k = 0; k < K; ++k) {
-        const double r2 = (R * shapeCentred[k] - (labBuf[k] - cb)).squaredNorm();
+      // Residual R a_k + t - b_k = R (a_k - mean a) - (b_k - cb), as t = cb - R mean a, two
+      // markers at a time: each lane keeps its sum and its first largest residual (with its
+      // marker, as a double), and the lanes are merged into the first largest overall.
+      auto residual2 = [&](auto xa, auto ya, auto za, auto ux, auto uy, auto uz) {
+        using V = decltype(xa);
+        const auto b = [](double v) { return lanes::broadcast<V>(v); };
+        const V rx = b(R(0, 0)) * xa + b(R(0, 1)) * ya + b(R(0, 2)) * za - (ux - b(cb.x()));
+        const V ry = b(R(1, 0)) * xa + b(R(1, 1)) * ya + b(R(1, 2)) * za - (uy - b(cb.y()));
+        const V rz = b(R(2, 0)) * xa + b(R(2, 1)) * ya + b(R(2, 2)) * za - (uz - b(cb.z()));
+        return rx * rx + ry * ry + rz * rz;
+      };
+      F64x2 ss2 = F64x2::splat(0.0), worst2 = F64x2::splat(-1.0), at2 = F64x2::splat(-1.0);
+      const double evenOdd[2] = {0.0, 1.0};
+      F64x2 k2 = F64x2::load(evenOdd);
+      const F64x2 two = F64x2::splat(2.0);
+      int k = 0;
+      for (; k + 1 < K; k += 2, k2 += two) {
+        const F64x2 r2 = residual2(F64x2::load(ax + k), F64x2::load(ay + k), F64x2::load(az + k), F64x2::load(bx + k),
+                                   F64x2::load(by + k), F64x2::load(bz + k));
+        ss2 += r2;
+        const auto larger = lanes::greater(r2, worst2);
+        worst2 = lanes::select(larger, r2, worst2);
+        at2 = lanes::select(larger, k2, at2);
+      }
+      ss = ss2.lane0();
+      // The first largest of the two lanes: lane 1 when larger, or as large at an earlier marker.
+      const double w0 = worst2.lane0(), w1 = worst2.lane1(), i0 = at2.lane0(), i1 = at2.lane1();
+      const bool odd = w1 > w0 || (w1 == w0 && i1 >= 0 && (i0 < 0 || i1 < i0));
+      worst = odd ? w1 : w0;
+      worstK = static_cast<int>(odd ? i1 : i0);
+      if (k < K) {
+        const double r2 = residual2(ax[k], ay[k], az[k], bx[k], by[k], bz[k]);
         ss += r2;
         if (r2 > worst) { worst = r2; worstK = k; }
       }
+      ss += ss2.lane1();
     } else {
       if (n < 3 || subsetCollinear(m)) {
         out.issue[f] = n < 3 ? FrameIssue::TooFewMarkers : FrameIssue::Collinear;

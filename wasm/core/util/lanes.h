@@ -1,5 +1,6 @@
 // Two doubles as one value, for loops that accumulate over samples two at a time: in
-// WebAssembly the two lanes of a 128-bit SIMD register, natively two scalars. Every operation
+// WebAssembly the two lanes of a 128-bit SIMD register, natively the compiler's two-double
+// vector (SSE2 on x86-64). Every operation
 // is the same IEEE operation in each lane (add, subtract, multiply, divide, square root, select),
 // so a loop written once over F64x2 gives the same bits in both builds; the lanes are a loop's
 // even and odd samples, added at the end (lane 0 + lane 1). Neither build contracts a * b + c
@@ -48,30 +49,56 @@ inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) { return {wasm_v128_bitselect(a.v
 
 #else
 
+// Natively, the compiler's two-double vector type (GCC and Clang vector extensions): SSE2 on
+// x86-64, NEON on AArch64, two scalars elsewhere; each lane is the plain IEEE operation.
+typedef double V2d __attribute__((vector_size(16)));
+typedef long long V2i __attribute__((vector_size(16)));
+
 struct F64x2 {
-  double l[2];
-  static F64x2 splat(double x) { return {{x, x}}; }
-  static F64x2 load(const double* p) { return {{p[0], p[1]}}; }
-  void store(double* p) const { p[0] = l[0]; p[1] = l[1]; }
-  double lane0() const { return l[0]; }
-  double lane1() const { return l[1]; }
+  V2d v;
+  static F64x2 splat(double x) { return {V2d{x, x}}; }
+  static F64x2 load(const double* p) {
+    F64x2 r;
+    __builtin_memcpy(&r.v, p, sizeof r.v);
+    return r;
+  }
+  void store(double* p) const { __builtin_memcpy(p, &v, sizeof v); }
+  double lane0() const { return v[0]; }
+  double lane1() const { return v[1]; }
 };
 struct Mask2 {
-  bool l[2];
+  V2i v;  // all ones where true
 };
-inline F64x2 operator+(F64x2 a, F64x2 b) { return {{a.l[0] + b.l[0], a.l[1] + b.l[1]}}; }
-inline F64x2 operator-(F64x2 a, F64x2 b) { return {{a.l[0] - b.l[0], a.l[1] - b.l[1]}}; }
-inline F64x2 operator*(F64x2 a, F64x2 b) { return {{a.l[0] * b.l[0], a.l[1] * b.l[1]}}; }
-inline F64x2 operator/(F64x2 a, F64x2 b) { return {{a.l[0] / b.l[0], a.l[1] / b.l[1]}}; }
-inline F64x2 operator-(F64x2 a) { return {{-a.l[0], -a.l[1]}}; }
-inline F64x2 sqrt(F64x2 a) { return {{__builtin_sqrt(a.l[0]), __builtin_sqrt(a.l[1])}}; }
-inline F64x2 abs(F64x2 a) { return {{__builtin_fabs(a.l[0]), __builtin_fabs(a.l[1])}}; }
-inline F64x2 min(F64x2 a, F64x2 b) { return {{b.l[0] < a.l[0] ? b.l[0] : a.l[0], b.l[1] < a.l[1] ? b.l[1] : a.l[1]}}; }
-inline F64x2 max(F64x2 a, F64x2 b) { return {{a.l[0] < b.l[0] ? b.l[0] : a.l[0], a.l[1] < b.l[1] ? b.l[1] : a.l[1]}}; }
-inline Mask2 greater(F64x2 a, F64x2 b) { return {{a.l[0] > b.l[0], a.l[1] > b.l[1]}}; }
-inline Mask2 less(F64x2 a, F64x2 b) { return {{a.l[0] < b.l[0], a.l[1] < b.l[1]}}; }
-inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {{a.l[0] <= b.l[0], a.l[1] <= b.l[1]}}; }
-inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) { return {{m.l[0] ? a.l[0] : b.l[0], m.l[1] ? a.l[1] : b.l[1]}}; }
+inline F64x2 operator+(F64x2 a, F64x2 b) { return {a.v + b.v}; }
+inline F64x2 operator-(F64x2 a, F64x2 b) { return {a.v - b.v}; }
+inline F64x2 operator*(F64x2 a, F64x2 b) { return {a.v * b.v}; }
+inline F64x2 operator/(F64x2 a, F64x2 b) { return {a.v / b.v}; }
+inline F64x2 operator-(F64x2 a) { return {-a.v}; }
+inline F64x2 sqrt(F64x2 a) { return {V2d{__builtin_sqrt(a.v[0]), __builtin_sqrt(a.v[1])}}; }
+/// m ? a : b, lane by lane.
+inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) {
+  V2i ai, bi;
+  __builtin_memcpy(&ai, &a.v, sizeof ai);
+  __builtin_memcpy(&bi, &b.v, sizeof bi);
+  const V2i r = (m.v & ai) | (~m.v & bi);
+  F64x2 out;
+  __builtin_memcpy(&out.v, &r, sizeof r);
+  return out;
+}
+inline F64x2 abs(F64x2 a) {
+  V2i ai;
+  __builtin_memcpy(&ai, &a.v, sizeof ai);
+  ai &= V2i{0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+  F64x2 out;
+  __builtin_memcpy(&out.v, &ai, sizeof ai);
+  return out;
+}
+inline Mask2 greater(F64x2 a, F64x2 b) { return {(V2i)(a.v > b.v)}; }
+inline Mask2 less(F64x2 a, F64x2 b) { return {(V2i)(a.v < b.v)}; }
+inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v <= b.v)}; }
+/// b < a ? b : a and a < b ? b : a, lane by lane: std::min(a, b) and std::max(a, b).
+inline F64x2 min(F64x2 a, F64x2 b) { return select(less(b, a), b, a); }
+inline F64x2 max(F64x2 a, F64x2 b) { return select(less(a, b), b, a); }
 
 #endif
 
