@@ -31,6 +31,19 @@ const cliCsv = (() => {
   };
 })();
 
+// A core worker whose messages to it (onPost) and from it (onReply) the test sees.
+const watchedSpawn = (onPost, onReply = () => {}) => () => {
+  const w = spawnNodeCoreWorker();
+  const facade = {
+    onmessage: null, onerror: null,
+    postMessage: (msg, transfer) => { onPost(msg); w.postMessage(msg, transfer); },
+    terminate: () => w.terminate(),
+  };
+  w.onmessage = (e) => { onReply(e.data); facade.onmessage?.(e); };
+  w.onerror = (e) => facade.onerror?.(e);
+  return facade;
+};
+
 const runners = [];
 const runner = (o) => { const r = new GridRunner({ spawn: spawnNodeCoreWorker, ...o }); runners.push(r); return r; };
 afterAll(() => { for (const r of runners) r.dispose(); });
@@ -47,17 +60,8 @@ describe('the grid on a pool of core workers', () => {
     // One worker, one trial per chunk: after cell c's only chunk the runner posts summariseCell
     // for c and, without waiting for its reply, reproduceCell for c + 1.
     const log = [];
-    const spawn = () => {
-      const w = spawnNodeCoreWorker();
-      const facade = {
-        onmessage: null, onerror: null,
-        postMessage: (msg, transfer) => { log.push(`post ${msg.type} ${msg.data.cell}`); w.postMessage(msg, transfer); },
-        terminate: () => w.terminate(),
-      };
-      w.onmessage = (e) => { if (e.data.type !== 'progress') log.push(`reply ${e.data.id}`); facade.onmessage?.(e); };
-      w.onerror = (e) => facade.onerror?.(e);
-      return facade;
-    };
+    const spawn = watchedSpawn((msg) => log.push(`post ${msg.type} ${msg.data.cell}`),
+      (msg) => { if (msg.type !== 'progress') log.push(`reply ${msg.id}`); });
     const r = new GridRunner({ workers: 1, spawn });
     runners.push(r);
     const cells = [];
@@ -88,17 +92,7 @@ describe('the grid on a pool of core workers', () => {
 
   it('warms every worker once (two trials of one cell), and a run after the warm-up gives the CLI\'s CSV', async () => {
     const posts = [];
-    const spawn = () => {
-      const w = spawnNodeCoreWorker();
-      const facade = {
-        onmessage: null, onerror: null,
-        postMessage: (msg, transfer) => { posts.push(msg.type); w.postMessage(msg, transfer); },
-        terminate: () => w.terminate(),
-      };
-      w.onmessage = (e) => facade.onmessage?.(e);
-      w.onerror = (e) => facade.onerror?.(e);
-      return facade;
-    };
+    const spawn = watchedSpawn((msg) => posts.push(msg.type));
     const g = runner({ workers: 2, spawn });
     const [a, b] = [g.warm(), g.warm()];
     expect(b).toBe(a);  // one warm-up, however often asked

@@ -514,20 +514,25 @@ TEST(AxisFits, FitStartNamesRoundTrip) {
 }  // namespace
 }  // namespace jointfit
 
+// The joint data of one simulated trial of scenario B (the grid's pipeline: poses, then the joint data).
+static jointfit::JointData simulatedJointData(jointfit::Noise noise, double romDeg, std::uint64_t seed) {
+  using namespace jointfit;
+  SimulationOptions so;
+  so.scenario = Scenario::B;
+  so.noise = noise;
+  so.romDeg = romDeg;
+  so.seed = seed;
+  const SimulatedTrial sim = simulateHinge(so);
+  return makeJointData(sim.trial, estimatePoses(sim.trial, sim.reference), estimatePoses(sim.trial, sim.moving));
+}
+
 // axisFits (the reproduction grid's call): the three fits from one gathering of the samples and
 // one SARA solve are each exactly what the fit's own function gives, for every choice of start;
 // on a short, noisy arc the two starts reach different minima, so a wrong start would show. A
 // degenerate selection gives each fit's own failure.
 TEST(AxisFits, TheSharedCallGivesEachFitExactlyAsAlone) {
   using namespace jointfit;
-  SimulationOptions so;
-  so.scenario = Scenario::B;
-  so.noise = Noise::Independent;
-  so.romDeg = 5;
-  so.seed = 1;
-  const SimulatedTrial sim = simulateHinge(so);
-  const SegmentPoses ref = estimatePoses(sim.trial, sim.reference), mov = estimatePoses(sim.trial, sim.moving);
-  const JointData data = makeJointData(sim.trial, ref, mov);
+  const JointData data = simulatedJointData(Noise::Independent, 5, 1);
   const std::vector<int> sel = allFrames(data);
   int startsDiffered = 0;
   for (FitStart start : {FitStart::Best, FitStart::Algebraic, FitStart::Sara}) {
@@ -568,14 +573,7 @@ TEST(AxisFits, TheSharedCallGivesEachFitExactlyAsAlone) {
 // The Schwartz origin from a SARA result the caller already has is the one solved inside.
 TEST(HelicalPairs, SchwartzOriginFromTheCallersSaraEqualsTheOneSolvedInside) {
   using namespace jointfit;
-  SimulationOptions so;
-  so.scenario = Scenario::B;
-  so.noise = Noise::Combined;
-  so.romDeg = 20;
-  so.seed = 3;
-  const SimulatedTrial sim = simulateHinge(so);
-  const SegmentPoses ref = estimatePoses(sim.trial, sim.reference), mov = estimatePoses(sim.trial, sim.moving);
-  const JointData data = makeJointData(sim.trial, ref, mov);
+  const JointData data = simulatedJointData(Noise::Combined, 20, 3);
   const std::vector<int> sel = allFrames(data);
   const EstimateOptions o;
   const Result s = sara(data, sel, o);
