@@ -154,9 +154,9 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   };
   // Buffers of the fixed-size hot loops below (no heap traffic per frame). A full frame's markers
   // and the shape's centred columns are kept as coordinate arrays (structure of arrays), so that
-  // the sums over markers take two markers at a time (lanes::F64x2: wasm SIMD, or two scalars
-  // natively, the same bits): lane 0 the even markers, lane 1 the odd ones, an odd last marker
-  // added into lane 0, then the two lanes added.
+  // the sums over markers take two markers at a time (lanes::F64x2: wasm SIMD, or the compiler's
+  // two-double vector natively, the same bits): lane 0 the even markers, lane 1 the odd ones, an
+  // odd last marker added into lane 0, then the two lanes added.
   std::vector<Eigen::Vector3d> labBuf(K), localBuf(K);
   std::vector<double> coords(6 * static_cast<std::size_t>(K));
   double *const ax = coords.data(), *const ay = ax + K, *const az = ay + K;  // shape, centred
