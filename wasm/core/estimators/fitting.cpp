@@ -423,13 +423,6 @@ bool saraStart(const Result& sara, const MarkerSamples& s, Axis& axis) {
   return axis.p0.allFinite() && axis.n.allFinite();
 }
 
-/// SARA on the selected frames, as the fits' start (no bootstrap).
-Result saraForStart(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  EstimateOptions plain = o;
-  plain.bootstrap = 0;
-  return sara(data, sel, plain);
-}
-
 /// The iterative fit from the starts o.fitStart asks for (the algebraic fit, Eq. F5-F6, and the
 /// SARA line, which needs only the poses): the same objective minimised from each, the lowest
 /// cost kept (ties: the first start). The cost surface of both fits has several stationary
@@ -449,7 +442,7 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
   std::vector<Start> starts;
   Axis fromSara;
   const bool haveSara = o.fitStart != FitStart::Algebraic &&
-                        saraStart(sara ? *sara : saraForStart(data, sel, o), s, fromSara);
+                        saraStart(sara ? *sara : jointfit::sara(data, sel, o), s, fromSara);
   if (o.fitStart != FitStart::Sara || !haveSara) starts.push_back({"algebraic", algebraic});
   if (haveSara) starts.push_back({"sara", fromSara});
   std::vector<LmOutcome> ends;
@@ -509,7 +502,7 @@ std::array<Result, 3> axisFits(const JointData& data, const std::vector<int>& se
   if (!gatherSamples(data, sel, Method::AlgebraicAxis, "a fit", s, fail) ||
       !algebraicAxis(s, Method::AlgebraicAxis, algebraic, fail))
     return {algebraicAxisFit(data, sel, o), geometricAxisFit(data, sel, o), cylinderAxisFit(data, sel, o)};
-  const Result saraHere = sara || o.fitStart == FitStart::Algebraic ? Result() : saraForStart(data, sel, o);
+  const Result saraHere = sara || o.fitStart == FitStart::Algebraic ? Result() : jointfit::sara(data, sel, o);
   const Result* start = sara ? sara : &saraHere;
   return {algebraicResult(data, sel, s, algebraic),
           iterativeAxisFit<true>(Method::GeometricAxis, data, sel, o, s, algebraic, start),

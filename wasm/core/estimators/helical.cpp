@@ -271,9 +271,7 @@ Eigen::Vector3d schwartzOriginPoint(const JointData& data, const std::vector<int
     case SchwartzOrigin::Joint: break;
   }
   if (sara) return sara->ok() ? sara->axisRef.point : data.jointRef;
-  EstimateOptions plain = o;
-  plain.bootstrap = 0;
-  const Result r = jointfit::sara(data, sel, plain);
+  const Result r = jointfit::sara(data, sel, o);  // (sara() reads no bootstrap options: that is estimate()'s)
   return r.ok() ? r.axisRef.point : data.jointRef;
 }
 

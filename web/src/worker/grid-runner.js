@@ -54,11 +54,13 @@ export class GridRunner {
   warm() {
     if (!this.warming) {
       const pool = this.workersReady();
-      this.warming = Promise.all(pool.map((w) => w.call('warmGrid'))).then((all) => {
+      const warming = Promise.all(pool.map((w) => w.call('warmGrid'))).then((all) => {
         const bad = all.find((r) => !r.ok);
-        if (bad) this.warming = null;  // (cancelled or failed: the next warm() tries again)
+        // Cancelled or failed: the next warm() tries again (unless a newer warm-up has begun).
+        if (bad && this.warming === warming) this.warming = null;
         return bad ?? { ok: true, value: 'warm' };
       });
+      this.warming = warming;
     }
     return this.warming;
   }
