@@ -40,7 +40,7 @@ async function timeLargeDrop(file, name) {
   // started at "Ready"; a user takes longer than it to choose a file): warm_s is its time.
   const warm = await page.evaluate(async () => {
     const t = performance.now();
-    await window.jointfit.warm;
+    await window.jointfit?.warm;  // (older builds of the page, --html, have no warm-up)
     return (performance.now() - t) / 1000;
   });
   await page.evaluate(() => {
@@ -52,11 +52,11 @@ async function timeLargeDrop(file, name) {
   // defaults add 200 bootstrap fits and 100 simulated trials of 100 000 frames each.
   if (!largeDefaults) {
     await page.fill('#bootstrap', '0');
-    await page.fill('#accuracy', '0');
+    if (await page.$('#accuracy')) await page.fill('#accuracy', '0');  // (older builds have no expected error)
   }
   const t0 = await page.evaluate(() => performance.now());
   await page.setInputFiles('#file', file);
-  const done = await page.waitForFunction((n) => /^Done/.test(document.getElementById('status').textContent) && window.jointfit.store.recording?.fileName === n,
+  const done = await page.waitForFunction((n) => /^Done/.test(document.getElementById('status').textContent) && (window.jointfit?.store ? window.jointfit.store.recording?.fileName === n : true),
     name, { timeout: 600000 }).then(() => true, () => false);
   const marks = await page.evaluate(() => window.__marks);
   if (!done) throw new Error(`the large trial never reached "Done"; the status line said: ${marks.map(([t, text]) => `${(t / 1000).toFixed(1)} s ${text.slice(0, 80)}`).join(' | ')}`);
