@@ -23,10 +23,11 @@ git worktree add --detach "$wt" "$base" >&2
 ln -s "$PWD/node_modules" "$wt/node_modules"
 (cd "$wt" && bash scripts/build.sh && bash scripts/build-app.sh) >&2
 tag() { node -e 'const t=process.argv[1];for(const l of require("fs").readFileSync(0,"utf8").split("\n"))if(l.startsWith("{")){const o=JSON.parse(l);o.impl=t+":"+(o.impl??"");console.log(JSON.stringify(o))}' "$1"; }
+dirOf() { if [ "$1" = baseline ]; then echo "$wt"; else echo "$PWD"; fi; }
 elapsed() { local s e; s=$(date +%s.%N); "$@" >/dev/null; e=$(date +%s.%N); node -e "console.log((${e}-${s}).toFixed(3))"; }
 for round in 1 2; do
   for side in baseline head; do
-    if [ $side = baseline ]; then dir=$wt; else dir=$PWD; fi
+    dir=$(dirOf $side)
     # The paper's grid in the page, N = 100 (teaching mode, 2 workers).
     JOINTFIT_HTML="$dir/dist/jointfit.html" node tests/bench/browser_grid_bench.mjs --quick | tag $side >> "$lines"
     # The 208 MB C3D in the page, file -> axis (SARA alone).
@@ -41,13 +42,13 @@ for round in 1 2; do
 done
 if [ $grid1000 = 1 ]; then
   for side in baseline head; do
-    if [ $side = baseline ]; then dir=$wt; else dir=$PWD; fi
+    dir=$(dirOf $side)
     JOINTFIT_HTML="$dir/dist/jointfit.html" node tests/bench/browser_grid_bench.mjs | grep '"trials":1000' | tag $side >> "$lines"
   done
 fi
 # Readers, once each: native (cold page cache) and wasm.
 for side in baseline head; do
-  if [ $side = baseline ]; then dir=$wt; else dir=$PWD; fi
+  dir=$(dirOf $side)
   (cd "$dir" && ./build-native/jointfit_native_bench_readers && node tests/bench/wasm_readers_bench.mjs) | grep '"read-c3d"\|"open-c3d"' | tag $side >> "$lines"
 done
 cat "$lines"
