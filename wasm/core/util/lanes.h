@@ -1,7 +1,7 @@
 // Two doubles as one value, for loops that accumulate over samples two at a time: in
 // WebAssembly the two lanes of a 128-bit SIMD register, natively the compiler's two-double
-// vector (SSE2 on x86-64). Every operation
-// is the same IEEE operation in each lane (add, subtract, multiply, divide, square root, select),
+// vector (SSE2 on x86-64). Every operation is the same IEEE operation in each lane (add,
+// subtract, multiply, divide, square root, select),
 // so a loop written once over F64x2 gives the same bits in both builds; the lanes are a loop's
 // even and odd samples, added at the end (lane 0 + lane 1). Neither build contracts a * b + c
 // into a fused multiply-add (WebAssembly SIMD has none; the native build targets plain x86-64).
@@ -75,24 +75,20 @@ inline F64x2 operator*(F64x2 a, F64x2 b) { return {a.v * b.v}; }
 inline F64x2 operator/(F64x2 a, F64x2 b) { return {a.v / b.v}; }
 inline F64x2 operator-(F64x2 a) { return {-a.v}; }
 inline F64x2 sqrt(F64x2 a) { return {V2d{__builtin_sqrt(a.v[0]), __builtin_sqrt(a.v[1])}}; }
+/// The lanes' bits as integers and back (bit operations on doubles).
+inline V2i bitsOf(V2d x) {
+  V2i r;
+  __builtin_memcpy(&r, &x, sizeof r);
+  return r;
+}
+inline F64x2 fromBits(V2i x) {
+  F64x2 r;
+  __builtin_memcpy(&r.v, &x, sizeof x);
+  return r;
+}
 /// m ? a : b, lane by lane.
-inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) {
-  V2i ai, bi;
-  __builtin_memcpy(&ai, &a.v, sizeof ai);
-  __builtin_memcpy(&bi, &b.v, sizeof bi);
-  const V2i r = (m.v & ai) | (~m.v & bi);
-  F64x2 out;
-  __builtin_memcpy(&out.v, &r, sizeof r);
-  return out;
-}
-inline F64x2 abs(F64x2 a) {
-  V2i ai;
-  __builtin_memcpy(&ai, &a.v, sizeof ai);
-  ai &= V2i{0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
-  F64x2 out;
-  __builtin_memcpy(&out.v, &ai, sizeof ai);
-  return out;
-}
+inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) { return fromBits((m.v & bitsOf(a.v)) | (~m.v & bitsOf(b.v))); }
+inline F64x2 abs(F64x2 a) { return fromBits(bitsOf(a.v) & V2i{0x7fffffffffffffffLL, 0x7fffffffffffffffLL}); }
 inline Mask2 greater(F64x2 a, F64x2 b) { return {(V2i)(a.v > b.v)}; }
 inline Mask2 less(F64x2 a, F64x2 b) { return {(V2i)(a.v < b.v)}; }
 inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v <= b.v)}; }
