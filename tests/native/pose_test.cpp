@@ -140,3 +140,34 @@ TEST(Pose, FrameRangeExcludesTheRest) {
   EXPECT_TRUE(p.hasPose(20));
   EXPECT_EQ(p.issue[60], FrameIssue::Excluded);
 }
+
+// The full-visibility fast path (one pass: each frame's markers tested as they are read) gives
+// way to the general path at the first frame with a marker missing. A marker missing only in the
+// last frame ends the fast pass there: the general path's shape is built from the other frames,
+// the same frames as for the range without the last one (the fast path), so every other pose is
+// the same to the bit, and the last frame has a pose from its three visible markers.
+TEST(Pose, AMarkerMissingInTheLastFrameOnlyLeavesTheOtherPosesAsWithoutThatFrame) {
+  SyntheticOptions o;
+  o.frames = 1000;  // more than the 500 shape frames: they are spread over the range
+  o.noiseSdMm = 1.0;
+  auto s = makeSynthetic(o);
+  const int last = o.frames - 1;
+  for (int c = 0; c < 3; ++c) s.trial.xyz[(static_cast<std::size_t>(last) * 8 + s.reference[0]) * 3 + c] = std::nan("");
+  const SegmentPoses withGap = estimatePoses(s.trial, s.reference);
+  const SegmentPoses without = estimatePoses(s.trial, s.reference, 0, last - 1);
+  ASSERT_EQ(withGap.status, Status::Ok) << withGap.message;
+  ASSERT_EQ(without.status, Status::Ok) << without.message;
+  EXPECT_EQ(withGap.shapeFrames, 500);
+  EXPECT_TRUE(withGap.shapeLocal == without.shapeLocal);
+  for (int f = 0; f < last; ++f) {
+    ASSERT_TRUE(withGap.hasPose(f) && without.hasPose(f)) << f;
+    EXPECT_TRUE(withGap.R[f] == without.R[f] && withGap.t[f] == without.t[f]) << f;
+    EXPECT_EQ(withGap.rmsResidualMm[f], without.rmsResidualMm[f]) << f;
+    EXPECT_EQ(withGap.visibleCount[f], 4);
+    EXPECT_EQ(without.visibleCount[f], 4);
+  }
+  EXPECT_TRUE(withGap.hasPose(last));
+  EXPECT_EQ(withGap.visibleCount[last], 3);
+  EXPECT_EQ(without.issue[last], FrameIssue::Excluded);
+  EXPECT_EQ(without.visibleCount[last], 0);
+}
