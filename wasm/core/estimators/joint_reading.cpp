@@ -10,6 +10,7 @@
 
 #include "estimators/geometry.h"
 #include "util/rng.h"
+#include "util/selection.h"
 
 namespace jointfit {
 namespace {
@@ -84,12 +85,13 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& p) {
     dofSum += dof;
   }
   if (v.empty()) return Eigen::Matrix3d::Zero();
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  std::vector<double> scratch;
+  const double medianVariance = upperMedian(v, scratch);
   const double k = static_cast<double>(dofSum) / static_cast<double>(v.size());
   // Median of chi^2_k / k (Wilson-Hilferty): the median of the per-frame variances is this
   // fraction of the variance (robust to the occasional frame with a slipping marker).
   const double medianFraction = std::pow(1.0 - 2.0 / (9.0 * k), 3);
-  const double s2 = v[v.size() / 2] / medianFraction;  // mm^2
+  const double s2 = medianVariance / medianFraction;  // mm^2
   if (!(s2 > 0)) return Eigen::Matrix3d::Zero();
   Eigen::Vector3d c = p.shapeLocal.rowwise().mean();
   Eigen::Matrix3d J = Eigen::Matrix3d::Zero();

@@ -8,6 +8,7 @@
 
 #include "pose/rigid_fit.h"
 #include "util/lanes.h"
+#include "util/selection.h"
 
 namespace jointfit {
 
@@ -60,14 +61,6 @@ void fitPose(const Eigen::Ref<const Eigen::Matrix3Xd>& local, const Eigen::Ref<c
     }
   }
   umeyamaRotation(local, lab, R, t);
-}
-
-// Median by selection; reorders v.
-double medianInPlace(std::vector<double>& v) {
-  if (v.empty()) return 0.0;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  return v[mid];
 }
 
 }  // namespace
@@ -147,7 +140,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   std::vector<std::uint64_t> mask;  // the general path's visibility masks, per frame
   std::vector<int> fullFrames;      // and its frames with every marker visible
   Eigen::Matrix3Xd shape;
-  std::vector<double> maxima;
+  std::vector<double> maxima, selectScratch;
   for (;;) {
     if (!fused) {
       mask.assign(F, 0);
@@ -285,10 +278,9 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       fitPose(mean, firstCentred, options.fastRotation, R0, t0);
       shape = R0 * mean;
       // Frames far from the mean shape do not shape the next pass.
-      dev = maxRes;
-      const double med = medianInPlace(dev);
+      const double med = upperMedian(maxRes, selectScratch);
       for (std::size_t s = 0; s < maxRes.size(); ++s) dev[s] = std::abs(maxRes[s] - med);
-      const double thr = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * medianInPlace(dev));
+      const double thr = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * upperMedian(dev, selectScratch));
       for (std::size_t s = 0; s < maxRes.size(); ++s) outlier[s] = maxRes[s] > thr;
     }
     out.shapeLocal = shape;
@@ -413,10 +405,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     break;
   }
   // ---- rigidity: frames whose worst marker residual is an outlier ---------------------------
-  // (maxima is reordered by the selection; only its values matter.)
-  const double med = medianInPlace(maxima);
+  // (util/selection.h: exact medians in about one pass over the frames.)
+  const double med = upperMedian(maxima, selectScratch);
   for (double& x : maxima) x = std::abs(x - med);
-  out.rigidityThresholdMm = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * medianInPlace(maxima));
+  out.rigidityThresholdMm = std::max(options.rigidityFloorMm, med + options.rigidityMadFactor * 1.4826 * upperMedian(maxima, selectScratch));
   // One pass: the frames' classification, and the noise from the full frames that keep a pose.
   double noiseSs = 0, noiseDof = 0;
   for (int f = first; f <= last; ++f) {
