@@ -11,6 +11,7 @@
 #include "estimators/joint_reading.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
+#include "util/selection.h"
 
 namespace jointfit {
 
@@ -264,10 +265,8 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       }
       if (b < kInf) second.push_back(b);
     }
-    if (!second.empty()) {
-      std::nth_element(second.begin(), second.begin() + second.size() / 2, second.end());
-      out.noiseMm = second[second.size() / 2];
-    }
+    std::vector<double> scratch;
+    if (!second.empty()) out.noiseMm = upperMedian(second, scratch);
   }
   const double thr0 = std::max(thr, kNoiseFactor * out.noiseMm);
   const double thrExt = std::max(thr0, kMaxAdaptiveSdMm);

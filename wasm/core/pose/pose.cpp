@@ -110,8 +110,8 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   out.visibleCount.assign(F, 0);
   out.nonRigid.assign(F, 0);
 
-  // Visibility per frame, as a bit mask over the segment's markers (K <= 64 assumed for masks;
-  // larger clusters are refused above 64 markers, far beyond any real cluster).
+  // Visibility is a bit mask over the segment's markers (K <= 64 assumed for masks; larger
+  // clusters are refused above 64 markers, far beyond any real cluster).
   if (K > 64) return fail(Status::InvalidInput, "a segment may have at most 64 markers");
   const std::uint64_t full = (K == 64) ? ~0ULL : ((1ULL << K) - 1);
   // The reference shape is built from the frames with every marker visible, spread evenly over
@@ -160,7 +160,6 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       if (fullFrames.empty())
         return fail(Status::TooFewFrames, "no frame in the range has all " + std::to_string(K) +
                                               " markers of the segment visible, so its shape cannot be built");
-
       spreadOver(static_cast<int>(fullFrames.size()), [&](int i) { return fullFrames[static_cast<std::size_t>(i)]; });
     }
     // ---- reference shape: generalised Procrustes over (a spread-out subset of) full frames ----

@@ -53,8 +53,8 @@ inline double kthSmallest(const double* v, std::size_t n, std::size_t k, std::ve
   return *at;
 }
 
-/// The median as the pose and reading code define it: the value of rank n / 2 (the upper of the
-/// two middle values for even n); 0 for no values.
+/// The median as the poses, the hinge-or-ball reading and the segment suggestion's noise define
+/// it: the value of rank n / 2 (the upper of the two middle values for even n); 0 for no values.
 inline double upperMedian(const std::vector<double>& v, std::vector<double>& scratch) {
   return v.empty() ? 0.0 : kthSmallest(v.data(), v.size(), v.size() / 2, scratch);
 }
