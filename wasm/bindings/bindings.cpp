@@ -297,8 +297,10 @@ val markerMotions(const std::vector<NonRigidMarker>& v, const Trial& t) {
 // The bytes of a file on the JavaScript side, copied into the reader's window piece by piece:
 // a Uint8Array (or array of byte values), or a source { size, read(offset, length) } that
 // returns each piece as a Uint8Array, or null when it cannot (the library wraps a caller's source
-// so that it never throws into the module). A file the page chose is read that way in the worker
-// (FileReaderSync over slices of the File), so the whole file is never one buffer anywhere.
+// so that it never throws into the module). The command line reads files so, a few MB at a time.
+// The page sends a chosen file's bytes whole: a worker reading the File itself through
+// FileReaderSync, by 4 MB or 32 MB slices or in one read, took the 208 MB C3D from choice to
+// decoded trial in 0.8-1.2 s, against 0.65 s for the page's FileReader and this copy.
 class JsBytes : public ByteSource {
  public:
   explicit JsBytes(const val& bytes)

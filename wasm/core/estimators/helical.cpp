@@ -210,8 +210,8 @@ void helicalPairs(const JointData& data, const std::vector<int>& sel, const Esti
   std::size_t m = 0;
   if (total <= o.maxPairs) {
     // Row i (pairs (i, j > i)) is computed in one branch-free loop straight into the columns
-    // after the pairs kept so far; the pairs below the minimum angle (rare: none in the grid)
-    // are then squeezed out in place, in order.
+    // after the pairs kept so far; the pairs below the minimum angle (in the grid about one
+    // in six at 5 degrees of motion, one in eighty at 90) are then squeezed out in place, in order.
     double* rok = atLeast(scratch.row, n);
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const std::size_t len = n - i - 1;

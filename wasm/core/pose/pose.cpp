@@ -172,9 +172,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     // two-double vector natively, the same bits): lane 0 the even markers, lane 1 the odd ones, an
     // odd last marker added into lane 0, then the two lanes added.
     std::vector<Eigen::Vector3d> labBuf(K), localBuf(K);
-    std::vector<double> coords(6 * static_cast<std::size_t>(K));
+    // Two frames' markers (slots 0 and 1: the full-visibility path fits two frames at a time).
+    std::vector<double> coords(9 * static_cast<std::size_t>(K));
     double *const ax = coords.data(), *const ay = ax + K, *const az = ay + K;  // shape, centred
-    double *const bx = az + K, *const by = bx + K, *const bz = by + K;         // the frame's markers, lab
+    double* const labSlot[2] = {az + K, az + 4 * K};                          // a frame's markers, lab: x, y, z
     std::vector<int> idx(K);
     Eigen::Matrix3Xd localN(3, K), labN(3, K);
     Eigen::Vector3d shapeMean;
@@ -193,12 +194,12 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         shapeSs += c.squaredNorm();
       }
     };
-    // Pose of `sh` (set by setShape) in full frame f: the markers read straight from the trial
-    // into bx, by, bz, their centroid cb; H = sum_k a_k (b_k - cb)^T and G = sum |a_k|^2 + |b_k - cb|^2
-    // two markers at a time; QCP, with umeyama as the fallback. With testVisible, false (and no
-    // pose) when a marker is missing in the frame.
-    auto fullFramePose = [&](const Eigen::Matrix3Xd& sh, int f, Eigen::Vector3d& cb, Eigen::Matrix3d& R, Eigen::Vector3d& t,
-                             bool testVisible) {
+    // The sums of full frame f against the shape set by setShape: the markers read straight from
+    // the trial into slot `slot` (x, y, z arrays), their centroid cb; H = sum_k a_k (b_k - cb)^T
+    // and G = sum |a_k|^2 + |b_k - cb|^2, two markers at a time. With testVisible, false (and no
+    // sums) when a marker is missing in the frame.
+    auto frameSums = [&](int f, int slot, Eigen::Vector3d& cb, Eigen::Matrix3d& H, double& G, bool testVisible) {
+      double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
       const double* row = xyz + static_cast<std::size_t>(f) * rowStride;
       double cx = 0.0, cy = 0.0, cz = 0.0;
       for (int k = 0; k < K; ++k) {
@@ -227,16 +228,43 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       double h[9], g = g2.lane0();
       for (int i = 0; i < 9; ++i) h[i] = h2[i].lane0();
       if (k < K) add(ax[k], ay[k], az[k], bx[k] - cb.x(), by[k] - cb.y(), bz[k] - cb.z(), h, g);
-      Eigen::Matrix3d H;
       H << h[0] + h2[0].lane1(), h[1] + h2[1].lane1(), h[2] + h2[2].lane1(), h[3] + h2[3].lane1(), h[4] + h2[4].lane1(),
           h[5] + h2[5].lane1(), h[6] + h2[6].lane1(), h[7] + h2[7].lane1(), h[8] + h2[8].lane1();
-      const double G = shapeSs + (g + g2.lane1());
-      if (options.fastRotation && qcpRotation(H, 0.5 * G, R)) {
+      G = shapeSs + (g + g2.lane1());
+      return true;
+    };
+    // The pose of `sh` from a frame's sums (slot: its markers, for umeyama, the fallback); `fitted`:
+    // QCP's rotation already found.
+    auto finishPose = [&](const Eigen::Matrix3Xd& sh, int slot, const Eigen::Vector3d& cb, Eigen::Matrix3d& R,
+                          Eigen::Vector3d& t, bool fitted) {
+      if (fitted) {
         t = cb - R * shapeMean;
-      } else {
-        for (int j = 0; j < K; ++j) labN.col(j) = Eigen::Vector3d(bx[j], by[j], bz[j]);
-        umeyamaRotation(sh, labN, R, t);
+        return;
       }
+      const double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
+      for (int j = 0; j < K; ++j) labN.col(j) = Eigen::Vector3d(bx[j], by[j], bz[j]);
+      umeyamaRotation(sh, labN, R, t);
+    };
+    // Pose of `sh` in full frame f (its markers in slot 0): QCP, with umeyama as the fallback.
+    auto fullFramePose = [&](const Eigen::Matrix3Xd& sh, int f, Eigen::Vector3d& cb, Eigen::Matrix3d& R, Eigen::Vector3d& t,
+                             bool testVisible) {
+      Eigen::Matrix3d H;
+      double G;
+      if (!frameSums(f, 0, cb, H, G, testVisible)) return false;
+      finishPose(sh, 0, cb, R, t, options.fastRotation && qcpRotation(H, 0.5 * G, R));
+      return true;
+    };
+    // The same for full frames f0 and f1 at once (slots 0 and 1), QCP in two lanes
+    // (qcpRotation2: the same bits as two calls of qcpRotation).
+    auto fullFramePose2 = [&](const Eigen::Matrix3Xd& sh, int f0, int f1, Eigen::Vector3d* cb, Eigen::Matrix3d* R,
+                              Eigen::Vector3d* t, bool testVisible) {
+      Eigen::Matrix3d H[2];
+      double G[2];
+      if (!frameSums(f0, 0, cb[0], H[0], G[0], testVisible) || !frameSums(f1, 1, cb[1], H[1], G[1], testVisible)) return false;
+      bool fitted[2] = {false, false};
+      if (options.fastRotation) qcpRotation2(H[0], 0.5 * G[0], H[1], 0.5 * G[1], R[0], R[1], fitted);
+      finishPose(sh, 0, cb[0], R[0], t[0], fitted[0]);
+      finishPose(sh, 1, cb[1], R[1], t[1], fitted[1]);
       return true;
     };
     Eigen::Matrix3Xd firstLab(3, K);
@@ -252,11 +280,10 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       setShape(shape);
       std::fill(sum.begin(), sum.end(), Eigen::Vector3d::Zero());
       int used = 0;
-      for (std::size_t s = 0; s < shapeFrames.size(); ++s) {
-        Eigen::Matrix3d R;
-        Eigen::Vector3d t, cb;
-        fullFramePose(shape, shapeFrames[s], cb, R, t, false);
-        // The frame in local coordinates, R^T (b_k - t), and its largest distance from the shape.
+      // Shape frame s posed (its markers in slot `slot`): the frame in local coordinates,
+      // R^T (b_k - t), added to the sums, and its largest distance from the shape.
+      auto accumulate = [&](std::size_t s, int slot, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+        const double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
         double worst = 0.0;
         const bool keep = !outlier[s];
         for (int k = 0; k < K; ++k) {
@@ -266,6 +293,20 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         }
         maxRes[s] = std::sqrt(worst);
         used += keep;
+      };
+      std::size_t s = 0;
+      for (; s + 1 < shapeFrames.size(); s += 2) {
+        Eigen::Matrix3d R[2];
+        Eigen::Vector3d t[2], cb[2];
+        fullFramePose2(shape, shapeFrames[s], shapeFrames[s + 1], cb, R, t, false);
+        accumulate(s, 0, R[0], t[0]);
+        accumulate(s + 1, 1, R[1], t[1]);
+      }
+      if (s < shapeFrames.size()) {
+        Eigen::Matrix3d R;
+        Eigen::Vector3d t, cb;
+        fullFramePose(shape, shapeFrames[s], cb, R, t, false);
+        accumulate(s, 0, R, t);
       }
       if (used == 0) break;
       Eigen::Matrix3Xd mean(3, K);
@@ -306,7 +347,76 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     maxima.reserve(static_cast<std::size_t>(last - first + 1));
     bool gapFound = false;
     setShape(shape);
-    for (int f = first; f <= last; ++f) {
+    // A full frame's residuals, its markers in slot `slot`: R a_k + t - b_k = R (a_k - mean a) -
+    // (b_k - cb), as t = cb - R mean a, two markers at a time. Each lane keeps its sum and its
+    // first largest residual (with its marker, as a double), and the lanes are merged into the
+    // first largest overall.
+    auto fullFrameResidual = [&](int slot, const Eigen::Matrix3d& R, const Eigen::Vector3d& cb, double& ss, double& worst,
+                                 int& worstK) {
+      const double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
+      auto residual2 = [&](auto xa, auto ya, auto za, auto ux, auto uy, auto uz) {
+        using V = decltype(xa);
+        const auto b = [](double v) { return lanes::broadcast<V>(v); };
+        const V rx = b(R(0, 0)) * xa + b(R(0, 1)) * ya + b(R(0, 2)) * za - (ux - b(cb.x()));
+        const V ry = b(R(1, 0)) * xa + b(R(1, 1)) * ya + b(R(1, 2)) * za - (uy - b(cb.y()));
+        const V rz = b(R(2, 0)) * xa + b(R(2, 1)) * ya + b(R(2, 2)) * za - (uz - b(cb.z()));
+        return rx * rx + ry * ry + rz * rz;
+      };
+      F64x2 ss2 = F64x2::splat(0.0), worst2 = F64x2::splat(-1.0), at2 = F64x2::splat(-1.0);
+      const double evenOdd[2] = {0.0, 1.0};
+      F64x2 k2 = F64x2::load(evenOdd);
+      const F64x2 two = F64x2::splat(2.0);
+      int k = 0;
+      for (; k + 1 < K; k += 2, k2 += two) {
+        const F64x2 r2 = residual2(F64x2::load(ax + k), F64x2::load(ay + k), F64x2::load(az + k), F64x2::load(bx + k),
+                                   F64x2::load(by + k), F64x2::load(bz + k));
+        ss2 += r2;
+        const auto larger = lanes::greater(r2, worst2);
+        worst2 = lanes::select(larger, r2, worst2);
+        at2 = lanes::select(larger, k2, at2);
+      }
+      ss = ss2.lane0();
+      // The first largest of the two lanes: lane 1 when larger, or as large at an earlier marker.
+      const double w0 = worst2.lane0(), w1 = worst2.lane1(), i0 = at2.lane0(), i1 = at2.lane1();
+      const bool odd = w1 > w0 || (w1 == w0 && i1 >= 0 && (i0 < 0 || i1 < i0));
+      worst = odd ? w1 : w0;
+      worstK = static_cast<int>(odd ? i1 : i0);
+      if (k < K) {
+        const double r2 = residual2(ax[k], ay[k], az[k], bx[k], by[k], bz[k]);
+        ss += r2;
+        if (r2 > worst) { worst = r2; worstK = k; }
+      }
+      ss += ss2.lane1();
+    };
+    // Frame f's pose and residuals (n markers) into the output.
+    auto keepPose = [&](int f, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double ss, double worst, int worstK,
+                        int n) {
+      poseR[f] = R;
+      poseT[f] = t;
+      out.rmsResidualMm[f] = std::sqrt(ss / n);
+      out.maxResidualMm[f] = std::sqrt(worst);
+      out.worstMarker[f] = worstK;
+      out.issue[f] = FrameIssue::None;
+      maxima.push_back(out.maxResidualMm[f]);
+    };
+    int f = first;
+    // The full-visibility path fits two frames at a time (fullFramePose2); a frame with a marker
+    // missing ends it.
+    if (fused) {
+      for (; f + 1 <= last; f += 2) {
+        Eigen::Matrix3d R[2];
+        Eigen::Vector3d t[2], cb[2];
+        if (!fullFramePose2(shape, f, f + 1, cb, R, t, true)) { gapFound = true; break; }
+        for (int i = 0; i < 2; ++i) {
+          double ss, worst;
+          int worstK;
+          out.visibleCount[f + i] = static_cast<std::uint8_t>(K);
+          fullFrameResidual(i, R[i], cb[i], ss, worst, worstK);
+          keepPose(f + i, R[i], t[i], ss, worst, worstK, K);
+        }
+      }
+    }
+    for (; f <= last && !gapFound; ++f) {
       const std::uint64_t m = fused ? full : mask[f];
       const int n = fused ? K : out.visibleCount[f];
       Eigen::Matrix3d R;
@@ -317,42 +427,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         Eigen::Vector3d cb;
         if (!fullFramePose(shape, f, cb, R, t, fused)) { gapFound = true; break; }
         if (fused) out.visibleCount[f] = static_cast<std::uint8_t>(K);
-        // Residual R a_k + t - b_k = R (a_k - mean a) - (b_k - cb), as t = cb - R mean a, two
-        // markers at a time: each lane keeps its sum and its first largest residual (with its
-        // marker, as a double), and the lanes are merged into the first largest overall.
-        auto residual2 = [&](auto xa, auto ya, auto za, auto ux, auto uy, auto uz) {
-          using V = decltype(xa);
-          const auto b = [](double v) { return lanes::broadcast<V>(v); };
-          const V rx = b(R(0, 0)) * xa + b(R(0, 1)) * ya + b(R(0, 2)) * za - (ux - b(cb.x()));
-          const V ry = b(R(1, 0)) * xa + b(R(1, 1)) * ya + b(R(1, 2)) * za - (uy - b(cb.y()));
-          const V rz = b(R(2, 0)) * xa + b(R(2, 1)) * ya + b(R(2, 2)) * za - (uz - b(cb.z()));
-          return rx * rx + ry * ry + rz * rz;
-        };
-        F64x2 ss2 = F64x2::splat(0.0), worst2 = F64x2::splat(-1.0), at2 = F64x2::splat(-1.0);
-        const double evenOdd[2] = {0.0, 1.0};
-        F64x2 k2 = F64x2::load(evenOdd);
-        const F64x2 two = F64x2::splat(2.0);
-        int k = 0;
-        for (; k + 1 < K; k += 2, k2 += two) {
-          const F64x2 r2 = residual2(F64x2::load(ax + k), F64x2::load(ay + k), F64x2::load(az + k), F64x2::load(bx + k),
-                                     F64x2::load(by + k), F64x2::load(bz + k));
-          ss2 += r2;
-          const auto larger = lanes::greater(r2, worst2);
-          worst2 = lanes::select(larger, r2, worst2);
-          at2 = lanes::select(larger, k2, at2);
-        }
-        ss = ss2.lane0();
-        // The first largest of the two lanes: lane 1 when larger, or as large at an earlier marker.
-        const double w0 = worst2.lane0(), w1 = worst2.lane1(), i0 = at2.lane0(), i1 = at2.lane1();
-        const bool odd = w1 > w0 || (w1 == w0 && i1 >= 0 && (i0 < 0 || i1 < i0));
-        worst = odd ? w1 : w0;
-        worstK = static_cast<int>(odd ? i1 : i0);
-        if (k < K) {
-          const double r2 = residual2(ax[k], ay[k], az[k], bx[k], by[k], bz[k]);
-          ss += r2;
-          if (r2 > worst) { worst = r2; worstK = k; }
-        }
-        ss += ss2.lane1();
+        fullFrameResidual(0, R, cb, ss, worst, worstK);
       } else {
         if (n < 3 || subsetCollinear(m)) {
           out.issue[f] = n < 3 ? FrameIssue::TooFewMarkers : FrameIssue::Collinear;
@@ -392,13 +467,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
           if (r2 > worst) { worst = r2; worstK = idx[c]; }
         }
       }
-      poseR[f] = R;
-      poseT[f] = t;
-      out.rmsResidualMm[f] = std::sqrt(ss / n);
-      out.maxResidualMm[f] = std::sqrt(worst);
-      out.worstMarker[f] = worstK;
-      out.issue[f] = FrameIssue::None;
-      maxima.push_back(out.maxResidualMm[f]);
+      keepPose(f, R, t, ss, worst, worstK, n);
     }
     if (fused && gapFound) { fused = false; continue; }  // a marker missing: the general path
     break;

@@ -16,6 +16,12 @@ namespace jointfit {
 /// or coincident points), so the caller can fall back to an SVD.
 bool qcpRotation(const Eigen::Matrix3d& H, double E0, Eigen::Matrix3d& R);
 
+/// qcpRotation of two independent problems at once (a and b), their Newton iterations and
+/// adjugate minors in the two lanes of util/lanes.h: the same operations per problem as
+/// qcpRotation, so the same bits; ok[i] is what qcpRotation would return (R untouched if false).
+void qcpRotation2(const Eigen::Matrix3d& Ha, double Ea, const Eigen::Matrix3d& Hb, double Eb, Eigen::Matrix3d& Ra,
+                  Eigen::Matrix3d& Rb, bool ok[2]);
+
 /// Reference implementation: Eigen::umeyama without scaling, for points in columns.
 void umeyamaRotation(const Eigen::Matrix3Xd& local, const Eigen::Matrix3Xd& lab, Eigen::Matrix3d& R,
                      Eigen::Vector3d& t);

@@ -44,6 +44,11 @@ inline F64x2 max(F64x2 a, F64x2 b) { return {wasm_f64x2_pmax(a.v, b.v)}; }
 inline Mask2 greater(F64x2 a, F64x2 b) { return {wasm_f64x2_gt(a.v, b.v)}; }
 inline Mask2 less(F64x2 a, F64x2 b) { return {wasm_f64x2_lt(a.v, b.v)}; }
 inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {wasm_f64x2_le(a.v, b.v)}; }
+inline Mask2 notEqual(F64x2 a, F64x2 b) { return {wasm_f64x2_ne(a.v, b.v)}; }
+/// a and b, a and not b, lane by lane; whether any lane is true.
+inline Mask2 both(Mask2 a, Mask2 b) { return {wasm_v128_and(a.v, b.v)}; }
+inline Mask2 butNot(Mask2 a, Mask2 b) { return {wasm_v128_andnot(a.v, b.v)}; }
+inline bool any(Mask2 m) { return wasm_v128_any_true(m.v); }
 /// m ? a : b, lane by lane.
 inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) { return {wasm_v128_bitselect(a.v, b.v, m.v)}; }
 
@@ -92,6 +97,11 @@ inline F64x2 abs(F64x2 a) { return fromBits(bitsOf(a.v) & V2i{0x7fffffffffffffff
 inline Mask2 greater(F64x2 a, F64x2 b) { return {(V2i)(a.v > b.v)}; }
 inline Mask2 less(F64x2 a, F64x2 b) { return {(V2i)(a.v < b.v)}; }
 inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v <= b.v)}; }
+inline Mask2 notEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v != b.v)}; }
+/// a and b, a and not b, lane by lane; whether any lane is true.
+inline Mask2 both(Mask2 a, Mask2 b) { return {a.v & b.v}; }
+inline Mask2 butNot(Mask2 a, Mask2 b) { return {a.v & ~b.v}; }
+inline bool any(Mask2 m) { return (m.v[0] | m.v[1]) != 0; }
 /// b < a ? b : a and a < b ? b : a, lane by lane: std::min(a, b) and std::max(a, b).
 inline F64x2 min(F64x2 a, F64x2 b) { return select(less(b, a), b, a); }
 inline F64x2 max(F64x2 a, F64x2 b) { return select(less(a, b), b, a); }
@@ -118,6 +128,10 @@ inline double max(double a, double b) { return a < b ? b : a; }
 inline bool greater(double a, double b) { return a > b; }
 inline bool less(double a, double b) { return a < b; }
 inline bool lessEqual(double a, double b) { return a <= b; }
+inline bool notEqual(double a, double b) { return a != b; }
+inline bool both(bool a, bool b) { return a && b; }
+inline bool butNot(bool a, bool b) { return a && !b; }
+inline bool any(bool m) { return m; }
 inline double select(bool m, double a, double b) { return m ? a : b; }
 inline double total(double a) { return a; }
 
