@@ -100,3 +100,12 @@ TEST(Lanes, MasksCombineLaneByLane) {
         EXPECT_EQ(lanes::any(ne), anyWant) << a0 << ", " << a1 << ", " << b0;
       }
 }
+
+TEST(Lanes, OfPutsItsFirstValueInLaneZeroAndItsSecondInLaneOne) {
+  for (double a : awkward())
+    for (double b : awkward()) {
+      const F64x2 x = F64x2::of(a, b);
+      EXPECT_TRUE(sameBits(x.lane0(), a) || (std::isnan(a) && std::isnan(x.lane0()))) << a << ", " << b;
+      EXPECT_TRUE(sameBits(x.lane1(), b) || (std::isnan(b) && std::isnan(x.lane1()))) << a << ", " << b;
+    }
+}

@@ -363,8 +363,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         return rx * rx + ry * ry + rz * rz;
       };
       F64x2 ss2 = F64x2::splat(0.0), worst2 = F64x2::splat(-1.0), at2 = F64x2::splat(-1.0);
-      const double evenOdd[2] = {0.0, 1.0};
-      F64x2 k2 = F64x2::load(evenOdd);
+      F64x2 k2 = F64x2::of(0.0, 1.0);
       const F64x2 two = F64x2::splat(2.0);
       int k = 0;
       for (; k + 1 < K; k += 2, k2 += two) {

@@ -114,18 +114,14 @@ bool qcpRotation(const Eigen::Matrix3d& H, double E0, Eigen::Matrix3d& R) {
 void qcpRotation2(const Eigen::Matrix3d& Ha, double Ea, const Eigen::Matrix3d& Hb, double Eb, Eigen::Matrix3d& Ra,
                   Eigen::Matrix3d& Rb, bool ok[2]) {
   using lanes::F64x2;
-  auto pair = [](double x, double y) {
-    const double v[2] = {x, y};
-    return F64x2::load(v);
-  };
   Eigen::Matrix4d Ka, Kb;
   double a2, a1, a0, b2, b1, b0;
   keyMatrix(Ha, Ka, a2, a1, a0);
   keyMatrix(Hb, Kb, b2, b1, b0);
-  F64x2 k[16], q[4], lambda = pair(Ea, Eb);
+  F64x2 k[16], q[4], lambda = F64x2::of(Ea, Eb);
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) k[4 * r + c] = pair(Ka(r, c), Kb(r, c));
-  eigenStep<F64x2>(k, pair(a2, b2), pair(a1, b1), pair(a0, b0), lambda, q);
+    for (int c = 0; c < 4; ++c) k[4 * r + c] = F64x2::of(Ka(r, c), Kb(r, c));
+  eigenStep<F64x2>(k, F64x2::of(a2, b2), F64x2::of(a1, b1), F64x2::of(a0, b0), lambda, q);
   ok[0] = finishRotation(lambda.lane0(), Eigen::Vector4d(q[0].lane0(), q[1].lane0(), q[2].lane0(), q[3].lane0()), Ra);
   ok[1] = finishRotation(lambda.lane1(), Eigen::Vector4d(q[0].lane1(), q[1].lane1(), q[2].lane1(), q[3].lane1()), Rb);
 }

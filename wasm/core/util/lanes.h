@@ -23,6 +23,8 @@ namespace lanes {
 struct F64x2 {
   v128_t v;
   static F64x2 splat(double x) { return {wasm_f64x2_splat(x)}; }
+  /// a in lane 0, b in lane 1.
+  static F64x2 of(double a, double b) { return {wasm_f64x2_make(a, b)}; }
   static F64x2 load(const double* p) { return {wasm_v128_load(p)}; }
   void store(double* p) const { wasm_v128_store(p, v); }
   double lane0() const { return wasm_f64x2_extract_lane(v, 0); }
@@ -62,6 +64,8 @@ typedef long long V2i __attribute__((vector_size(16)));
 struct F64x2 {
   V2d v;
   static F64x2 splat(double x) { return {V2d{x, x}}; }
+  /// a in lane 0, b in lane 1.
+  static F64x2 of(double a, double b) { return {V2d{a, b}}; }
   static F64x2 load(const double* p) {
     F64x2 r;
     __builtin_memcpy(&r.v, p, sizeof r.v);
