@@ -330,23 +330,21 @@ TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
 
 namespace {
 
-/// The Schwartz mode of one component as helical.cpp defines it, written the plain way: a
-/// 1024-bucket histogram over [min, max] for the quartiles (linear within a bucket), the
+/// The Schwartz mode of one component as helical.cpp defines it, written the plain way: the
+/// quartiles from a full sort, linear between ranks (numpy's default percentile), the
 /// Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR] with bin width 2 IQR / n^(1/3) and
 /// one division per sample, its peak (the bin counted twice plus its neighbours, the first
 /// maximum), and the plain mean of the samples within one bin width of the peak bin's centre.
 double referenceMode(const std::vector<double>& v) {
   const std::size_t n = v.size();
-  const double lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
-  std::vector<std::size_t> coarse(1024, 0);
-  const double scale = 1024 / (hi - lo);
-  for (double x : v) ++coarse[static_cast<std::size_t>(std::min(1023, static_cast<int>((x - lo) * scale)))];
-  auto quantile = [&](std::size_t k) {
-    std::size_t below = 0, b = 0;
-    while (below + coarse[b] <= k) below += coarse[b++];
-    return lo + (static_cast<double>(b) + (static_cast<double>(k - below) + 0.5) / static_cast<double>(coarse[b])) / scale;
+  std::vector<double> sorted = v;
+  std::sort(sorted.begin(), sorted.end());
+  auto quantile = [&](double p) {
+    const double h = static_cast<double>(n - 1) * p;
+    const std::size_t i = static_cast<std::size_t>(std::floor(h));
+    return i + 1 < n ? sorted[i] + (h - static_cast<double>(i)) * (sorted[i + 1] - sorted[i]) : sorted[i];
   };
-  const double q1 = quantile(n / 4), q3 = quantile((3 * n) / 4), iqr = q3 - q1;
+  const double q1 = quantile(0.25), q3 = quantile(0.75), iqr = q3 - q1;
   const double h = 2.0 * iqr / std::cbrt(static_cast<double>(n)), a = q1 - 3.0 * iqr, b = q3 + 3.0 * iqr;
   const int bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((b - a) / h))));
   std::vector<long> count(static_cast<std::size_t>(bins), 0);
@@ -368,13 +366,52 @@ double referenceMode(const std::vector<double>& v) {
 
 }  // namespace
 
+namespace {
+
+/// The Schwartz mean, median and mode of `pairs` the plain way: the components formed one pair
+/// at a time from the pairs' list, their plain average, a full sort for the median and
+/// referenceMode for the mode; then the averaged line as schwartz() reports it.
+std::array<Line, 3> plainSchwartzAxes(const HelicalPairs& pairs, const JointData& data) {
+  const std::size_t n = pairs.size();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(pairs.unweighted.nn);
+  const Eigen::Vector3d refDir = es.eigenvectors().col(2);
+  const Eigen::Vector3d& O = pairs.schwartzOrigin;
+  Eigen::Matrix<double, 6, 1> avg[3];
+  for (int c = 0; c < 6; ++c) {
+    std::vector<double> v(n);
+    double sum = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const HelicalAxis h = pairs.axis(k);
+      const double sign = h.n.dot(refDir) < 0 ? -1.0 : 1.0;
+      v[k] = c < 3 ? sign * h.n[c] : h.s[c - 3] + h.n[c - 3] * h.n.dot(O) - O[c - 3];
+      sum += v[k];
+    }
+    avg[0][c] = sum / static_cast<double>(n);
+    avg[2][c] = referenceMode(v);
+    std::sort(v.begin(), v.end());
+    avg[1][c] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  }
+  std::array<Line, 3> out;
+  for (int w = 0; w < 3; ++w) {
+    const Eigen::Vector3d d = avg[w].head<3>().normalized(), p = avg[w].tail<3>();
+    out[w].direction = canonicalDirection(d);
+    out[w].point = nearestOnLine(O + p - d * d.dot(p), out[w].direction, data.jointRef);
+  }
+  return out;
+}
+
+}  // namespace
+
 TEST(Schwartz, AllThreeAveragesEqualAPlainImplementationOnAGridTrial) {
   // One trial of the paper's grid per scenario (B combined noise, 20 degrees: ~19 900 pairs; A
-  // independent, 5 degrees: many pairs below the minimum angle), through the grid's shared path
-  // (helicalPairs into reused storage, schwartzAll), against the components formed one pair at a
-  // time from the pairs' list, a full sort for the median and referenceMode for the mode.
-  HelicalPairs reused;  // filled twice: the second trial must not see the first one's pairs
-  for (const GridCell& cell : {GridCell{Scenario::B, Noise::Combined, 20.0}, GridCell{Scenario::A, Noise::Independent, 5.0}}) {
+  // independent, 5 degrees: many pairs below the minimum angle; A collective, 20 degrees: rigid
+  // clusters, so most pairs' direction is exactly the z axis and a direction component's middle
+  // ranks are all exactly 1), through the grid's shared path (helicalPairs into reused storage,
+  // schwartzAll), against plainSchwartzAxes.
+  HelicalPairs reused;  // filled three times: a trial must not see the previous one's pairs
+  bool spike = false;
+  for (const GridCell& cell : {GridCell{Scenario::B, Noise::Combined, 20.0}, GridCell{Scenario::A, Noise::Independent, 5.0},
+                               GridCell{Scenario::A, Noise::Collective, 20.0}}) {
     SimulationOptions so;
     so.scenario = cell.scenario;
     so.noise = cell.noise;
@@ -392,33 +429,15 @@ TEST(Schwartz, AllThreeAveragesEqualAPlainImplementationOnAGridTrial) {
     ASSERT_EQ(reused.size(), fresh.size());
     ASSERT_GT(fresh.size(), 1000u);
     const std::size_t n = fresh.size();
+    std::size_t unitZ = 0;
+    for (std::size_t k = 0; k < n; ++k) unitZ += std::abs(fresh.axis(k).n.z()) == 1.0;
+    spike |= unitZ > 3 * n / 4;
     const std::array<Result, 3> all = schwartzAll(data, sel, reused, true);
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(fresh.unweighted.nn);
-    const Eigen::Vector3d refDir = es.eigenvectors().col(2);
-    const Eigen::Vector3d& O = fresh.schwartzOrigin;
-    Eigen::Matrix<double, 6, 1> avg[3];
-    for (int c = 0; c < 6; ++c) {
-      std::vector<double> v(n);
-      double sum = 0;
-      for (std::size_t k = 0; k < n; ++k) {
-        const HelicalAxis h = fresh.axis(k);
-        const double sign = h.n.dot(refDir) < 0 ? -1.0 : 1.0;
-        v[k] = c < 3 ? sign * h.n[c] : h.s[c - 3] + h.n[c - 3] * h.n.dot(O) - O[c - 3];
-        sum += v[k];
-      }
-      avg[0][c] = sum / static_cast<double>(n);
-      avg[2][c] = referenceMode(v);
-      std::sort(v.begin(), v.end());
-      avg[1][c] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-    }
+    const std::array<Line, 3> expected = plainSchwartzAxes(fresh, data);
     for (int w = 0; w < 3; ++w) {
-      const Eigen::Vector3d d = avg[w].head<3>().normalized(), p = avg[w].tail<3>();
-      Line expected;
-      expected.direction = canonicalDirection(d);
-      expected.point = nearestOnLine(O + p - d * d.dot(p), expected.direction, data.jointRef);
       ASSERT_TRUE(all[w].ok()) << all[w].message;
-      EXPECT_LT(lineAngleDeg(all[w].axisRef.direction, expected.direction), 1e-9) << w;
-      EXPECT_LT((all[w].axisRef.point - expected.point).norm(), 1e-9 * (1 + expected.point.norm())) << w;
+      EXPECT_LT(lineAngleDeg(all[w].axisRef.direction, expected[w].direction), 1e-9) << w;
+      EXPECT_LT((all[w].axisRef.point - expected[w].point).norm(), 1e-9 * (1 + expected[w].point.norm())) << w;
       // The residual: RMS distance of the point to the pair axes, pair by pair.
       double ss = 0;
       for (std::size_t k = 0; k < n; ++k) {
@@ -431,5 +450,44 @@ TEST(Schwartz, AllThreeAveragesEqualAPlainImplementationOnAGridTrial) {
     // And the mean helical axis's sums from the reused storage equal the fresh ones.
     EXPECT_EQ(reused.weighted.nn, fresh.weighted.nn);
     EXPECT_EQ(reused.unweighted.v, fresh.unweighted.v);
+  }
+  EXPECT_TRUE(spike) << "no trial had most pair directions exactly on the z axis";
+}
+
+TEST(Schwartz, AveragesAreExactWhereTheRangeSampleSeesOnlyOneValue) {
+  // The coarse histogram that locates the ranks takes its range from every (n / 256)-th sample.
+  // Here that sample's middle half is one value, 7.25, in the point's x component, but the
+  // component is not: 7.25 sits at exactly the sampled positions, 176 of 5001 values, so neither
+  // the median nor a quartile is 7.25. The averages must fall back on the full range and still
+  // be exact. Pairs are written by hand (direction near z, points spread over +-100 mm).
+  const Fixture fx = fixture(makeSynthetic({}));
+  const JointData& data = fx.data;
+  const std::vector<int> sel = allFrames(data);
+  const std::size_t n = 5001, stride = n / 256;
+  HelicalPairs pairs;
+  pairs.stride = pairs.count = n;
+  pairs.considered = static_cast<long long>(n);
+  pairs.columns.assign(HelicalPairs::kColumns * n, 0.0);
+  std::uint64_t state = 12345;
+  auto uniform = [&] {  // in [-1, 1)
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1p-52 - 1.0;
+  };
+  double* col = pairs.columns.data();
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d d = Eigen::Vector3d(0.05 * uniform(), 0.05 * uniform(), 1.0).normalized();
+    const bool sampled = k % stride == 0 && k / stride >= 40 && k / stride < 216;
+    const double x = sampled ? 7.25 : 100.0 * uniform() * std::abs(uniform());
+    const double v[7] = {d.x(), d.y(), d.z(), x, 50.0 * uniform(), 20.0 * uniform(), 0.5};
+    for (int c = 0; c < 7; ++c) col[c * n + k] = v[c];
+    pairs.unweighted.nn += d * d.transpose();
+  }
+  const std::array<Line, 3> expected = plainSchwartzAxes(pairs, data);
+  const Averaging which[3] = {Averaging::Mean, Averaging::Median, Averaging::Mode};
+  for (int w = 0; w < 3; ++w) {
+    const Result r = schwartz(data, sel, pairs, which[w]);
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_LT(lineAngleDeg(r.axisRef.direction, expected[w].direction), 1e-9) << w;
+    EXPECT_LT((r.axisRef.point - expected[w].point).norm(), 1e-9 * (1 + expected[w].point.norm())) << w;
   }
 }

@@ -34,8 +34,9 @@
 // the pairs are kept as a structure of arrays (in storage and per-thread scratch that the grid
 // reuses from trial to trial: no allocation or zero-fill per trial), the sums the mean helical
 // axis needs are gathered once when the pairs are formed, and each Schwartz component is
-// summarised in branch-free passes (range and sum; coarse buckets; the mode's bins; median
-// candidates; the mode's refinement), with the histogram counts in four lanes. The pairs' row
+// summarised in branch-free passes (coarse buckets over a range taken from a sample, with the
+// sum; the candidates of the median's and the quartiles' ranks; the mode's bins; the mode's
+// refinement), with the histogram counts in four lanes. The pairs' row
 // loop is vectorised by the compiler; the passes that accumulate are written once over
 // lanes::F64x2 (util/lanes.h: wasm SIMD, or two scalars natively, the same bits), and the two
 // index passes in wasm SIMD beside their scalar loop.
@@ -305,34 +306,58 @@ Result finishAxis(Method m, const JointData& data, const std::vector<int>& sel, 
   return r;
 }
 
-// A 1024-bucket histogram of one component's sample over [lo, hi] (its minimum and maximum),
-// shared by the median (it locates the wanted ranks) and the mode (its quartiles).
+// The coarse histogram that locates ranks (the median's, the quartiles'): bucket 0 holds the
+// values below lo, buckets 1 .. kBuckets - 2 split [lo, hi) in equal widths, the last holds hi and
+// above. [lo, hi) is a robust range (robustRange), not the sample's minimum to maximum: the pairs
+// of nearly equal angle give pair axes hundreds of spreads away, and over the full range the
+// middle buckets held about an eighth of a grid trial's 18 000 samples, all of them then
+// candidates for the selection (now about 55 for each pair of ranks, measured over the grid).
+// Ranks are still selected exactly: a value's bucket never
+// decreases as the value grows, so the values of ranks r .. r' are among those of the buckets
+// that hold r and r'.
 struct CoarseHistogram {
   static constexpr int kBuckets = 1024;
-  double lo, hi, scale;
+  double lo = 0.0, scale = 0.0;  // bucket = max(0, min(kBuckets - 1, (x - lo) * scale + 1)), truncated
   std::uint32_t count[kBuckets] = {};
-  CoarseHistogram(double vmin, double vmax) : lo(vmin), hi(vmax), scale(kBuckets / (vmax - vmin)) {}
-  /// False when all values are equal (hi == lo): there are no buckets, and every average is lo.
-  bool spread() const { return hi > lo; }
-  /// The bucket holding rank k (0-based, ascending); `below` = the number of values in lower buckets.
-  int find(std::size_t k, std::size_t& below) const {
-    below = 0;
+  /// The bucket holding each of ranks[0..k) (0-based, ascending) and the number of values in
+  /// lower buckets, in one scan.
+  void find(const std::size_t* ranks, int k, int* bucket, std::size_t* below) const {
+    std::size_t sum = 0;
     int b = 0;
-    while (below + count[b] <= k) below += count[b++];
-    return b;
-  }
-  /// Rank k located to within 1/1024 of the range: linear within its bucket.
-  double quantile(std::size_t k) const {
-    std::size_t below;
-    const int b = find(k, below);
-    return lo + (b + (static_cast<double>(k - below) + 0.5) / static_cast<double>(count[b])) / scale;
+    for (int r = 0; r < k; ++r) {
+      while (sum + count[b] <= ranks[r]) sum += count[b++];
+      bucket[r] = b;
+      below[r] = sum;
+    }
   }
 };
+
+// The range for the coarse buckets: from every (n / s)-th of v[0..n) (s = min(n, 256) samples),
+// the sample's quartiles widened by their distance on each side, which holds the wanted ranks
+// (the median and the quartiles) with a wide margin. False when the two are equal (then `lo` is
+// their value: the sample's middle half is one value, as a direction component of exactly 1 in
+// the grid's noise-free cells) or not finite; the caller then falls back on the minimum and maximum.
+bool robustRange(const double* v, std::size_t n, double* sample, double& lo, double& hi) {
+  constexpr std::size_t kSample = 256;
+  const std::size_t s = std::min(n, kSample), stride = n / s;
+  for (std::size_t k = 0; k < s; ++k) sample[k] = v[k * stride];
+  const std::size_t a = s / 4, b = s - 1 - a;
+  if (b <= a) return false;
+  std::nth_element(sample, sample + a, sample + s);
+  std::nth_element(sample + a + 1, sample + b, sample + s);  // those after a are not below it
+  const double qa = sample[a], qb = sample[b], d = qb - qa;
+  lo = hi = qa;
+  if (!(d > 0.0) || !std::isfinite(d)) return false;
+  lo = qa - d;
+  hi = qb + d;
+  return hi > lo;
+}
 
 // Per-thread scratch of the Schwartz averages (see PairScratch).
 struct AveragingScratch {
   std::vector<double> comp;            // the six components, n each
-  std::vector<double> candidates;      // the median's candidates
+  std::vector<double> candidates;      // the selections' candidates, three arrays of n
+  std::vector<double> sample;          // robustRange's sample
   std::vector<std::uint16_t> bucket;   // each sample's coarse bucket
   std::vector<std::uint16_t> bin;      // each sample's Freedman-Diaconis bin (bins: outside)
   std::vector<std::uint32_t> fdCount;  // the mode's histogram, kLanes copies
@@ -365,9 +390,9 @@ inline void countInto(const std::uint16_t* index, std::size_t n, std::uint32_t* 
   }
 }
 
-// The per-sample passes of the averages, two samples at a time. The sums and ranges are written
-// once over lanes::F64x2. The two index passes are written as scalar arithmetic and, in
-// WebAssembly, also with 128-bit SIMD: V8 lowers a scalar float-to-integer conversion to a
+// The per-sample passes of the averages, two samples at a time. The sums, ranges and counts
+// near a value are written once over lanes::F64x2. The two index passes are written as scalar
+// arithmetic and, in WebAssembly, also with 128-bit SIMD: V8 lowers a scalar float-to-integer conversion to a
 // checked sequence and does not vectorise it, which made them cost 6 ns a sample against 1.6
 // with the vector conversion (lanes.h has no integer lanes); each element is independent, so
 // both loops give the same indices.
@@ -395,22 +420,43 @@ void sumAndRange(const double* __restrict v, std::size_t n, double& total, doubl
   hi = std::max(max0, vmax.lane1());
 }
 
-// index[k] = min(top, (v[k] - lo) * scale) truncated, for v[k] >= lo (the coarse buckets).
-void bucketIndices(const double* __restrict v, std::size_t n, double lo, double scale, double top,
-                   std::uint16_t* __restrict index) {
+// index[k] = max(0, min(top, (v[k] - lo) * scale + 1)) truncated (the coarse buckets); returns
+// the sum of v[0..n) over even and odd samples, in sumAndRange's order (the same bits).
+double bucketIndicesAndSum(const double* __restrict v, std::size_t n, double lo, double scale, double top,
+                           std::uint16_t* __restrict index) {
+  using lanes::F64x2;
+  F64x2 sum = F64x2::splat(0.0);
   std::size_t k = 0;
 #ifdef __wasm_simd128__
-  const v128_t vlo = wasm_f64x2_splat(lo), vscale = wasm_f64x2_splat(scale), vtop = wasm_f64x2_splat(top);
-  auto one = [&](std::size_t at) {
-    return wasm_i32x4_trunc_sat_f64x2_zero(wasm_f64x2_pmin(vtop, wasm_f64x2_mul(wasm_f64x2_sub(wasm_v128_load(v + at), vlo), vscale)));
+  const v128_t vlo = wasm_f64x2_splat(lo), vscale = wasm_f64x2_splat(scale), vtop = wasm_f64x2_splat(top),
+               vone = wasm_f64x2_splat(1.0), vzero = wasm_f64x2_splat(0.0);
+  auto one = [&](F64x2 x) {
+    const v128_t t = wasm_f64x2_add(wasm_f64x2_mul(wasm_f64x2_sub(x.v, vlo), vscale), vone);
+    return wasm_i32x4_trunc_sat_f64x2_zero(wasm_f64x2_pmax(vzero, wasm_f64x2_pmin(vtop, t)));
   };
   for (; k + 8 <= n; k += 8) {
-    const v128_t a = wasm_i32x4_shuffle(one(k), one(k + 2), 0, 1, 4, 5);
-    const v128_t b = wasm_i32x4_shuffle(one(k + 4), one(k + 6), 0, 1, 4, 5);
+    const F64x2 x0 = F64x2::load(v + k), x1 = F64x2::load(v + k + 2), x2 = F64x2::load(v + k + 4),
+                x3 = F64x2::load(v + k + 6);
+    sum += x0; sum += x1; sum += x2; sum += x3;
+    const v128_t a = wasm_i32x4_shuffle(one(x0), one(x1), 0, 1, 4, 5);
+    const v128_t b = wasm_i32x4_shuffle(one(x2), one(x3), 0, 1, 4, 5);
     wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
   }
 #endif
-  for (; k < n; ++k) index[k] = static_cast<std::uint16_t>(std::min(top, (v[k] - lo) * scale));
+  auto bucket = [&](double x) {
+    return static_cast<std::uint16_t>(std::max(0.0, std::min(top, (x - lo) * scale + 1.0)));
+  };
+  for (; k + 1 < n; k += 2) {
+    sum += F64x2::load(v + k);
+    index[k] = bucket(v[k]);
+    index[k + 1] = bucket(v[k + 1]);
+  }
+  double sum0 = sum.lane0();
+  if (k < n) {
+    sum0 += v[k];
+    index[k] = bucket(v[k]);
+  }
+  return sum0 + sum.lane1();
 }
 
 // index[k] = min(last, (v[k] - lo) / h) truncated for lo <= v[k] < hi, else outside (the mode's bins).
@@ -462,81 +508,153 @@ void sumNear(const double* __restrict v, std::size_t n, double centre, double h,
   count = static_cast<std::size_t>(near0 + near.lane1());
 }
 
-// The median and the mode of a sample v[0..n) (n >= 1, its minimum lo < its maximum hi), in
-// O(n); v is not reordered. Every pass but the counting is branch-free arithmetic over the
-// array, which the compiler vectorises: the coarse buckets; the median's candidates with the
-// mode's bins; the samples near the mode's peak.
+// The number of samples below x and equal to x, over even and odd samples (as sumNear).
+void countAround(const double* __restrict v, std::size_t n, double x, std::size_t& less, std::size_t& equal) {
+  using lanes::F64x2;
+  const F64x2 c = F64x2::splat(x), zero = F64x2::splat(0.0), one = F64x2::splat(1.0);
+  F64x2 below = zero, at = zero;
+  std::size_t k = 0;
+  for (; k + 1 < n; k += 2) {
+    const F64x2 y = F64x2::load(v + k);
+    below += lanes::select(lanes::less(y, c), one, zero);
+    at += lanes::select(lanes::both(lanes::lessEqual(y, c), lanes::lessEqual(c, y)), one, zero);
+  }
+  double below0 = below.lane0(), at0 = at.lane0();
+  if (k < n) {
+    below0 += v[k] < x ? 1.0 : 0.0;
+    at0 += v[k] == x ? 1.0 : 0.0;
+  }
+  less = static_cast<std::size_t>(below0 + below.lane1());
+  equal = static_cast<std::size_t>(at0 + at.lane1());
+}
+
+// The values of ranks r0 <= r1 (r1 = r0 or r0 + 1) of the whole sample, from the candidates
+// c[0..m), which hold its ranks below .. below + m - 1 in any order (reordered here).
+inline void selectRanks(double* c, std::size_t m, std::size_t below, std::size_t r0, std::size_t r1, double& a, double& b) {
+  double* const at = c + (r0 - below);
+  std::nth_element(c, at, c + m);
+  a = *at;
+  b = r1 == r0 ? a : *std::min_element(at + 1, c + m);
+}
+
+// Packs into c[r] (r < K) the values of v[0..n) whose coarse bucket is within
+// [first[r], first[r] + span[r]], without branching (a value outside is overwritten by the next),
+// and sets m[r] to their number. In wasm, eight buckets are tested at once and the rare group that
+// holds a candidate is packed one by one.
+template <int K>
+void packCandidates(const double* __restrict v, const std::uint16_t* __restrict bucket, std::size_t n,
+                    const unsigned* first, const unsigned* span, double* const* c, std::size_t* m) {
+  std::size_t count[K] = {};
+  std::size_t k = 0;
+  auto pack = [&](std::size_t j) {
+    for (int r = 0; r < K; ++r) {
+      c[r][count[r]] = v[j];
+      count[r] += static_cast<unsigned>(bucket[j] - first[r]) <= span[r];
+    }
+  };
+#ifdef __wasm_simd128__
+  v128_t vfirst[K], vspan[K];
+  for (int r = 0; r < K; ++r) {
+    vfirst[r] = wasm_i16x8_splat(static_cast<std::int16_t>(first[r]));
+    vspan[r] = wasm_i16x8_splat(static_cast<std::int16_t>(span[r]));
+  }
+  for (; k + 8 <= n; k += 8) {
+    const v128_t b = wasm_v128_load(bucket + k);
+    v128_t hit = wasm_u16x8_le(wasm_i16x8_sub(b, vfirst[0]), vspan[0]);
+    for (int r = 1; r < K; ++r) hit = wasm_v128_or(hit, wasm_u16x8_le(wasm_i16x8_sub(b, vfirst[r]), vspan[r]));
+    if (!wasm_v128_any_true(hit)) continue;
+    for (std::size_t j = k; j < k + 8; ++j) pack(j);
+  }
+#endif
+  for (; k < n; ++k) pack(k);
+  for (int r = 0; r < K; ++r) m[r] = count[r];
+}
+
+// The averages of one component v[0..n) (n >= 1) that need more than its sum: the median and,
+// when wantMode, the mode; also its sum (for the mean, the bits of sumAndRange's). O(n), and v is
+// not reordered. The passes: the coarse buckets with the sum; their counts; the candidates of the
+// wanted ranks (median, and quartiles for the mode); the mode's bins; their counts; the samples
+// near the mode's peak.
 //
-// Median: with s the sorted sample, s[n/2] for odd n, (s[n/2 - 1] + s[n/2]) / 2 for even n. Both
-// ranks are selected exactly (nth_element) among the values of the (one, or two adjacent
-// non-empty) coarse buckets that hold them.
+// Median: with s the sorted sample, s[n/2] for odd n, (s[n/2 - 1] + s[n/2]) / 2 for even n.
 //
-// Mode: the peak of a Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR] (peak bin
-// counted twice plus its neighbours once), refined as the mean of the samples within one bin
-// width of the peak bin's centre. The quartiles only set the bin width, so they are read off
-// the coarse histogram. Below 8 samples the mode is the median.
-void medianAndMode(const double* __restrict v, std::size_t n, double vmin, double vmax, bool wantMode,
-                   AveragingScratch& ws, double& median, double& mode) {
-  CoarseHistogram hist(vmin, vmax);
+// Mode: the peak of a Freedman-Diaconis histogram over [Q1 - 3 IQR, Q3 + 3 IQR] with bin width
+// 2 IQR / n^(1/3) (peak bin counted twice plus its neighbours once), refined as the mean of the
+// samples within one bin width of the peak bin's centre. The quartiles are exact and linear
+// between ranks: Q(p) = s[i] + f (s[i + 1] - s[i]), i + f = (n - 1) p (numpy's default
+// percentile). Below 8 samples the mode is the median.
+void medianAndMode(const double* __restrict v, std::size_t n, bool wantMode, AveragingScratch& ws, double& sum,
+                   double& median, double& mode) {
+  // The wanted ranks in ascending order, in adjacent pairs: the median's, and for the mode
+  // (n >= 8) Q1's before it and Q3's after it.
+  const bool fd = wantMode && n >= 8;
+  const std::size_t upperRank = n / 2, lowerRank = n % 2 == 1 ? upperRank : upperRank - 1;
+  const std::size_t i1 = (n - 1) / 4, i3 = (3 * (n - 1)) / 4;
+  std::size_t ranks[6] = {lowerRank, upperRank};
+  if (fd) {
+    const std::size_t all[6] = {i1, i1 + 1, lowerRank, upperRank, i3, i3 + 1};
+    std::copy(all, all + 6, ranks);
+  }
+  const int pairs = fd ? 3 : 1;
+  double lo = 0.0, hi = 0.0;
+  if (!robustRange(v, n, atLeastOf(ws.sample, 256), lo, hi)) {
+    const double x = lo;
+    double vmin = 0.0, vmax = 0.0;
+    sumAndRange(v, n, sum, vmin, vmax);
+    if (!(vmax > vmin)) {  // all values are equal
+      median = mode = vmin;
+      return;
+    }
+    // When every wanted rank holds the sample's middle value, that value is the median, both
+    // quartiles (so the IQR is 0) and the mode.
+    std::size_t less = 0, equal = 0;
+    countAround(v, n, x, less, equal);
+    if (less <= ranks[0] && ranks[2 * pairs - 1] < less + equal) {
+      median = mode = x;
+      return;
+    }
+    lo = vmin;
+    hi = vmax;
+  }
+  CoarseHistogram hist;
+  hist.lo = lo;
+  hist.scale = (CoarseHistogram::kBuckets - 2) / (hi - lo);
   std::uint16_t* __restrict bucket = atLeastOf(ws.bucket, n);
-  bucketIndices(v, n, hist.lo, hist.scale, CoarseHistogram::kBuckets - 1, bucket);
+  sum = bucketIndicesAndSum(v, n, hist.lo, hist.scale, CoarseHistogram::kBuckets - 1, bucket);
   std::uint32_t* lanes = atLeastOf(ws.fdCount, static_cast<std::size_t>(kLanes) * 4097);
   countInto(bucket, n, lanes, CoarseHistogram::kBuckets, hist.count);
-  const std::size_t upperRank = n / 2, lowerRank = n % 2 == 1 ? upperRank : upperRank - 1;
-  std::size_t below, belowUpper;
-  const int bLower = hist.find(lowerRank, below), bUpper = hist.find(upperRank, belowUpper);
-  // The mode's bins, from the coarse quartiles.
-  bool fd = wantMode && n >= 8;
-  double lo = 0, hi = 0, h = 0;
-  int bins = 1;
-  if (fd) {
-    const double med = hist.quantile(n / 2), q1 = hist.quantile(n / 4), q3 = hist.quantile((3 * n) / 4);
-    const double iqr = q3 - q1;
-    if (!(iqr > 0)) {
-      fd = false;
-      mode = med;
-    } else {
-      h = 2.0 * iqr / std::cbrt(static_cast<double>(n));
-      lo = q1 - 3.0 * iqr;
-      hi = q3 + 3.0 * iqr;
-      bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((hi - lo) / h))));
-    }
+  int bk[6];
+  std::size_t below[6];
+  hist.find(ranks, 2 * pairs, bk, below);
+  unsigned first[3], span[3];
+  double* c[3];
+  double* const cand = atLeastOf(ws.candidates, 3 * n);
+  for (int r = 0; r < pairs; ++r) {
+    first[r] = static_cast<unsigned>(bk[2 * r]);
+    span[r] = static_cast<unsigned>(bk[2 * r + 1] - bk[2 * r]);
+    c[r] = cand + r * n;
   }
-  // Each sample's bin, `bins` for one outside [lo, hi).
-  std::uint16_t* __restrict bin = atLeastOf(ws.bin, n);
-  if (fd) binIndices(v, n, lo, hi, h, bins - 1, bins, bin);
-  // The median's candidates, packed without branching (a value outside the two buckets is
-  // overwritten by the next).
-  double* __restrict c = atLeastOf(ws.candidates, n);
-  std::size_t m = 0;
-  {
-    const unsigned first = static_cast<unsigned>(bLower), span = static_cast<unsigned>(bUpper - bLower);
-    std::size_t k = 0;
-#ifdef __wasm_simd128__
-    // Eight buckets tested at once; the rare group that holds a candidate is packed one by one.
-    const v128_t vfirst = wasm_i16x8_splat(static_cast<std::int16_t>(first)),
-                 vspan = wasm_i16x8_splat(static_cast<std::int16_t>(span));
-    for (; k + 8 <= n; k += 8) {
-      const v128_t b = wasm_v128_load(bucket + k);
-      if (!wasm_v128_any_true(wasm_u16x8_le(wasm_i16x8_sub(b, vfirst), vspan))) continue;
-      for (std::size_t j = k; j < k + 8; ++j) {
-        c[m] = v[j];
-        m += static_cast<unsigned>(bucket[j] - first) <= span;
-      }
-    }
-#endif
-    for (; k < n; ++k) {
-      c[m] = v[k];
-      m += static_cast<unsigned>(bucket[k] - first) <= span;
-    }
-  }
-  // The candidates hold ranks below .. below + m - 1; the two wanted ones are adjacent.
-  const auto upper = c + (upperRank - below);
-  std::nth_element(c, upper, c + m);
-  median = lowerRank == upperRank ? *upper : 0.5 * (*std::max_element(c, upper) + *upper);
+  std::size_t m[3];
+  if (fd) packCandidates<3>(v, bucket, n, first, span, c, m);
+  else packCandidates<1>(v, bucket, n, first, span, c, m);
+  double sel[6];
+  for (int r = 0; r < pairs; ++r)
+    selectRanks(c[r], m[r], below[2 * r], ranks[2 * r], ranks[2 * r + 1], sel[2 * r], sel[2 * r + 1]);
+  const double* med = fd ? sel + 2 : sel;
+  median = lowerRank == upperRank ? med[0] : 0.5 * (med[0] + med[1]);
   if (!wantMode) return;
-  if (n < 8) mode = median;
+  mode = median;
   if (!fd) return;
+  const double f1 = 0.25 * static_cast<double>((n - 1) % 4), f3 = 0.25 * static_cast<double>((3 * (n - 1)) % 4);
+  const double q1 = sel[0] + f1 * (sel[1] - sel[0]), q3 = sel[4] + f3 * (sel[5] - sel[4]);
+  const double iqr = q3 - q1;
+  if (!(iqr > 0)) return;
+  const double h = 2.0 * iqr / std::cbrt(static_cast<double>(n));
+  const double flo = q1 - 3.0 * iqr, fhi = q3 + 3.0 * iqr;
+  const int bins = std::max(1, std::min(4096, static_cast<int>(std::ceil((fhi - flo) / h))));
+  // Each sample's bin, `bins` for one outside [flo, fhi).
+  std::uint16_t* __restrict bin = atLeastOf(ws.bin, n);
+  binIndices(v, n, flo, fhi, h, bins - 1, bins, bin);
   std::vector<std::uint32_t> count(static_cast<std::size_t>(bins) + 1);
   countInto(bin, n, lanes, static_cast<std::size_t>(bins) + 1, count.data());
   int best = 0;
@@ -545,12 +663,12 @@ void medianAndMode(const double* __restrict v, std::size_t n, double vmin, doubl
     const long cnt = 2L * count[b] + (b > 0 ? count[b - 1] : 0) + (b + 1 < bins ? count[b + 1] : 0);
     if (cnt > bestCount) { bestCount = cnt; best = b; }
   }
-  const double centre = lo + (best + 0.5) * h;
+  const double centre = flo + (best + 0.5) * h;
   // The samples within h of the centre.
-  double sum = 0.0;
+  double near = 0.0;
   std::size_t picked = 0;
-  sumNear(v, n, centre, h, sum, picked);
-  mode = picked > 0 ? sum / static_cast<double>(picked) : centre;
+  sumNear(v, n, centre, h, near, picked);
+  mode = picked > 0 ? near / static_cast<double>(picked) : centre;
 }
 }  // namespace
 
@@ -648,12 +766,15 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
   }
   std::vector<Eigen::Vector3d> dir(count), point(count);
   for (int c = 0; c < 6; ++c) {
-    // Sum (for the mean) and range (for the histograms).
+    // The sum (for the mean), with the median and the mode when they are wanted.
     const double* __restrict v = c0 + c * n;
-    double total = 0.0, lo = 0.0, hi = 0.0;
-    sumAndRange(v, n, total, lo, hi);
-    double median = lo, mode = lo;  // if all values are equal
-    if (wantMedian && hi > lo) medianAndMode(v, n, lo, hi, wantMode, scratch, median, mode);
+    double total = 0.0, median = 0.0, mode = 0.0;
+    if (wantMedian) {
+      medianAndMode(v, n, wantMode, scratch, total, median, mode);
+    } else {
+      double lo = 0.0, hi = 0.0;
+      sumAndRange(v, n, total, lo, hi);
+    }
     const double mean = total / static_cast<double>(n);
     for (int w = 0; w < count; ++w) {
       const double a = which[w] == Averaging::Mean ? mean : which[w] == Averaging::Median ? median : mode;
