@@ -276,58 +276,6 @@ TEST(HelicalPairs, EqualTheAxesFormedOneByOneWithEigenQuaternions) {
   EXPECT_EQ(pairs.considered, static_cast<long long>(sel.size() * (sel.size() - 1) / 2));
 }
 
-TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
-  // The median is selected in O(n) (a coarse histogram, then nth_element among the candidates
-  // of the one or two buckets holding the middle ranks); it must be the exact median of a full
-  // sort, for an odd and for an even number of pairs. The mean: the plain average.
-  bool seen[2] = {false, false};
-  for (int frames = 150; frames < 170 && !(seen[0] && seen[1]); ++frames) {
-    SyntheticOptions so;
-    so.noiseSdMm = 1.0;
-    so.romDeg = 40;
-    so.frames = frames;
-    const auto s = makeSynthetic(so);
-    const Fixture fx = fixture(s);
-    const JointData& data = fx.data;
-    const std::vector<int> sel = allFrames(data);
-    const EstimateOptions o;
-    const HelicalPairs pairs = helicalPairs(data, sel, o);
-    const std::size_t n = pairs.size();
-    ASSERT_GT(n, 1000u);
-    if (seen[n % 2]) continue;
-    seen[n % 2] = true;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(pairs.unweighted.nn);
-    const Eigen::Vector3d ref = es.eigenvectors().col(2);
-    const Eigen::Vector3d& O = pairs.schwartzOrigin;
-    Eigen::Matrix<double, 6, 1> median, mean;
-    for (int c = 0; c < 6; ++c) {
-      std::vector<double> v(n);
-      double sum = 0;
-      for (std::size_t k = 0; k < n; ++k) {
-        const Eigen::Vector3d nk = pairs.axis(k).n, sk = pairs.axis(k).s;
-        const double sign = nk.dot(ref) < 0 ? -1.0 : 1.0;
-        v[k] = c < 3 ? sign * nk[c] : sk[c - 3] + nk[c - 3] * nk.dot(O) - O[c - 3];
-        sum += v[k];
-      }
-      std::sort(v.begin(), v.end());
-      median[c] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-      mean[c] = sum / static_cast<double>(n);
-    }
-    for (Averaging w : {Averaging::Median, Averaging::Mean}) {
-      const Eigen::Matrix<double, 6, 1>& x = w == Averaging::Median ? median : mean;
-      const Eigen::Vector3d d = x.head<3>().normalized(), p = x.tail<3>();
-      Line expected;
-      expected.direction = canonicalDirection(d);
-      expected.point = nearestOnLine(O + p - d * d.dot(p), expected.direction, data.jointRef);
-      const Result r = schwartz(data, sel, pairs, w);
-      ASSERT_TRUE(r.ok()) << r.message;
-      EXPECT_LT(lineAngleDeg(r.axisRef.direction, expected.direction), 1e-9) << n;
-      EXPECT_LT((r.axisRef.point - expected.point).norm(), 1e-8) << n;
-    }
-  }
-  EXPECT_TRUE(seen[0] && seen[1]);
-}
-
 namespace {
 
 /// The Schwartz mode of one component as helical.cpp defines it, written the plain way: the
@@ -401,6 +349,38 @@ std::array<Line, 3> plainSchwartzAxes(const HelicalPairs& pairs, const JointData
 }
 
 }  // namespace
+
+TEST(Schwartz, MedianAndMeanEqualASortOfEachComponent) {
+  // The median is selected in O(n) (a coarse histogram over a sampled range, then nth_element
+  // among the candidates of the buckets holding the middle ranks); it must be the exact median of
+  // a full sort (plainSchwartzAxes), for an odd and for an even number of pairs. The mean: the
+  // plain average.
+  bool seen[2] = {false, false};
+  for (int frames = 150; frames < 170 && !(seen[0] && seen[1]); ++frames) {
+    SyntheticOptions so;
+    so.noiseSdMm = 1.0;
+    so.romDeg = 40;
+    so.frames = frames;
+    const auto s = makeSynthetic(so);
+    const Fixture fx = fixture(s);
+    const JointData& data = fx.data;
+    const std::vector<int> sel = allFrames(data);
+    const EstimateOptions o;
+    const HelicalPairs pairs = helicalPairs(data, sel, o);
+    const std::size_t n = pairs.size();
+    ASSERT_GT(n, 1000u);
+    if (seen[n % 2]) continue;
+    seen[n % 2] = true;
+    const std::array<Line, 3> expected = plainSchwartzAxes(pairs, data);
+    for (int w : {0, 1}) {
+      const Result r = schwartz(data, sel, pairs, w == 0 ? Averaging::Mean : Averaging::Median);
+      ASSERT_TRUE(r.ok()) << r.message;
+      EXPECT_LT(lineAngleDeg(r.axisRef.direction, expected[w].direction), 1e-9) << n;
+      EXPECT_LT((r.axisRef.point - expected[w].point).norm(), 1e-8) << n;
+    }
+  }
+  EXPECT_TRUE(seen[0] && seen[1]);
+}
 
 TEST(Schwartz, AllThreeAveragesEqualAPlainImplementationOnAGridTrial) {
   // One trial of the paper's grid per scenario (B combined noise, 20 degrees: ~19 900 pairs; A

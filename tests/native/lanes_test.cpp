@@ -80,8 +80,9 @@ TEST(Lanes, TotalAddsLaneZeroAndLaneOne) {
 }
 
 TEST(Lanes, MasksCombineLaneByLane) {
-  // notEqual is the scalar !=, both is and, butNot is "and not", any is "either lane": each
-  // checked on every pair of awkward values in both lanes (NaN != NaN is true, as for doubles).
+  // notEqual is the scalar !=, equal the scalar ==, both is and, butNot is "and not", any is
+  // "either lane": each checked on every pair of awkward values in both lanes (NaN != NaN is
+  // true and NaN == NaN false, as for doubles).
   for (double a0 : awkward())
     for (double a1 : awkward())
       for (double b0 : awkward()) {
@@ -89,13 +90,15 @@ TEST(Lanes, MasksCombineLaneByLane) {
         const F64x2 a = F64x2::load(pa), b = F64x2::load(pb), one = F64x2::splat(1.0), zero = F64x2::splat(0.0);
         const lanes::Mask2 ne = lanes::notEqual(a, b), lt = lanes::less(a, b);
         const F64x2 got[] = {lanes::select(ne, one, zero), lanes::select(lanes::both(ne, lt), one, zero),
-                             lanes::select(lanes::butNot(ne, lt), one, zero)};
+                             lanes::select(lanes::butNot(ne, lt), one, zero),
+                             lanes::select(lanes::equal(a, b), one, zero)};
         bool anyWant = false;
         for (int l = 0; l < 2; ++l) {
           const double x = pa[l], y = pb[l];
-          const double want[] = {x != y ? 1.0 : 0.0, (x != y && x < y) ? 1.0 : 0.0, (x != y && !(x < y)) ? 1.0 : 0.0};
+          const double want[] = {x != y ? 1.0 : 0.0, (x != y && x < y) ? 1.0 : 0.0, (x != y && !(x < y)) ? 1.0 : 0.0,
+                                 x == y ? 1.0 : 0.0};
           anyWant |= x != y;
-          for (int k = 0; k < 3; ++k) EXPECT_EQ(l == 0 ? got[k].lane0() : got[k].lane1(), want[k]) << k << " lane " << l << " on " << x << ", " << y;
+          for (int k = 0; k < 4; ++k) EXPECT_EQ(l == 0 ? got[k].lane0() : got[k].lane1(), want[k]) << k << " lane " << l << " on " << x << ", " << y;
         }
         EXPECT_EQ(lanes::any(ne), anyWant) << a0 << ", " << a1 << ", " << b0;
       }

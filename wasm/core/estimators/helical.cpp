@@ -334,19 +334,23 @@ struct CoarseHistogram {
 
 // The range for the coarse buckets: from every (n / s)-th of v[0..n) (s = min(n, 256) samples),
 // the sample's quartiles widened by their distance on each side, which holds the wanted ranks
-// (the median and the quartiles) with a wide margin. False when the two are equal (then `lo` is
-// their value: the sample's middle half is one value, as a direction component of exactly 1 in
-// the grid's noise-free cells) or not finite; the caller then falls back on the minimum and maximum.
-bool robustRange(const double* v, std::size_t n, double* sample, double& lo, double& hi) {
+// (the median and the quartiles) with a wide margin. `middle` is the lower sample quartile. False
+// when the two quartiles are equal (the sample's middle half is one value, `middle`, as a
+// direction component of exactly 1 in the grid's rigid-cluster cells) or their distance is not
+// finite; the caller then falls back on the minimum and maximum.
+bool robustRange(const double* v, std::size_t n, double* sample, double& lo, double& hi, double& middle) {
   constexpr std::size_t kSample = 256;
   const std::size_t s = std::min(n, kSample), stride = n / s;
   for (std::size_t k = 0; k < s; ++k) sample[k] = v[k * stride];
   const std::size_t a = s / 4, b = s - 1 - a;
-  if (b <= a) return false;
+  if (b <= a) {
+    middle = sample[0];
+    return false;
+  }
   std::nth_element(sample, sample + a, sample + s);
   std::nth_element(sample + a + 1, sample + b, sample + s);  // those after a are not below it
   const double qa = sample[a], qb = sample[b], d = qb - qa;
-  lo = hi = qa;
+  middle = qa;
   if (!(d > 0.0) || !std::isfinite(d)) return false;
   lo = qa - d;
   hi = qb + d;
@@ -517,7 +521,7 @@ void countAround(const double* __restrict v, std::size_t n, double x, std::size_
   for (; k + 1 < n; k += 2) {
     const F64x2 y = F64x2::load(v + k);
     below += lanes::select(lanes::less(y, c), one, zero);
-    at += lanes::select(lanes::both(lanes::lessEqual(y, c), lanes::lessEqual(c, y)), one, zero);
+    at += lanes::select(lanes::equal(y, c), one, zero);
   }
   double below0 = below.lane0(), at0 = at.lane0();
   if (k < n) {
@@ -596,9 +600,8 @@ void medianAndMode(const double* __restrict v, std::size_t n, bool wantMode, Ave
     std::copy(all, all + 6, ranks);
   }
   const int pairs = fd ? 3 : 1;
-  double lo = 0.0, hi = 0.0;
-  if (!robustRange(v, n, atLeastOf(ws.sample, 256), lo, hi)) {
-    const double x = lo;
+  double lo = 0.0, hi = 0.0, x = 0.0;
+  if (!robustRange(v, n, atLeastOf(ws.sample, 256), lo, hi, x)) {
     double vmin = 0.0, vmax = 0.0;
     sumAndRange(v, n, sum, vmin, vmax);
     if (!(vmax > vmin)) {  // all values are equal

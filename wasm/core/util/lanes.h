@@ -46,6 +46,7 @@ inline F64x2 max(F64x2 a, F64x2 b) { return {wasm_f64x2_pmax(a.v, b.v)}; }
 inline Mask2 greater(F64x2 a, F64x2 b) { return {wasm_f64x2_gt(a.v, b.v)}; }
 inline Mask2 less(F64x2 a, F64x2 b) { return {wasm_f64x2_lt(a.v, b.v)}; }
 inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {wasm_f64x2_le(a.v, b.v)}; }
+inline Mask2 equal(F64x2 a, F64x2 b) { return {wasm_f64x2_eq(a.v, b.v)}; }
 inline Mask2 notEqual(F64x2 a, F64x2 b) { return {wasm_f64x2_ne(a.v, b.v)}; }
 /// a and b, a and not b, lane by lane; whether any lane is true.
 inline Mask2 both(Mask2 a, Mask2 b) { return {wasm_v128_and(a.v, b.v)}; }
@@ -101,6 +102,7 @@ inline F64x2 abs(F64x2 a) { return fromBits(bitsOf(a.v) & V2i{0x7fffffffffffffff
 inline Mask2 greater(F64x2 a, F64x2 b) { return {(V2i)(a.v > b.v)}; }
 inline Mask2 less(F64x2 a, F64x2 b) { return {(V2i)(a.v < b.v)}; }
 inline Mask2 lessEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v <= b.v)}; }
+inline Mask2 equal(F64x2 a, F64x2 b) { return {(V2i)(a.v == b.v)}; }
 inline Mask2 notEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v != b.v)}; }
 /// a and b, a and not b, lane by lane; whether any lane is true.
 inline Mask2 both(Mask2 a, Mask2 b) { return {a.v & b.v}; }
@@ -132,6 +134,7 @@ inline double max(double a, double b) { return a < b ? b : a; }
 inline bool greater(double a, double b) { return a > b; }
 inline bool less(double a, double b) { return a < b; }
 inline bool lessEqual(double a, double b) { return a <= b; }
+inline bool equal(double a, double b) { return a == b; }
 inline bool notEqual(double a, double b) { return a != b; }
 inline bool both(bool a, bool b) { return a && b; }
 inline bool butNot(bool a, bool b) { return a && !b; }
