@@ -81,7 +81,7 @@ TEST(Lanes, TotalAddsLaneZeroAndLaneOne) {
 
 TEST(Lanes, MasksCombineLaneByLane) {
   // notEqual is the scalar !=, equal the scalar ==, both is and, butNot is "and not", any is
-  // "either lane": each checked on every pair of awkward values in both lanes (NaN != NaN is
+  // "either lane", lane0 and lane1 each lane's truth: each checked on every pair of awkward values in both lanes (NaN != NaN is
   // true and NaN == NaN false, as for doubles).
   for (double a0 : awkward())
     for (double a1 : awkward())
@@ -101,6 +101,8 @@ TEST(Lanes, MasksCombineLaneByLane) {
           for (int k = 0; k < 4; ++k) EXPECT_EQ(l == 0 ? got[k].lane0() : got[k].lane1(), want[k]) << k << " lane " << l << " on " << x << ", " << y;
         }
         EXPECT_EQ(lanes::any(ne), anyWant) << a0 << ", " << a1 << ", " << b0;
+        EXPECT_EQ(lanes::lane0(ne), pa[0] != pb[0]) << a0 << ", " << b0;
+        EXPECT_EQ(lanes::lane1(lt), pa[1] < pb[1]) << a1 << ", " << -b0;
       }
 }
 

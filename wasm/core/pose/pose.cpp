@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <type_traits>
 
 #include "pose/rigid_fit.h"
 #include "util/lanes.h"
@@ -166,23 +167,42 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     auto frameMatrix = [&](int f, Eigen::Matrix3Xd& X) {
       for (int k = 0; k < K; ++k) X.col(k) = trial.at(f, markers[k]);
     };
-    // Buffers of the fixed-size hot loops below (no heap traffic per frame). A full frame's markers
-    // and the shape's centred columns are kept as coordinate arrays (structure of arrays), so that
-    // the sums over markers take two markers at a time (lanes::F64x2: wasm SIMD, or the compiler's
-    // two-double vector natively, the same bits): lane 0 the even markers, lane 1 the odd ones, an
-    // odd last marker added into lane 0, then the two lanes added.
-    std::vector<Eigen::Vector3d> labBuf(K), localBuf(K);
-    // Two frames' markers (slots 0 and 1: the full-visibility path fits two frames at a time).
-    std::vector<double> coords(9 * static_cast<std::size_t>(K));
-    double *const ax = coords.data(), *const ay = ax + K, *const az = ay + K;  // shape, centred
-    double* const labSlot[2] = {az + K, az + 4 * K};                          // a frame's markers, lab: x, y, z
+    // Buffers of the fixed-size hot loops below (no heap traffic per frame). The full-visibility
+    // path fits two frames at a time, one in each lane of lanes::F64x2 (wasm SIMD, or the
+    // compiler's two-double vector natively, the same bits), and a lone frame with plain doubles,
+    // by the same code: each lane sums over the markers in their order, so a frame's pose has the
+    // same bits whichever way it was fitted, and no sum is split across lanes.
+    using lanes::F64x2;
+    std::vector<double> shapeCoords(3 * static_cast<std::size_t>(K));
+    double *const ax = shapeCoords.data(), *const ay = ax + K, *const az = ay + K;  // shape, centred
+    std::vector<F64x2> lab2(3 * static_cast<std::size_t>(K));   // two frames' markers (lab x, y, z per marker)
+    std::vector<double> lab1(3 * static_cast<std::size_t>(K));  // one frame's
     std::vector<int> idx(K);
+    std::vector<Eigen::Vector3d> labBuf(K), localBuf(K);  // the general path's visible markers
     Eigen::Matrix3Xd localN(3, K), labN(3, K);
     Eigen::Vector3d shapeMean;
     double shapeSs = 0.0;
     const double* xyz = trial.xyz.data();
     const std::size_t rowStride = static_cast<std::size_t>(trial.markers) * 3;
-    using lanes::F64x2;
+    auto rowOf = [&](int f) { return xyz + static_cast<std::size_t>(f) * rowStride; };
+    // The value type's buffer, a lane of a value, and a value with one lane replaced (V = double:
+    // the value itself).
+    auto labOf = [&](auto zero) {
+      if constexpr (std::is_same_v<decltype(zero), double>) return lab1.data();
+      else return lab2.data();
+    };
+    auto laneOf = [](auto v, int i) {
+      if constexpr (std::is_same_v<decltype(v), double>) return v;
+      else return i ? v.lane1() : v.lane0();
+    };
+    auto setLane = [](auto& v, int i, double x) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(v)>, double>) v = x;
+      else v = i ? F64x2::of(v.lane0(), x) : F64x2::of(x, v.lane1());
+    };
+    auto loadAt = [](auto zero, const double* const* rows, int o) {
+      if constexpr (std::is_same_v<decltype(zero), double>) return rows[0][o];
+      else return F64x2::of(rows[0][o], rows[1][o]);
+    };
     // The reference shape's centred columns and their sum of squares are the same in every frame
     // with all markers visible: computed once per shape.
     auto setShape = [&](const Eigen::Matrix3Xd& sh) {
@@ -194,78 +214,63 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         shapeSs += c.squaredNorm();
       }
     };
-    // The sums of full frame f against the shape set by setShape: the markers read straight from
-    // the trial into slot `slot` (x, y, z arrays), their centroid cb; H = sum_k a_k (b_k - cb)^T
-    // and G = sum |a_k|^2 + |b_k - cb|^2, two markers at a time. With testVisible, false (and no
-    // sums) when a marker is missing in the frame.
-    auto frameSums = [&](int f, int slot, Eigen::Vector3d& cb, Eigen::Matrix3d& H, double& G, bool testVisible) {
-      double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
-      const double* row = xyz + static_cast<std::size_t>(f) * rowStride;
-      double cx = 0.0, cy = 0.0, cz = 0.0;
+    // The rotation of full frame rows[0] (V = double) or of rows[0] and rows[1] (V = F64x2, lane
+    // i the frame rows[i]) against the shape set by setShape: the markers read straight from the
+    // trial into labOf(V), their centroid cb, H = sum_k a_k (b_k - cb)^T and G = sum_k |a_k|^2 +
+    // |b_k - cb|^2, then QCP (rigid_fit.h) on H and G / 2, R row-major. ok[i]: lane i's rotation
+    // is QCP's (else poseOf fits that frame with umeyama). With testVisible, false (and nothing
+    // fitted) when a marker is missing in a frame.
+    auto fitFull = [&](auto zero, const double* const* rows, auto* cb, auto* R, bool* ok, bool testVisible) {
+      using V = decltype(zero);
+      const auto b = [](double x) { return lanes::broadcast<V>(x); };
+      V* const lab = labOf(zero);
+      V cx = zero, cy = zero, cz = zero;
       for (int k = 0; k < K; ++k) {
-        const double* p = row + 3 * markers[k];
-        bx[k] = p[0]; by[k] = p[1]; bz[k] = p[2];
-        cx += p[0]; cy += p[1]; cz += p[2];
+        const int o = 3 * markers[k];
+        const V x = loadAt(zero, rows, o), y = loadAt(zero, rows, o + 1), z = loadAt(zero, rows, o + 2);
+        lab[3 * k] = x; lab[3 * k + 1] = y; lab[3 * k + 2] = z;
+        cx += x; cy += y; cz += z;
       }
-      // A non-finite coordinate (a missing marker) makes its sum non-finite. (A sum of finite
-      // coordinates that overflows ends the fast path too, to the same effect: the general path.)
-      if (testVisible && !std::isfinite(cx + cy + cz)) return false;
-      cb = Eigen::Vector3d(cx, cy, cz) / K;
-      // One marker (doubles) or two (F64x2) into the nine sums of H (row-major) and G's.
-      auto add = [](auto xa, auto ya, auto za, auto ux, auto uy, auto uz, auto* h, auto& g) {
+      // A non-finite coordinate (a missing marker) makes its sum non-finite, and s - s is then
+      // NaN, not 0. (A sum of finite coordinates that overflows ends the fast path too, to the
+      // same effect: the general path.)
+      if (testVisible) {
+        const V s = cx + cy + cz;
+        if (lanes::any(lanes::notEqual(s - s, zero))) return false;
+      }
+      const V n = b(static_cast<double>(K));
+      cb[0] = cx / n; cb[1] = cy / n; cb[2] = cz / n;
+      V h[9], g = zero;
+      for (V& e : h) e = zero;
+      for (int k = 0; k < K; ++k) {
+        const V ux = lab[3 * k] - cb[0], uy = lab[3 * k + 1] - cb[1], uz = lab[3 * k + 2] - cb[2];
+        const V xa = b(ax[k]), ya = b(ay[k]), za = b(az[k]);
         h[0] += xa * ux; h[1] += xa * uy; h[2] += xa * uz;
         h[3] += ya * ux; h[4] += ya * uy; h[5] += ya * uz;
         h[6] += za * ux; h[7] += za * uy; h[8] += za * uz;
         g += ux * ux + uy * uy + uz * uz;
-      };
-      F64x2 h2[9], g2 = F64x2::splat(0.0);
-      for (F64x2& v : h2) v = F64x2::splat(0.0);
-      const F64x2 cx2 = F64x2::splat(cb.x()), cy2 = F64x2::splat(cb.y()), cz2 = F64x2::splat(cb.z());
-      int k = 0;
-      for (; k + 1 < K; k += 2)
-        add(F64x2::load(ax + k), F64x2::load(ay + k), F64x2::load(az + k), F64x2::load(bx + k) - cx2,
-            F64x2::load(by + k) - cy2, F64x2::load(bz + k) - cz2, h2, g2);
-      double h[9], g = g2.lane0();
-      for (int i = 0; i < 9; ++i) h[i] = h2[i].lane0();
-      if (k < K) add(ax[k], ay[k], az[k], bx[k] - cb.x(), by[k] - cb.y(), bz[k] - cb.z(), h, g);
-      H << h[0] + h2[0].lane1(), h[1] + h2[1].lane1(), h[2] + h2[2].lane1(), h[3] + h2[3].lane1(), h[4] + h2[4].lane1(),
-          h[5] + h2[5].lane1(), h[6] + h2[6].lane1(), h[7] + h2[7].lane1(), h[8] + h2[8].lane1();
-      G = shapeSs + (g + g2.lane1());
+      }
+      ok[0] = ok[1] = false;
+      if (!options.fastRotation) return true;
+      const V E0 = b(0.5) * (b(shapeSs) + g);
+      if constexpr (std::is_same_v<V, double>) ok[0] = qcpRotation(h, E0, R);
+      else qcpRotation(h, E0, R, ok);
       return true;
     };
-    // The pose of `sh` from a frame's sums (slot: its markers, for umeyama, the fallback); `fitted`:
-    // QCP's rotation already found.
-    auto finishPose = [&](const Eigen::Matrix3Xd& sh, int slot, const Eigen::Vector3d& cb, Eigen::Matrix3d& R,
-                          Eigen::Vector3d& t, bool fitted) {
-      if (fitted) {
-        t = cb - R * shapeMean;
+    // Lane i's pose from fitFull: Ri from R and ti = cb - Ri mean a; umeyama (the fallback) on
+    // the frame's markers where QCP declined, its rotation then written into lane i of R.
+    auto poseOf = [&](auto* R, const auto* cb, bool ok, int i, const Eigen::Matrix3Xd& sh, Eigen::Matrix3d& Ri,
+                      Eigen::Vector3d& ti) {
+      if (ok) {
+        for (int r = 0; r < 9; ++r) Ri(r / 3, r % 3) = laneOf(R[r], i);
+        ti = Eigen::Vector3d(laneOf(cb[0], i), laneOf(cb[1], i), laneOf(cb[2], i)) - Ri * shapeMean;
         return;
       }
-      const double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
-      for (int j = 0; j < K; ++j) labN.col(j) = Eigen::Vector3d(bx[j], by[j], bz[j]);
-      umeyamaRotation(sh, labN, R, t);
-    };
-    // Pose of `sh` in full frame f (its markers in slot 0): QCP, with umeyama as the fallback.
-    auto fullFramePose = [&](const Eigen::Matrix3Xd& sh, int f, Eigen::Vector3d& cb, Eigen::Matrix3d& R, Eigen::Vector3d& t,
-                             bool testVisible) {
-      Eigen::Matrix3d H;
-      double G;
-      if (!frameSums(f, 0, cb, H, G, testVisible)) return false;
-      finishPose(sh, 0, cb, R, t, options.fastRotation && qcpRotation(H, 0.5 * G, R));
-      return true;
-    };
-    // The same for full frames f0 and f1 at once (slots 0 and 1), QCP in two lanes
-    // (qcpRotation2: the same bits as two calls of qcpRotation).
-    auto fullFramePose2 = [&](const Eigen::Matrix3Xd& sh, int f0, int f1, Eigen::Vector3d* cb, Eigen::Matrix3d* R,
-                              Eigen::Vector3d* t, bool testVisible) {
-      Eigen::Matrix3d H[2];
-      double G[2];
-      if (!frameSums(f0, 0, cb[0], H[0], G[0], testVisible) || !frameSums(f1, 1, cb[1], H[1], G[1], testVisible)) return false;
-      bool fitted[2] = {false, false};
-      if (options.fastRotation) qcpRotation2(H[0], 0.5 * G[0], H[1], 0.5 * G[1], R[0], R[1], fitted);
-      finishPose(sh, 0, cb[0], R[0], t[0], fitted[0]);
-      finishPose(sh, 1, cb[1], R[1], t[1], fitted[1]);
-      return true;
+      const auto* lab = labOf(R[0]);
+      for (int j = 0; j < K; ++j)
+        labN.col(j) = Eigen::Vector3d(laneOf(lab[3 * j], i), laneOf(lab[3 * j + 1], i), laneOf(lab[3 * j + 2], i));
+      umeyamaRotation(sh, labN, Ri, ti);
+      for (int r = 0; r < 9; ++r) setLane(R[r], i, Ri(r / 3, r % 3));
     };
     Eigen::Matrix3Xd firstLab(3, K);
     frameMatrix(fused ? first : fullFrames.front(), firstLab);
@@ -280,14 +285,14 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       setShape(shape);
       std::fill(sum.begin(), sum.end(), Eigen::Vector3d::Zero());
       int used = 0;
-      // Shape frame s posed (its markers in slot `slot`): the frame in local coordinates,
-      // R^T (b_k - t), added to the sums, and its largest distance from the shape.
-      auto accumulate = [&](std::size_t s, int slot, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
-        const double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
+      // Shape frame s posed (its markers in lane i of lab, from fitFull): the frame in local
+      // coordinates, R^T (b_k - t), added to the sums, and its largest distance from the shape.
+      auto accumulate = [&](std::size_t s, const auto* lab, int i, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
         double worst = 0.0;
         const bool keep = !outlier[s];
         for (int k = 0; k < K; ++k) {
-          const Eigen::Vector3d aligned = R.transpose() * (Eigen::Vector3d(bx[k], by[k], bz[k]) - t);
+          const Eigen::Vector3d b(laneOf(lab[3 * k], i), laneOf(lab[3 * k + 1], i), laneOf(lab[3 * k + 2], i));
+          const Eigen::Vector3d aligned = R.transpose() * (b - t);
           worst = std::max(worst, (aligned - shape.col(k)).squaredNorm());
           if (keep) sum[k] += aligned;
         }
@@ -296,17 +301,26 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       };
       std::size_t s = 0;
       for (; s + 1 < shapeFrames.size(); s += 2) {
-        Eigen::Matrix3d R[2];
-        Eigen::Vector3d t[2], cb[2];
-        fullFramePose2(shape, shapeFrames[s], shapeFrames[s + 1], cb, R, t, false);
-        accumulate(s, 0, R[0], t[0]);
-        accumulate(s + 1, 1, R[1], t[1]);
+        const double* rows[2] = {rowOf(shapeFrames[s]), rowOf(shapeFrames[s + 1])};
+        F64x2 cb[3], R[9];
+        bool ok[2];
+        fitFull(F64x2::splat(0.0), rows, cb, R, ok, false);
+        for (int i = 0; i < 2; ++i) {
+          Eigen::Matrix3d Ri;
+          Eigen::Vector3d ti;
+          poseOf(R, cb, ok[i], i, shape, Ri, ti);
+          accumulate(s + i, lab2.data(), i, Ri, ti);
+        }
       }
       if (s < shapeFrames.size()) {
-        Eigen::Matrix3d R;
-        Eigen::Vector3d t, cb;
-        fullFramePose(shape, shapeFrames[s], cb, R, t, false);
-        accumulate(s, 0, R, t);
+        const double* rows[1] = {rowOf(shapeFrames[s])};
+        double cb[3], R[9];
+        bool ok[2];
+        fitFull(0.0, rows, cb, R, ok, false);
+        Eigen::Matrix3d Ri;
+        Eigen::Vector3d ti;
+        poseOf(R, cb, ok[0], 0, shape, Ri, ti);
+        accumulate(s, lab1.data(), 0, Ri, ti);
       }
       if (used == 0) break;
       Eigen::Matrix3Xd mean(3, K);
@@ -341,51 +355,33 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       return c;
     };
     // Hot loop: plain fixed-size arithmetic over the visible markers, no heap traffic. Frames with
-    // every marker visible (the usual case) take the fast path above (fullFramePose): the markers
+    // every marker visible (the usual case) take the fast path above (fitFull): the markers
     // are read straight from the trial with no gather.
     maxima.clear();
     maxima.reserve(static_cast<std::size_t>(last - first + 1));
     bool gapFound = false;
     setShape(shape);
-    // A full frame's residuals, its markers in slot `slot`: R a_k + t - b_k = R (a_k - mean a) -
-    // (b_k - cb), as t = cb - R mean a, two markers at a time. Each lane keeps its sum and its
-    // first largest residual (with its marker, as a double), and the lanes are merged into the
-    // first largest overall.
-    auto fullFrameResidual = [&](int slot, const Eigen::Matrix3d& R, const Eigen::Vector3d& cb, double& ss, double& worst,
-                                 int& worstK) {
-      const double *const bx = labSlot[slot], *const by = bx + K, *const bz = by + K;
-      auto residual2 = [&](auto xa, auto ya, auto za, auto ux, auto uy, auto uz) {
-        using V = decltype(xa);
-        const auto b = [](double v) { return lanes::broadcast<V>(v); };
-        const V rx = b(R(0, 0)) * xa + b(R(0, 1)) * ya + b(R(0, 2)) * za - (ux - b(cb.x()));
-        const V ry = b(R(1, 0)) * xa + b(R(1, 1)) * ya + b(R(1, 2)) * za - (uy - b(cb.y()));
-        const V rz = b(R(2, 0)) * xa + b(R(2, 1)) * ya + b(R(2, 2)) * za - (uz - b(cb.z()));
-        return rx * rx + ry * ry + rz * rz;
-      };
-      F64x2 ss2 = F64x2::splat(0.0), worst2 = F64x2::splat(-1.0), at2 = F64x2::splat(-1.0);
-      F64x2 k2 = F64x2::of(0.0, 1.0);
-      const F64x2 two = F64x2::splat(2.0);
-      int k = 0;
-      for (; k + 1 < K; k += 2, k2 += two) {
-        const F64x2 r2 = residual2(F64x2::load(ax + k), F64x2::load(ay + k), F64x2::load(az + k), F64x2::load(bx + k),
-                                   F64x2::load(by + k), F64x2::load(bz + k));
-        ss2 += r2;
-        const auto larger = lanes::greater(r2, worst2);
-        worst2 = lanes::select(larger, r2, worst2);
-        at2 = lanes::select(larger, k2, at2);
-      }
-      ss = ss2.lane0();
-      // The first largest of the two lanes: lane 1 when larger, or as large at an earlier marker.
-      const double w0 = worst2.lane0(), w1 = worst2.lane1(), i0 = at2.lane0(), i1 = at2.lane1();
-      const bool odd = w1 > w0 || (w1 == w0 && i1 >= 0 && (i0 < 0 || i1 < i0));
-      worst = odd ? w1 : w0;
-      worstK = static_cast<int>(odd ? i1 : i0);
-      if (k < K) {
-        const double r2 = residual2(ax[k], ay[k], az[k], bx[k], by[k], bz[k]);
+    // The residuals of fitFull's frames (R, cb; the markers in labOf(V)): R a_k + t - b_k =
+    // R (a_k - mean a) - (b_k - cb), as t = cb - R mean a, in marker order in each lane: their sum
+    // of squares ss and the first largest, worst, at marker worstK (a double).
+    auto residuals = [&](const auto* R, const auto* cb, auto& ss, auto& worst, auto& worstK) {
+      using V = std::decay_t<decltype(ss)>;
+      const auto b = [](double x) { return lanes::broadcast<V>(x); };
+      const V* const lab = labOf(b(0.0));
+      ss = b(0.0);
+      worst = b(-1.0);
+      worstK = b(-1.0);
+      for (int k = 0; k < K; ++k) {
+        const V xa = b(ax[k]), ya = b(ay[k]), za = b(az[k]);
+        const V rx = R[0] * xa + R[1] * ya + R[2] * za - (lab[3 * k] - cb[0]);
+        const V ry = R[3] * xa + R[4] * ya + R[5] * za - (lab[3 * k + 1] - cb[1]);
+        const V rz = R[6] * xa + R[7] * ya + R[8] * za - (lab[3 * k + 2] - cb[2]);
+        const V r2 = rx * rx + ry * ry + rz * rz;
         ss += r2;
-        if (r2 > worst) { worst = r2; worstK = k; }
+        const auto larger = lanes::greater(r2, worst);
+        worst = lanes::select(larger, r2, worst);
+        worstK = lanes::select(larger, b(static_cast<double>(k)), worstK);
       }
-      ss += ss2.lane1();
     };
     // Frame f's pose and residuals (n markers) into the output.
     auto keepPose = [&](int f, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double ss, double worst, int worstK,
@@ -399,19 +395,22 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       maxima.push_back(out.maxResidualMm[f]);
     };
     int f = first;
-    // The full-visibility path fits two frames at a time (fullFramePose2); a frame with a marker
-    // missing ends it.
+    // The full-visibility path fits two frames at a time (fitFull in two lanes); a frame with a
+    // marker missing ends it.
     if (fused) {
       for (; f + 1 <= last; f += 2) {
-        Eigen::Matrix3d R[2];
-        Eigen::Vector3d t[2], cb[2];
-        if (!fullFramePose2(shape, f, f + 1, cb, R, t, true)) { gapFound = true; break; }
+        const double* rows[2] = {rowOf(f), rowOf(f + 1)};
+        F64x2 cb[3], R[9];
+        bool ok[2];
+        if (!fitFull(F64x2::splat(0.0), rows, cb, R, ok, true)) { gapFound = true; break; }
+        Eigen::Matrix3d Ri[2];
+        Eigen::Vector3d ti[2];
+        for (int i = 0; i < 2; ++i) poseOf(R, cb, ok[i], i, shape, Ri[i], ti[i]);
+        F64x2 ss, worst, worstK;
+        residuals(R, cb, ss, worst, worstK);
         for (int i = 0; i < 2; ++i) {
-          double ss, worst;
-          int worstK;
           out.visibleCount[f + i] = static_cast<std::uint8_t>(K);
-          fullFrameResidual(i, R[i], cb[i], ss, worst, worstK);
-          keepPose(f + i, R[i], t[i], ss, worst, worstK, K);
+          keepPose(f + i, Ri[i], ti[i], laneOf(ss, i), laneOf(worst, i), static_cast<int>(laneOf(worstK, i)), K);
         }
       }
     }
@@ -423,10 +422,14 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       double ss = 0.0, worst = -1.0;
       int worstK = -1;
       if (m == full) {
-        Eigen::Vector3d cb;
-        if (!fullFramePose(shape, f, cb, R, t, fused)) { gapFound = true; break; }
+        const double* rows[1] = {rowOf(f)};
+        double cb[3], Rr[9], at;
+        bool ok[2];
+        if (!fitFull(0.0, rows, cb, Rr, ok, fused)) { gapFound = true; break; }
         if (fused) out.visibleCount[f] = static_cast<std::uint8_t>(K);
-        fullFrameResidual(0, R, cb, ss, worst, worstK);
+        poseOf(Rr, cb, ok[0], 0, shape, R, t);
+        residuals(Rr, cb, ss, worst, at);
+        worstK = static_cast<int>(at);
       } else {
         if (n < 3 || subsetCollinear(m)) {
           out.issue[f] = n < 3 ? FrameIssue::TooFewMarkers : FrameIssue::Collinear;

@@ -52,6 +52,9 @@ inline Mask2 notEqual(F64x2 a, F64x2 b) { return {wasm_f64x2_ne(a.v, b.v)}; }
 inline Mask2 both(Mask2 a, Mask2 b) { return {wasm_v128_and(a.v, b.v)}; }
 inline Mask2 butNot(Mask2 a, Mask2 b) { return {wasm_v128_andnot(a.v, b.v)}; }
 inline bool any(Mask2 m) { return wasm_v128_any_true(m.v); }
+/// Lane 0's and lane 1's truth.
+inline bool lane0(Mask2 m) { return wasm_i64x2_extract_lane(m.v, 0) != 0; }
+inline bool lane1(Mask2 m) { return wasm_i64x2_extract_lane(m.v, 1) != 0; }
 /// m ? a : b, lane by lane.
 inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) { return {wasm_v128_bitselect(a.v, b.v, m.v)}; }
 
@@ -108,6 +111,9 @@ inline Mask2 notEqual(F64x2 a, F64x2 b) { return {(V2i)(a.v != b.v)}; }
 inline Mask2 both(Mask2 a, Mask2 b) { return {a.v & b.v}; }
 inline Mask2 butNot(Mask2 a, Mask2 b) { return {a.v & ~b.v}; }
 inline bool any(Mask2 m) { return (m.v[0] | m.v[1]) != 0; }
+/// Lane 0's and lane 1's truth.
+inline bool lane0(Mask2 m) { return m.v[0] != 0; }
+inline bool lane1(Mask2 m) { return m.v[1] != 0; }
 /// b < a ? b : a and a < b ? b : a, lane by lane: std::min(a, b) and std::max(a, b).
 inline F64x2 min(F64x2 a, F64x2 b) { return select(less(b, a), b, a); }
 inline F64x2 max(F64x2 a, F64x2 b) { return select(less(a, b), b, a); }
