@@ -291,3 +291,39 @@ TEST(JointReading, ALongTrialReadsAsWithDrawsOverEveryFrame) {
     EXPECT_NEAR(sampled.hingeUpperRatio, every.hingeUpperRatio, 0.03 * every.hingeUpperRatio) << c.what;
   }
 }
+
+// The observed ratio is sigma6/sigma5 of SARA's own system (the ratio read from sum Q_i, which
+// readJoint forms from the unit quaternions' products), and the reading from the quaternions
+// motionRange hands on is the one readJoint forms itself, and the one a hinge's twists about the
+// matrices' mean rotation give: checked on a hinge, a ball motion and a frame subset.
+TEST(JointReading, TheRatioIsSaraSigma6OverSigma5AndTheSharedQuaternionsGiveTheSameReading) {
+  struct Case { const char* what; JointData data; };
+  std::vector<Case> cases;
+  cases.push_back({"hinge B combined +-20 deg", simulatedHinge(Scenario::B, Noise::Combined, 20.0, 21)});
+  cases.push_back({"hinge A independent +-45 deg, 2000 frames", simulatedHinge(Scenario::A, Noise::Independent, 45.0, 22, 2000)});
+  cases.push_back({"circumduction 20 deg", ballMotion(20.0, 20.0, 1, 1.0, 23)});
+  for (const Case& c : cases) {
+    const std::vector<int> sel = allFrames(c.data);
+    const Result s = sara(c.data, sel);
+    ASSERT_TRUE(s.ok()) << c.what;
+    std::vector<Eigen::Quaterniond> relative;
+    motionRange(c.data, &relative);
+    ASSERT_EQ(relative.size(), static_cast<std::size_t>(c.data.size()));
+    for (int i : {0, c.data.size() / 2, c.data.size() - 1})
+      EXPECT_LT((relative[static_cast<std::size_t>(i)].toRotationMatrix() - c.data.Q(i)).norm(), 1e-12) << c.what;
+    const JointReading shared = readJoint(c.data, sel, relative);
+    const JointReading own = readJoint(c.data, sel);
+    ASSERT_TRUE(shared.valid) << c.what;
+    EXPECT_NEAR(shared.ratio, s.singularValues[5] / s.singularValues[4], 1e-9 * shared.ratio) << c.what;
+    EXPECT_NEAR(own.ratio, shared.ratio, 1e-12 * shared.ratio) << c.what;
+    EXPECT_NEAR(own.expectedHingeRatio, shared.expectedHingeRatio, 1e-9 * shared.expectedHingeRatio) << c.what;
+    EXPECT_NEAR(own.hingeUpperRatio, shared.hingeUpperRatio, 1e-9 * shared.hingeUpperRatio) << c.what;
+    EXPECT_EQ(own.kind, shared.kind) << c.what;
+    // Every other frame: the subset's reading from the shared quaternions, and SARA's on it.
+    std::vector<int> half;
+    for (std::size_t i = 0; i < sel.size(); i += 2) half.push_back(sel[i]);
+    const JointReading sub = readJoint(c.data, half, relative);
+    const Result sh = sara(c.data, half);
+    EXPECT_NEAR(sub.ratio, sh.singularValues[5] / sh.singularValues[4], 1e-9 * sub.ratio) << c.what;
+  }
+}

@@ -36,7 +36,8 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   a.data = makeJointData(trial, a.reference, a.moving, withMarkers);
   if (a.data.size() == 0)
     return fail(Status::TooFewFrames, "no frame has a pose of both segments (check gaps and the frame range)");
-  a.motion = motionRange(a.data);
+  std::vector<Eigen::Quaterniond> relative;  // each frame's Q_i, for the hinge-or-ball reading
+  a.motion = motionRange(a.data, &relative);
   if (q.atFrame < 0) {
     a.atIndex = 0;
   } else {
@@ -118,7 +119,7 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   // The range of motion and the hinge-or-ball reading depend on the joint data only: once for all methods.
   JointMotion described;
   described.range = a.motion;
-  if (!q.methods.empty()) described.reading = readJoint(a.data, allFrames(a.data));
+  if (!q.methods.empty()) described.reading = readJoint(a.data, allFrames(a.data), relative);
   for (std::size_t k = 0; k < q.methods.size(); ++k) {
     const Method m = q.methods[k];
     if (q.progress) q.progress(steps * static_cast<int>(k), totalSteps, methodName(m));

@@ -68,8 +68,9 @@ BootstrapSummary bootstrapResult(Method method, const JointData& data, const Res
 
 JointMotion describeMotion(const JointData& data) {
   JointMotion m;
-  m.range = motionRange(data);
-  m.reading = readJoint(data, allFrames(data));
+  std::vector<Eigen::Quaterniond> relative;
+  m.range = motionRange(data, &relative);
+  m.reading = readJoint(data, allFrames(data), relative);
   return m;
 }
 

@@ -69,42 +69,60 @@ JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const
   return data;
 }
 
-MotionRange motionRange(const JointData& data) {
+MotionRange motionRange(const JointData& data, std::vector<Eigen::Quaterniond>* relative) {
   MotionRange out;
   const int n = data.size();
+  std::vector<Eigen::Quaterniond> own;
+  std::vector<Eigen::Quaterniond>& qs = relative ? *relative : own;
+  qs.resize(static_cast<std::size_t>(n));
   if (n == 0) return out;
-  // Mean relative orientation: principal eigenvector of sum q q^T (sign-free quaternion mean).
-  std::vector<Eigen::Quaterniond> qs(n);
-  Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+  // Mean relative orientation: principal eigenvector of sum q q^T (sign-free quaternion mean),
+  // its ten distinct sums (coefficients in Eigen's order x, y, z, w).
+  double m[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   for (int i = 0; i < n; ++i) {
-    qs[i] = Eigen::Quaterniond(data.Q(i)).normalized();
-    const Eigen::Vector4d v = qs[i].coeffs();
-    M.noalias() += v * v.transpose();
+    const Eigen::Matrix3d& R = data.R[i];
+    const Eigen::Matrix3d& S = data.S[i];
+    qs[static_cast<std::size_t>(i)] = Eigen::Quaterniond(R.transpose() * S).normalized();
+    const Eigen::Vector4d& v = qs[static_cast<std::size_t>(i)].coeffs();
+    m[0] += v[0] * v[0]; m[1] += v[0] * v[1]; m[2] += v[0] * v[2]; m[3] += v[0] * v[3];
+    m[4] += v[1] * v[1]; m[5] += v[1] * v[2]; m[6] += v[1] * v[3];
+    m[7] += v[2] * v[2]; m[8] += v[2] * v[3];
+    m[9] += v[3] * v[3];
   }
+  Eigen::Matrix4d M;
+  M << m[0], m[1], m[2], m[3], m[1], m[4], m[5], m[6], m[2], m[5], m[7], m[8], m[3], m[6], m[8], m[9];
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
   const Eigen::Vector4d mc = es.eigenvectors().col(3);
   const Eigen::Quaterniond mean(mc[3], mc[0], mc[1], mc[2]);
-  // Rotation vectors of each relative orientation about the mean, in reference coordinates.
-  std::vector<Eigen::Vector3d> r(n);
-  Eigen::Vector3d rMean = Eigen::Vector3d::Zero();
+  const Eigen::Quaterniond meanInv = mean.conjugate();
+  // Rotation vectors of each relative orientation about the mean, in reference coordinates, and
+  // their sums and sums of products (their covariance: C = sum r r^T - n rbar rbar^T).
+  std::vector<Eigen::Vector3d> r(static_cast<std::size_t>(n));
+  Eigen::Vector3d rSum = Eigen::Vector3d::Zero();
+  double c[6] = {0, 0, 0, 0, 0, 0};
   for (int i = 0; i < n; ++i) {
-    Eigen::Quaterniond d = qs[i] * mean.conjugate();
+    Eigen::Quaterniond d = qs[static_cast<std::size_t>(i)] * meanInv;
     if (d.w() < 0) d.coeffs() = -d.coeffs();
     const double s = d.vec().norm();
     const double angle = 2.0 * std::atan2(s, d.w());
-    r[i] = s > 1e-15 ? Eigen::Vector3d(d.vec() * (angle / s)) : Eigen::Vector3d::Zero();
-    rMean += r[i];
+    const Eigen::Vector3d ri = s > 1e-15 ? Eigen::Vector3d(d.vec() * (angle / s)) : Eigen::Vector3d::Zero();
+    r[static_cast<std::size_t>(i)] = ri;
+    rSum += ri;
+    c[0] += ri.x() * ri.x(); c[1] += ri.x() * ri.y(); c[2] += ri.x() * ri.z();
+    c[3] += ri.y() * ri.y(); c[4] += ri.y() * ri.z(); c[5] += ri.z() * ri.z();
   }
-  rMean /= n;
-  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  for (int i = 0; i < n; ++i) C.noalias() += (r[i] - rMean) * (r[i] - rMean).transpose();
+  const Eigen::Vector3d rMean = rSum / n;
+  Eigen::Matrix3d C;
+  C << c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5];
+  C -= n * (rMean * rMean.transpose());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ec(C);
   const Eigen::Vector3d u1 = canonicalDirection(ec.eigenvectors().col(2));
   const Eigen::Vector3d u2 = ec.eigenvectors().col(1);
   double lo1 = 0, hi1 = 0, lo2 = 0, hi2 = 0;
   out.angleDeg.resize(n);
   for (int i = 0; i < n; ++i) {
-    const double a1 = r[i].dot(u1), a2 = r[i].dot(u2);
+    const Eigen::Vector3d& ri = r[static_cast<std::size_t>(i)];
+    const double a1 = ri.dot(u1), a2 = ri.dot(u2);
     if (i == 0) { lo1 = hi1 = a1; lo2 = hi2 = a2; }
     lo1 = std::min(lo1, a1); hi1 = std::max(hi1, a1);
     lo2 = std::min(lo2, a2); hi2 = std::max(hi2, a2);

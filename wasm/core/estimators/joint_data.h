@@ -2,6 +2,7 @@
 // the moving segment's markers expressed in the reference segment's frame (for the fits).
 #pragma once
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,8 @@ struct MotionRange {
   Eigen::Vector3d principalAxisRef = Eigen::Vector3d::UnitZ();
   std::vector<double> angleDeg;  ///< per used frame, signed angle about the principal axis
 };
-MotionRange motionRange(const JointData& data);
+/// relative (optional, out): each frame's relative rotation Q_i = R_i^T S_i as a unit
+/// quaternion, the pass's by-product, for readJoint's overload that takes them.
+MotionRange motionRange(const JointData& data, std::vector<Eigen::Quaterniond>* relative = nullptr);
 
 }  // namespace jointfit

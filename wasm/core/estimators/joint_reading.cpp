@@ -105,14 +105,36 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& p) {
 }
 
 JointReading readJoint(const JointData& data, const std::vector<int>& sel, int maxDrawFrames) {
+  std::vector<Eigen::Quaterniond> relative(static_cast<std::size_t>(data.size()));
+  for (int i : sel) relative[static_cast<std::size_t>(i)] = Eigen::Quaterniond(data.Q(i)).normalized();
+  return readJoint(data, sel, relative, maxDrawFrames);
+}
+
+JointReading readJoint(const JointData& data, const std::vector<int>& sel, const std::vector<Eigen::Quaterniond>& relative,
+                       int maxDrawFrames) {
   JointReading out;
   const double n = static_cast<double>(sel.size());
   if (sel.size() < 3) {
     out.words = "too few frames to tell a hinge from a ball joint";
     return out;
   }
-  Eigen::Matrix3d sumQ = Eigen::Matrix3d::Zero();
-  for (int i : sel) sumQ += data.Q(i);
+  // sum Q_i from the unit quaternions: each entry of a rotation matrix is a quadratic form in its
+  // quaternion (w, x, y, z), e.g. Q_00 = 1 - 2 (y^2 + z^2), Q_01 = 2 (x y - w z), so the sum
+  // needs the nine sums of products only.
+  Eigen::Matrix3d sumQ;
+  {
+    double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0, wx = 0, wy = 0, wz = 0;
+    for (int i : sel) {
+      const Eigen::Quaterniond& q = relative[static_cast<std::size_t>(i)];
+      const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+      xx += x * x; yy += y * y; zz += z * z;
+      xy += x * y; xz += x * z; yz += y * z;
+      wx += w * x; wy += w * y; wz += w * z;
+    }
+    sumQ << n - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
+            2 * (xy + wz), n - 2 * (xx + zz), 2 * (yz - wx),
+            2 * (xz - wy), 2 * (yz + wx), n - 2 * (xx + yy);
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sumQ, Eigen::ComputeFullU | Eigen::ComputeFullV);
   double s5sq = 0;
   out.ratio = ratioOfSum(sumQ, n, &s5sq);
@@ -133,12 +155,20 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, int m
   // The virtual hinges turn through the trial's own angles: every frame's, or on a long trial
   // those of m = maxDrawFrames frames spread evenly over it (see the scaling below).
   const std::size_t m = std::min<std::size_t>(sel.size(), static_cast<std::size_t>(std::max(3, maxDrawFrames)));
+  // The twist of Q_i Qbar^T about a is 2 atan2(v, w) for the quaternion q_i qbar^-1 = (w, v a + ...):
+  // w and v are linear in q_i's coefficients (c = (x, y, z, w) as Eigen stores them), w = c . W and
+  // v = c . V with, for r = qbar^-1, W = (-r_vec, r_w) and V = (r_w a + r_vec x a, a . r_vec)
+  // (from the product p r = (p_w r_vec + r_w p_vec + p_vec x r_vec, p_w r_w - p_vec . r_vec)).
+  const Eigen::Quaterniond qbarInv(Qbar.transpose());
+  Eigen::Vector4d W, V;
+  W << -qbarInv.vec(), qbarInv.w();
+  V << qbarInv.w() * a + qbarInv.vec().cross(a), a.dot(qbarInv.vec());
   std::vector<Eigen::Matrix3d> hinge;
   hinge.reserve(m);
   for (std::size_t j = 0; j < m; ++j) {
     const int i = m == sel.size() ? sel[j] : sel[j * (sel.size() - 1) / (m - 1)];
-    const Eigen::Quaterniond q(data.Q(i) * Qbar.transpose());
-    const double twist = 2.0 * std::atan2(q.vec().dot(a), q.w());
+    const Eigen::Vector4d& c = relative[static_cast<std::size_t>(i)].coeffs();
+    const double twist = 2.0 * std::atan2(c.dot(V), c.dot(W));
     hinge.push_back(Eigen::AngleAxisd(twist, a).toRotationMatrix() * Qbar);
   }
   // Virtual perfect hinges with the measured pose noise: Q = exp(e_ref) H exp(e_mov).
@@ -158,11 +188,10 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, int m
   if (scaled) {
     const Eigen::Matrix3d Eref = meanNoisyRotation(data.orientationCovRef, a);
     const Eigen::Matrix3d Emov = meanNoisyRotation(data.orientationCovMov, aMov);
-    const Eigen::Quaterniond qbarInv(Qbar.transpose());
     double C = 0, S = 0;
     for (int i : sel) {
-      const Eigen::Quaterniond q = Eigen::Quaterniond(data.Q(i)) * qbarInv;
-      const double w = q.w(), v = q.vec().dot(a), r2 = w * w + v * v;  // theta = 2 atan2(v, w)
+      const Eigen::Vector4d& c = relative[static_cast<std::size_t>(i)].coeffs();
+      const double w = c.dot(W), v = c.dot(V), r2 = w * w + v * v;  // theta = 2 atan2(v, w)
       if (!(r2 > 0)) { C += 1; continue; }
       C += (w * w - v * v) / r2;
       S += 2 * w * v / r2;

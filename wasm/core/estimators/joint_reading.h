@@ -10,6 +10,7 @@
 // own pose noise, gives (a seeded simulation; see readJoint).
 #pragma once
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 #include "estimators/estimators.h"
@@ -40,5 +41,9 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& poses);
 ///   unclear: in between.
 /// Invalid (valid = false) when there are fewer than 3 frames or no rotation.
 JointReading readJoint(const JointData& data, const std::vector<int>& sel, int maxDrawFrames = 400);
+/// The same with each frame's relative rotation Q_i as a unit quaternion (relative[i], i indexing
+/// the joint data, as motionRange gives them): the per-frame work is then a few products.
+JointReading readJoint(const JointData& data, const std::vector<int>& sel, const std::vector<Eigen::Quaterniond>& relative,
+                       int maxDrawFrames = 400);
 
 }  // namespace jointfit
