@@ -510,3 +510,68 @@ TEST(MarkerRigidity, CoreShapesFromAHundredFramesGiveTheVerdictsOfFiveHundred) {
   }
   EXPECT_GT(worstTiny, 0.1) << "3-frame core shapes should inflate the noise estimate";
 }
+
+// The share of a marker's motion that follows the joint angle (MarkerMotion::angleR2): a cubic
+// in the standardised angle fitted by least squares, checked against a QR factorisation of the
+// design matrix itself. A still, noise-free cluster of four markers keeps
+// the fifth marker's local coordinates its lab ones, so the reference needs no poses. Cases: all
+// of the motion a cubic of the angle (R^2 = 1); a cubic along x and as much unrelated motion
+// along y (neither 0 nor 1); and an angle with two values only (the design has rank 2: the fit is
+// then the two groups' means, which the earlier QR of the design itself missed by 1e-2).
+TEST(MarkerRigidity, AngleShareIsTheCubicFitsShareOfTheMotion) {
+  using Eigen::Vector3d;
+  const std::vector<Vector3d> cluster = {{0, 0, 0}, {80, 0, 10}, {10, 90, -5}, {-20, 30, 70}};
+  const int frames = 600;
+  for (int c = 0; c < 3; ++c) {
+    Rng rng(70 + c);
+    Trial t;
+    t.frames = frames;
+    t.markers = 5;
+    t.labels = {"C1", "C2", "C3", "C4", "M"};
+    t.rateHz = 100;
+    t.xyz.resize(static_cast<std::size_t>(frames) * 15);
+    std::vector<double> angle(frames);
+    for (int f = 0; f < frames; ++f) {
+      angle[f] = c == 2 ? (f % 2 ? 10.0 : -10.0) : 40.0 * std::sin(2 * kPiT * 1.5 * f / frames) + 5.0;
+      const double u = angle[f] / 40.0;
+      Vector3d m(30 + 8 * u - 3 * u * u + 2 * u * u * u, 40, 20);
+      if (c == 1) m.y() += 4.0 * rng.normal();
+      if (c == 2) m += Vector3d(rng.normal(), rng.normal(), rng.normal());
+      for (int k = 0; k < 5; ++k) {
+        const Vector3d x = k < 4 ? cluster[k] : m;
+        for (int d = 0; d < 3; ++d) t.xyz[(static_cast<std::size_t>(f) * 5 + k) * 3 + d] = x[d];
+      }
+    }
+    const ClusterRigidity cr = assessMarkerRigidity(t, {0, 1, 2, 3, 4}, 0, frames - 1, &angle, MarkerRigidityOptions{});
+    ASSERT_TRUE(cr.assessed) << cr.message;
+    const MarkerMotion& mm = cr.markers[4];
+    ASSERT_EQ(mm.marker, 4);
+    ASSERT_EQ(mm.relativeTo.size(), 4u);
+    // The reference: D the marker's centred positions, A = [1 u u^2 u^3] of the standardised angle.
+    Eigen::MatrixXd D(frames, 3), A(frames, 4);
+    double am = 0, as = 0;
+    for (double a : angle) am += a;
+    am /= frames;
+    for (double a : angle) as += (a - am) * (a - am);
+    as = std::sqrt(as / frames);
+    for (int f = 0; f < frames; ++f) {
+      for (int d = 0; d < 3; ++d) D(f, d) = t.xyz[(static_cast<std::size_t>(f) * 5 + 4) * 3 + d];
+      const double u = (angle[f] - am) / as;
+      A.row(f) << 1, u, u * u, u * u * u;
+    }
+    D.rowwise() -= D.colwise().mean();
+    double expected = (A * A.colPivHouseholderQr().solve(D)).squaredNorm() / D.squaredNorm();
+    if (c == 2) {
+      // Two angles: the fitted values are the two groups' means. (A QR of the rank-2 design with
+      // Eigen's default pivot threshold reads it as of higher rank, and misses this by 1e-2.)
+      Eigen::RowVector3d g[2] = {Eigen::RowVector3d::Zero(), Eigen::RowVector3d::Zero()};
+      int n[2] = {0, 0};
+      for (int f = 0; f < frames; ++f) { g[angle[f] > 0] += D.row(f); ++n[angle[f] > 0]; }
+      expected = (g[0].squaredNorm() / n[0] + g[1].squaredNorm() / n[1]) / D.squaredNorm();
+    }
+    std::printf("case %d: angle share %.12f (expected %.12f)\n", c, mm.angleR2, expected);
+    EXPECT_NEAR(mm.angleR2, expected, 1e-9);
+    if (c == 0) EXPECT_NEAR(mm.angleR2, 1.0, 1e-9);
+    if (c == 1) { EXPECT_GT(mm.angleR2, 0.3); EXPECT_LT(mm.angleR2, 0.9); }
+  }
+}

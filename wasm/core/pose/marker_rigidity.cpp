@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -33,21 +34,38 @@ double angleR2(const Eigen::MatrixXd& D, const std::vector<double>& angle) {
   for (int i : rows) sd += std::pow(angle[static_cast<std::size_t>(i)] - mean, 2);
   sd = std::sqrt(sd / m);
   if (!(sd > 1e-9)) return kNaN;
-  Eigen::MatrixXd A(m, kAngleDegree + 1), Y(m, D.cols());
-  for (int r = 0; r < m; ++r) {
-    const double u = (angle[static_cast<std::size_t>(rows[r])] - mean) / sd;
-    double p = 1;
-    for (int k = 0; k <= kAngleDegree; ++k, p *= u) A(r, k) = p;
-    Y.row(r) = D.row(rows[r]);
+  static_assert(kAngleDegree == 3, "the design rows below are a cubic's");
+  // Least squares through the normal equations, (A^T A) X = A^T Y with A's rows the powers of
+  // the standardised angle (which keeps the 4 x 4 system well conditioned), Y the rows of D
+  // centred over these frames (the fit's constant term absorbs the mean). The fitted sum of
+  // squares is |A X|^2 = sum_c (A^T Y)_c . X_c. A 4 x 4 column-pivoting QR solves it, so too
+  // few distinct angles still give the projection (onto the powers they span).
+  using Row = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, 3>;
+  const int dims = static_cast<int>(D.cols());
+  if (dims > 3) return kNaN;
+  Row ym = Row::Zero(dims);
+  for (int i : rows) ym += D.row(i);
+  ym /= m;
+  Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
+  Eigen::Matrix<double, 4, Eigen::Dynamic, 0, 4, 3> AtY = Eigen::Matrix<double, 4, Eigen::Dynamic, 0, 4, 3>::Zero(4, dims);
+  double total = 0;
+  for (int i : rows) {
+    const double u = (angle[static_cast<std::size_t>(i)] - mean) / sd;
+    const Eigen::Vector4d a(1.0, u, u * u, u * u * u);
+    const Row y = D.row(i) - ym;
+    AtA.noalias() += a * a.transpose();
+    AtY.noalias() += a * y;
+    total += y.squaredNorm();
   }
-  // Centre Y over these frames (the fit's constant term absorbs the mean).
-  const Eigen::RowVectorXd ym = Y.colwise().mean();
-  Y.rowwise() -= ym;
-  const double total = Y.squaredNorm();
   if (!(total > 0)) return kNaN;
-  const Eigen::MatrixXd X = A.colPivHouseholderQr().solve(Y);
-  const double fitted = (A * X).squaredNorm();
-  return std::min(1.0, fitted / total);
+  // Pivots below 1e-10 of the largest are taken as zero: a cubic in the standardised angle keeps
+  // its smallest well above that, and rounding leaves a rank-deficient design's (fewer than four
+  // distinct angles) near 1e-16.
+  Eigen::ColPivHouseholderQR<Eigen::Matrix4d> qr(AtA);
+  qr.setThreshold(1e-10);
+  const Eigen::Matrix<double, 4, Eigen::Dynamic, 0, 4, 3> X = qr.solve(AtY);
+  const double fitted = AtY.cwiseProduct(X).sum();
+  return std::min(1.0, std::max(0.0, fitted) / total);
 }
 
 bool flagged(const MarkerMotion& m, const MarkerRigidityOptions& o) {
@@ -312,6 +330,7 @@ ClusterRigidity assessOn(const Trial& trial, const std::vector<int>& markers, in
 
   // 2. Growth: add the most rigid candidate while it passes the rule.
   std::vector<MarkerMotion> outsideMotion;
+  std::vector<Core> made;  // the smaller cores grown out of: step 3 tests against the last of them again
   Core c = makeCore(trial, core, first, last, po);
   if (!c.ok) { out.message = "the seed triple has no poses: " + c.poses.message; return out; }
   while (!outside.empty()) {
@@ -330,6 +349,7 @@ ClusterRigidity assessOn(const Trial& trial, const std::vector<int>& markers, in
     Core next = makeCore(trial, grown, first, last, po);
     if (!next.ok) break;
     core = grown;
+    made.push_back(std::move(c));
     c = std::move(next);
     outside.erase(outside.begin() + bestIdx);
     outsideMotion.clear();
@@ -345,7 +365,14 @@ ClusterRigidity assessOn(const Trial& trial, const std::vector<int>& markers, in
     for (int k = 0; k < n; ++k) {
       std::vector<int> others;
       for (int j = 0; j < n; ++j) if (j != k) others.push_back(core[j]);
-      const Core ck = makeCore(trial, others, first, last, po);
+      // Without its last-added marker, the core is the one it grew from (the same markers in
+      // the same order, so the same poses): that one is reused.
+      const Core* grownFrom = nullptr;
+      for (const Core& m : made)
+        if (m.markers == others) grownFrom = &m;
+      Core fresh;
+      if (!grownFrom) fresh = makeCore(trial, others, first, last, po);
+      const Core& ck = grownFrom ? *grownFrom : fresh;
       MarkerMotion mm = ck.ok ? testAgainst(trial, ck, core[k], first, last, angleDeg) : MarkerMotion{};
       if (!ck.ok) { mm.marker = core[k]; mm.relativeTo = others; mm.rmsMm = mm.expectedRmsMm = mm.angleR2 = kNaN; }
       mm.rigid = !flagged(mm, o);
