@@ -280,51 +280,73 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       return fail(Status::Collinear, "the segment's markers are (nearly) collinear: its orientation is undefined");
     std::vector<std::uint8_t> outlier(shapeFrames.size(), 0);
     std::vector<double> maxRes(shapeFrames.size()), dev(shapeFrames.size());
-    std::vector<Eigen::Vector3d> sum(K);
+    // The shape frames' local coordinates summed per marker: two frames' in lanes (sum2, lane i
+    // the frames fitted in lane i), a lone last frame's in sum1.
+    std::vector<F64x2> sum2(3 * static_cast<std::size_t>(K));
+    std::vector<double> sum1(3 * static_cast<std::size_t>(K));
     for (int pass = 0; pass < std::max(1, options.shapePasses); ++pass) {
       setShape(shape);
-      std::fill(sum.begin(), sum.end(), Eigen::Vector3d::Zero());
+      std::fill(sum2.begin(), sum2.end(), F64x2::splat(0.0));
+      std::fill(sum1.begin(), sum1.end(), 0.0);
       int used = 0;
-      // Shape frame s posed (its markers in lane i of lab, from fitFull): the frame in local
-      // coordinates, R^T (b_k - t), added to the sums, and its largest distance from the shape.
-      auto accumulate = [&](std::size_t s, const auto* lab, int i, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
-        double worst = 0.0;
-        const bool keep = !outlier[s];
+      // Shape frames posed by fitFull (R, cb; their markers in labOf(V)), one or two: each in
+      // local coordinates, R^T (b_k - t) = R^T (b_k - cb) + mean a (as t = cb - R mean a), added
+      // to `sums` where keep, and its largest squared distance from the shape, worst.
+      auto accumulate = [&](const auto* R, const auto* cb, auto keep, auto& worst, auto* sums) {
+        using V = std::decay_t<decltype(worst)>;
+        const auto b = [](double x) { return lanes::broadcast<V>(x); };
+        const V* const lab = labOf(b(0.0));
+        const V zero = b(0.0);
+        worst = zero;
         for (int k = 0; k < K; ++k) {
-          const Eigen::Vector3d b(laneOf(lab[3 * k], i), laneOf(lab[3 * k + 1], i), laneOf(lab[3 * k + 2], i));
-          const Eigen::Vector3d aligned = R.transpose() * (b - t);
-          worst = std::max(worst, (aligned - shape.col(k)).squaredNorm());
-          if (keep) sum[k] += aligned;
+          const V ux = lab[3 * k] - cb[0], uy = lab[3 * k + 1] - cb[1], uz = lab[3 * k + 2] - cb[2];
+          const V lx = R[0] * ux + R[3] * uy + R[6] * uz + b(shapeMean.x());
+          const V ly = R[1] * ux + R[4] * uy + R[7] * uz + b(shapeMean.y());
+          const V lz = R[2] * ux + R[5] * uy + R[8] * uz + b(shapeMean.z());
+          const V dx = lx - b(shape(0, k)), dy = ly - b(shape(1, k)), dz = lz - b(shape(2, k));
+          worst = lanes::max(worst, dx * dx + dy * dy + dz * dz);
+          sums[3 * k] += lanes::select(keep, lx, zero);
+          sums[3 * k + 1] += lanes::select(keep, ly, zero);
+          sums[3 * k + 2] += lanes::select(keep, lz, zero);
         }
-        maxRes[s] = std::sqrt(worst);
-        used += keep;
+      };
+      // Where QCP declined, umeyama's rotation (poseOf writes it into R's lane).
+      auto fallBack = [&](auto* R, const auto* cb, const bool* ok, int lanesUsed) {
+        for (int i = 0; i < lanesUsed; ++i)
+          if (!ok[i]) {
+            Eigen::Matrix3d Ri;
+            Eigen::Vector3d ti;
+            poseOf(R, cb, false, i, shape, Ri, ti);
+          }
       };
       std::size_t s = 0;
       for (; s + 1 < shapeFrames.size(); s += 2) {
         const double* rows[2] = {rowOf(shapeFrames[s]), rowOf(shapeFrames[s + 1])};
-        F64x2 cb[3], R[9];
+        F64x2 cb[3], R[9], worst;
         bool ok[2];
         fitFull(F64x2::splat(0.0), rows, cb, R, ok, false);
-        for (int i = 0; i < 2; ++i) {
-          Eigen::Matrix3d Ri;
-          Eigen::Vector3d ti;
-          poseOf(R, cb, ok[i], i, shape, Ri, ti);
-          accumulate(s + i, lab2.data(), i, Ri, ti);
-        }
+        fallBack(R, cb, ok, 2);
+        const bool keep0 = !outlier[s], keep1 = !outlier[s + 1];
+        accumulate(R, cb, lanes::notEqual(F64x2::of(keep0, keep1), F64x2::splat(0.0)), worst, sum2.data());
+        maxRes[s] = std::sqrt(worst.lane0());
+        maxRes[s + 1] = std::sqrt(worst.lane1());
+        used += keep0 + keep1;
       }
       if (s < shapeFrames.size()) {
         const double* rows[1] = {rowOf(shapeFrames[s])};
-        double cb[3], R[9];
+        double cb[3], R[9], worst;
         bool ok[2];
         fitFull(0.0, rows, cb, R, ok, false);
-        Eigen::Matrix3d Ri;
-        Eigen::Vector3d ti;
-        poseOf(R, cb, ok[0], 0, shape, Ri, ti);
-        accumulate(s, lab1.data(), 0, Ri, ti);
+        fallBack(R, cb, ok, 1);
+        const bool keep = !outlier[s];
+        accumulate(R, cb, keep, worst, sum1.data());
+        maxRes[s] = std::sqrt(worst);
+        used += keep;
       }
       if (used == 0) break;
       Eigen::Matrix3Xd mean(3, K);
-      for (int k = 0; k < K; ++k) mean.col(k) = sum[k] / used;
+      for (int k = 0; k < K; ++k)
+        for (int c = 0; c < 3; ++c) mean(c, k) = (lanes::total(sum2[3 * k + c]) + sum1[3 * k + c]) / used;
       mean = mean.colwise() - mean.rowwise().mean();
       // Express the mean in the orientation of the first full frame (local axes = lab axes there).
       Eigen::Matrix3d R0;
