@@ -405,16 +405,14 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         worstK = lanes::select(larger, b(static_cast<double>(k)), worstK);
       }
     };
-    // Frame f's pose and residuals (n markers) into the output.
-    auto keepPose = [&](int f, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double ss, double worst, int worstK,
-                        int n) {
-      poseR[f] = R;
-      poseT[f] = t;
-      out.rmsResidualMm[f] = std::sqrt(ss / n);
-      out.maxResidualMm[f] = std::sqrt(worst);
+    // Frame f's residuals into the output (its pose is written where it is found): their RMS and
+    // largest, and the marker of the largest.
+    auto keepResiduals = [&](int f, double rms, double largest, int worstK) {
+      out.rmsResidualMm[f] = rms;
+      out.maxResidualMm[f] = largest;
       out.worstMarker[f] = worstK;
       out.issue[f] = FrameIssue::None;
-      maxima.push_back(out.maxResidualMm[f]);
+      maxima.push_back(largest);
     };
     int f = first;
     // The full-visibility path fits two frames at a time (fitFull in two lanes); a frame with a
@@ -425,14 +423,13 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         F64x2 cb[3], R[9];
         bool ok[2];
         if (!fitFull(F64x2::splat(0.0), rows, cb, R, ok, true)) { gapFound = true; break; }
-        Eigen::Matrix3d Ri[2];
-        Eigen::Vector3d ti[2];
-        for (int i = 0; i < 2; ++i) poseOf(R, cb, ok[i], i, shape, Ri[i], ti[i]);
+        for (int i = 0; i < 2; ++i) poseOf(R, cb, ok[i], i, shape, poseR[f + i], poseT[f + i]);
         F64x2 ss, worst, worstK;
         residuals(R, cb, ss, worst, worstK);
+        const F64x2 rms = lanes::sqrt(ss / F64x2::splat(static_cast<double>(K))), largest = lanes::sqrt(worst);
         for (int i = 0; i < 2; ++i) {
           out.visibleCount[f + i] = static_cast<std::uint8_t>(K);
-          keepPose(f + i, Ri[i], ti[i], laneOf(ss, i), laneOf(worst, i), static_cast<int>(laneOf(worstK, i)), K);
+          keepResiduals(f + i, laneOf(rms, i), laneOf(largest, i), static_cast<int>(laneOf(worstK, i)));
         }
       }
     }
@@ -491,7 +488,9 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
           if (r2 > worst) { worst = r2; worstK = idx[c]; }
         }
       }
-      keepPose(f, R, t, ss, worst, worstK, n);
+      poseR[f] = R;
+      poseT[f] = t;
+      keepResiduals(f, std::sqrt(ss / n), std::sqrt(worst), worstK);
     }
     if (fused && gapFound) { fused = false; continue; }  // a marker missing: the general path
     break;
