@@ -25,6 +25,10 @@ inline double lineAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return deg(std::atan2(a.cross(b).norm(), std::abs(a.dot(b))));
 }
 
+/// The rotation by |v| about v / |v|, exp([v]x) (Rodrigues), for a rotation vector v (rad).
+/// Small rotations (below 0.05 rad) take no square root or sine.
+Eigen::Matrix3d rotationFromVector(const Eigen::Vector3d& v);
+
 /// Fixes the sign of an axis direction: its largest-magnitude component is positive.
 inline Eigen::Vector3d canonicalDirection(const Eigen::Vector3d& a) {
   Eigen::Index k;

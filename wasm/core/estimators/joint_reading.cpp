@@ -48,10 +48,10 @@ double ratioOfSum(const Eigen::Matrix3d& sumQ, double n, double* sigma5sq = null
 /// A rotation by a draw from N(0, C) (L: the symmetric square root of C) without its component
 /// along `axis`: the measured hinge angles already carry the noise about the axis.
 Eigen::Matrix3d noisyRotation(const Eigen::Matrix3d& L, const Eigen::Vector3d& axis, Rng& rng) {
-  Eigen::Vector3d v = L * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+  const double x = rng.normal(), y = rng.normal(), z = rng.normal();
+  Eigen::Vector3d v = L * Eigen::Vector3d(x, y, z);
   v -= axis * axis.dot(v);
-  const double a = v.norm();
-  return a > 0 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  return rotationFromVector(v);
 }
 
 /// E[exp([v]x)] for v ~ N(0, P C P), P = I - axis axis^T (the draw of noisyRotation), to second
@@ -206,7 +206,12 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
   Rng rng(mixSeed(kReadingSeed, sel.size()));
   for (int k = 0; k < kHingeDraws; ++k) {
     Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-    for (const Eigen::Matrix3d& H : hinge) sum += noisyRotation(Lref, a, rng) * H * noisyRotation(Lmov, aMov, rng);
+    for (const Eigen::Matrix3d& H : hinge) {
+      // The reference segment's draw first, then the moving one's (one order in every build).
+      const Eigen::Matrix3d Eref = noisyRotation(Lref, a, rng);
+      const Eigen::Matrix3d Emov = noisyRotation(Lmov, aMov, rng);
+      sum.noalias() += Eref * H * Emov;
+    }
     if (scaled) sum = meanAll + std::sqrt(grow) * (sum - meanDrawn);
     ratios[static_cast<std::size_t>(k)] = ratioOfSum(sum, n);
   }
