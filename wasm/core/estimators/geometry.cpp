@@ -56,27 +56,4 @@ Eigen::Vector3d pointInMoving(const JointData& data, const std::vector<int>& sel
   return sel.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(sel.size()));
 }
 
-// exp([v]x) = I + A [v]x + B [v]x^2 = (1 - B a^2) I + A [v]x + B v v^T, with a = |v|,
-// A = sin a / a and B = (1 - cos a) / a^2 (Rodrigues). The pose noise is a fraction of a degree:
-// below a = 0.05 rad, A and B are their Taylor series in a^2 up to a^8 (the first term left out is
-// below 3e-21), with no square root or sine; larger rotations take sin and cos.
-Eigen::Matrix3d rotationFromVector(const Eigen::Vector3d& v) {
-  const double a2 = v.squaredNorm();
-  double A, B;
-  if (a2 < 0.0025) {
-    A = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)));
-    B = 0.5 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))));
-  } else {
-    const double a = std::sqrt(a2);
-    A = std::sin(a) / a;
-    B = (1.0 - std::cos(a)) / a2;
-  }
-  Eigen::Matrix3d R = B * (v * v.transpose());
-  R.diagonal().array() += 1.0 - B * a2;
-  R(0, 1) -= A * v.z(); R(1, 0) += A * v.z();
-  R(0, 2) += A * v.y(); R(2, 0) -= A * v.y();
-  R(1, 2) -= A * v.x(); R(2, 1) += A * v.x();
-  return R;
-}
-
 }  // namespace jointfit
