@@ -80,9 +80,7 @@ MotionRange motionRange(const JointData& data, std::vector<Eigen::Quaterniond>* 
   // its ten distinct sums (coefficients in Eigen's order x, y, z, w).
   double m[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   for (int i = 0; i < n; ++i) {
-    const Eigen::Matrix3d& R = data.R[i];
-    const Eigen::Matrix3d& S = data.S[i];
-    qs[static_cast<std::size_t>(i)] = Eigen::Quaterniond(R.transpose() * S).normalized();
+    qs[static_cast<std::size_t>(i)] = data.relativeQuaternion(i);
     const Eigen::Vector4d& v = qs[static_cast<std::size_t>(i)].coeffs();
     m[0] += v[0] * v[0]; m[1] += v[0] * v[1]; m[2] += v[0] * v[2]; m[3] += v[0] * v[3];
     m[4] += v[1] * v[1]; m[5] += v[1] * v[2]; m[6] += v[1] * v[3];

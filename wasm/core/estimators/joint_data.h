@@ -33,6 +33,8 @@ struct JointData {
   /// Relative pose of the moving segment in the reference frame: Q = R^T S, q = R^T (d - t).
   Eigen::Matrix3d Q(int i) const { return R[i].transpose() * S[i]; }
   Eigen::Vector3d q(int i) const { return R[i].transpose() * (d[i] - t[i]); }
+  /// Q(i) as a unit quaternion (motionRange hands these on to readJoint).
+  Eigen::Quaterniond relativeQuaternion(int i) const { return Eigen::Quaterniond(Q(i)).normalized(); }
 };
 
 /// Pairs the poses of two segments over the frames where both have one. withMarkers = false

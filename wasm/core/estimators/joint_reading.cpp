@@ -106,7 +106,7 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& p) {
 
 JointReading readJoint(const JointData& data, const std::vector<int>& sel, int maxDrawFrames) {
   std::vector<Eigen::Quaterniond> relative(static_cast<std::size_t>(data.size()));
-  for (int i : sel) relative[static_cast<std::size_t>(i)] = Eigen::Quaterniond(data.Q(i)).normalized();
+  for (int i : sel) relative[static_cast<std::size_t>(i)] = data.relativeQuaternion(i);
   return readJoint(data, sel, relative, maxDrawFrames);
 }
 
