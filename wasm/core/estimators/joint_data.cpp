@@ -5,9 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "estimators/geometry.h"
 #include "estimators/joint_reading.h"
+#include "util/arctangent.h"
+#include "util/lanes.h"
 
 namespace jointfit {
 
@@ -94,21 +97,56 @@ MotionRange motionRange(const JointData& data, std::vector<Eigen::Quaterniond>* 
   const Eigen::Quaterniond mean(mc[3], mc[0], mc[1], mc[2]);
   const Eigen::Quaterniond meanInv = mean.conjugate();
   // Rotation vectors of each relative orientation about the mean, in reference coordinates, and
-  // their sums and sums of products (their covariance: C = sum r r^T - n rbar rbar^T).
+  // their sums and sums of products (their covariance: C = sum r r^T - n rbar rbar^T). Two frames
+  // at a time (lanes::F64x2, even and odd frames; an odd last frame into the even lane); the
+  // angle by arctan2 (util/arctangent.h), which is two at a time what one std::atan2 costs.
   std::vector<Eigen::Vector3d> r(static_cast<std::size_t>(n));
-  Eigen::Vector3d rSum = Eigen::Vector3d::Zero();
-  double c[6] = {0, 0, 0, 0, 0, 0};
-  for (int i = 0; i < n; ++i) {
-    Eigen::Quaterniond d = qs[static_cast<std::size_t>(i)] * meanInv;
-    if (d.w() < 0) d.coeffs() = -d.coeffs();
-    const double s = d.vec().norm();
-    const double angle = 2.0 * std::atan2(s, d.w());
-    const Eigen::Vector3d ri = s > 1e-15 ? Eigen::Vector3d(d.vec() * (angle / s)) : Eigen::Vector3d::Zero();
-    r[static_cast<std::size_t>(i)] = ri;
-    rSum += ri;
-    c[0] += ri.x() * ri.x(); c[1] += ri.x() * ri.y(); c[2] += ri.x() * ri.z();
-    c[3] += ri.y() * ri.y(); c[4] += ri.y() * ri.z(); c[5] += ri.z() * ri.z();
+  using lanes::F64x2;
+  const double mw = meanInv.w(), mx = meanInv.x(), my = meanInv.y(), mz = meanInv.z();
+  // Frames' quaternions q (w, x, y, z) in lanes: d = q meanInv, sign-flipped to d.w >= 0, and
+  // its rotation vector d.vec 2 atan2(|d.vec|, d.w) / |d.vec| (0 below |d.vec| = 1e-15).
+  auto rotationVector = [&](auto qw, auto qx, auto qy, auto qz, auto& rx, auto& ry, auto& rz) {
+    using V = std::decay_t<decltype(qw)>;
+    const auto b = [](double c) { return lanes::broadcast<V>(c); };
+    const V dw = qw * b(mw) - qx * b(mx) - qy * b(my) - qz * b(mz);
+    V dx = qw * b(mx) + qx * b(mw) + qy * b(mz) - qz * b(my);
+    V dy = qw * b(my) + qy * b(mw) + qz * b(mx) - qx * b(mz);
+    V dz = qw * b(mz) + qz * b(mw) + qx * b(my) - qy * b(mx);
+    const V sign = lanes::select(lanes::less(dw, b(0.0)), b(-1.0), b(1.0));
+    dx = dx * sign; dy = dy * sign; dz = dz * sign;
+    const V s = lanes::sqrt(dx * dx + dy * dy + dz * dz);
+    const auto some = lanes::greater(s, b(1e-15));
+    const V f = lanes::select(some, b(2.0) * arctan2(s, dw * sign) / lanes::select(some, s, b(1.0)), b(0.0));
+    rx = dx * f; ry = dy * f; rz = dz * f;
+  };
+  F64x2 acc[9];  // sum r (3), then sum r r^T: xx xy xz yy yz zz
+  for (F64x2& a : acc) a = F64x2::splat(0.0);
+  int i = 0;
+  for (; i + 1 < n; i += 2) {
+    const Eigen::Quaterniond &q0 = qs[static_cast<std::size_t>(i)], &q1 = qs[static_cast<std::size_t>(i) + 1];
+    F64x2 rx, ry, rz;
+    rotationVector(F64x2::of(q0.w(), q1.w()), F64x2::of(q0.x(), q1.x()), F64x2::of(q0.y(), q1.y()),
+                   F64x2::of(q0.z(), q1.z()), rx, ry, rz);
+    r[static_cast<std::size_t>(i)] = Eigen::Vector3d(rx.lane0(), ry.lane0(), rz.lane0());
+    r[static_cast<std::size_t>(i) + 1] = Eigen::Vector3d(rx.lane1(), ry.lane1(), rz.lane1());
+    acc[0] += rx; acc[1] += ry; acc[2] += rz;
+    acc[3] += rx * rx; acc[4] += rx * ry; acc[5] += rx * rz;
+    acc[6] += ry * ry; acc[7] += ry * rz; acc[8] += rz * rz;
   }
+  double t[9];
+  for (int k = 0; k < 9; ++k) t[k] = acc[k].lane0();
+  if (i < n) {
+    const Eigen::Quaterniond& q = qs[static_cast<std::size_t>(i)];
+    double rx, ry, rz;
+    rotationVector(q.w(), q.x(), q.y(), q.z(), rx, ry, rz);
+    r[static_cast<std::size_t>(i)] = Eigen::Vector3d(rx, ry, rz);
+    t[0] += rx; t[1] += ry; t[2] += rz;
+    t[3] += rx * rx; t[4] += rx * ry; t[5] += rx * rz;
+    t[6] += ry * ry; t[7] += ry * rz; t[8] += rz * rz;
+  }
+  for (int k = 0; k < 9; ++k) t[k] += acc[k].lane1();
+  const Eigen::Vector3d rSum(t[0], t[1], t[2]);
+  const double c[6] = {t[3], t[4], t[5], t[6], t[7], t[8]};
   const Eigen::Vector3d rMean = rSum / n;
   Eigen::Matrix3d C;
   C << c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5];

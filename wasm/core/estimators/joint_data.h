@@ -34,7 +34,10 @@ struct JointData {
   Eigen::Matrix3d Q(int i) const { return R[i].transpose() * S[i]; }
   Eigen::Vector3d q(int i) const { return R[i].transpose() * (d[i] - t[i]); }
   /// Q(i) as a unit quaternion (motionRange hands these on to readJoint).
-  Eigen::Quaterniond relativeQuaternion(int i) const { return Eigen::Quaterniond(Q(i)).normalized(); }
+  Eigen::Quaterniond relativeQuaternion(int i) const {
+    const Eigen::Quaterniond u(Q(i));
+    return Eigen::Quaterniond(u.coeffs() * (1.0 / u.norm()));
+  }
 };
 
 /// Pairs the poses of two segments over the frames where both have one. withMarkers = false
