@@ -2,6 +2,8 @@
 //   SARA end to end (both segments' poses + the solve) on 1k..1M frames of two 4-marker
 //   clusters; the bootstrap; every method on 10k frames; the reproduction grid at N = 100;
 //   the expected error (--accuracy 100) on tests/data/c3d/right_knee.c3d (run from the repository root).
+// --analysis-only: the whole SARA analysis at 100 k frames alone, the fastest of five (one round
+// of scripts/bench.sh's paired wasm/native measurement).
 // Prints a table, or with --json one object per line:
 //   {"bench":"sara","impl":"native","frames":N,"median_s":t,...}
 #include <algorithm>
@@ -138,12 +140,38 @@ void benchAccuracy() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, accuracyOnly = false, saraOnly = false;
+  bool quick = false, accuracyOnly = false, saraOnly = false, analysisOnly = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--json")) json = true;
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     if (!std::strcmp(argv[i], "--accuracy-only")) accuracyOnly = true;
     if (!std::strcmp(argv[i], "--sara-only")) saraOnly = true;  // the SARA rows only (the wasm build runs these)
+    if (!std::strcmp(argv[i], "--analysis-only")) analysisOnly = true;
+  }
+  if (analysisOnly) {
+    // One round of the paired wasm/native measurement (scripts/bench.sh runs this program and its
+    // wasm build alternately, several times, and keeps each one's fastest): the whole SARA
+    // analysis at 100 k frames, the fastest of five after one unmeasured, with the heap kept.
+#ifdef __GLIBC__
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_MMAP_MAX, 0);
+#endif
+    const SimulatedTrial sim = hingeTrial(100000);
+    AnalysisRequest q;
+    q.reference = sim.reference;
+    q.moving = sim.moving;
+    q.methods = {Method::Sara};
+    double best = 1e300;
+    for (int r = 0; r < 6; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const Analysis an = analyse(sim.trial, q);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (an.status != Status::Ok || an.outputs.empty() || !an.outputs[0].result.ok()) std::fprintf(stderr, "sara analysis failed\n");
+      if (r > 0) best = std::min(best, s);
+    }
+    report("sara-analysis-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "sara analysis 100000 frames, fastest of 5", best);
+    return 0;
   }
   if (accuracyOnly) {  // just the expected-error figures (a quick check of that cost)
     benchAccuracy();
