@@ -1,6 +1,9 @@
 #include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
 
 #include "eigen_near.h"
+#include "estimators/method_registry.h"
 #include "joint_test_support.h"
 
 using namespace jointfit;
@@ -181,4 +184,43 @@ TEST(Score, RefusesAPureHingeAsIllConditioned) {
   const Fixture fx_data = fixture(s);
   const JointData& data = fx_data.data;
   EXPECT_EQ(score(data, allFrames(data)).status, Status::IllConditioned);
+}
+
+// EstimateOptions::residuals = false (the bootstrap's resamples, the expected error's virtual
+// trials, the grid): the residual passes are skipped, every axis and centre keeps its bits, and
+// the figures not computed are NaN, not a plausible 0.
+TEST(Residuals, SkippingThemKeepsEveryAxisAndCentreBitForBitAndLeavesTheFiguresNaN) {
+  auto same = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0;
+  };
+  EstimateOptions with, without;
+  without.residuals = false;
+  SyntheticOptions ho;
+  ho.noiseSdMm = 1.0;
+  ho.gapFraction = 0.1;
+  const Fixture hinge = fixture(makeSynthetic(ho));
+  for (Method m : {Method::Sara, Method::Att, Method::SchwartzMean, Method::SchwartzMedian, Method::SchwartzMode}) {
+    const Result a = runMethod(m, hinge.data, allFrames(hinge.data), with);
+    const Result b = runMethod(m, hinge.data, allFrames(hinge.data), without);
+    ASSERT_TRUE(a.ok() && b.ok()) << methodName(m);
+    EXPECT_TRUE(same(a.axisRef.point, b.axisRef.point) && same(a.axisRef.direction, b.axisRef.direction) &&
+                same(a.axisMov.point, b.axisMov.point) && same(a.axisMov.direction, b.axisMov.direction))
+        << methodName(m);
+    EXPECT_GT(a.residualRmsMm, 0.1) << methodName(m);  // 1 mm noise
+    EXPECT_TRUE(std::isnan(b.residualRmsMm)) << methodName(m);
+    if (m == Method::Sara || m == Method::Att) {
+      EXPECT_GT(a.axisMismatchDeg, 0.0);
+      EXPECT_TRUE(std::isnan(b.axisMismatchDeg)) << methodName(m);
+    }
+  }
+  SyntheticOptions bo = ho;
+  bo.ball = true;
+  bo.romDeg = 40;
+  const Fixture ball = fixture(makeSynthetic(bo));
+  const Result a = runMethod(Method::Score, ball.data, allFrames(ball.data), with);
+  const Result b = runMethod(Method::Score, ball.data, allFrames(ball.data), without);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(same(a.centreRef, b.centreRef) && same(a.centreMov, b.centreMov));
+  EXPECT_GT(a.residualRmsMm, 0.1);
+  EXPECT_TRUE(std::isnan(b.residualRmsMm));
 }

@@ -408,6 +408,7 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   EstimateOptions inner = o;
   inner.bootstrap = 0;
   inner.accuracy = 0;
+  inner.residuals = false;  // the virtual trials' residuals are formed here (jointResiduals), from the axis
   const bool withMarkers = needsMarkers(method);
   const std::vector<double> realSpectrum = smooth3(meanPeriodogram(jointResiduals(data, r), {}));
   const std::vector<double> realRotSpectrum =

@@ -45,6 +45,7 @@ BootstrapSummary bootstrapResult(Method method, const JointData& data, const Res
   std::vector<int> sel(static_cast<std::size_t>(n));
   EstimateOptions inner = o;
   inner.bootstrap = 0;
+  inner.residuals = false;  // a resample's axis or centre is all that is read
   for (int k = 0; k < o.bootstrap; ++k) {
     Rng rng(mixSeed(o.bootstrapSeed, static_cast<std::uint64_t>(k), 0x626f6f74ULL));
     if (b.mode == BootstrapMode::Frames)

@@ -54,6 +54,12 @@ struct EstimateOptions {
   // Simulated accuracy (analysis/accuracy.h; run by analyse(), which has the markers).
   int accuracy = 0;                ///< simulated trials (0: none)
   std::uint64_t accuracySeed = 1;
+  // The fit's own residual figures (Result::residualRmsMm, axisMismatchDeg). Where they take a
+  // pass over the frames or pairs of their own (SARA, ATT, SCoRE, Schwartz), false skips it and
+  // leaves them NaN: for callers that read only the axis or the centre (the bootstrap's resamples,
+  // the expected error's virtual trials). The other methods' residuals come with the fit and are
+  // always given.
+  bool residuals = true;
 };
 
 std::vector<int> allFrames(const JointData& data);
@@ -126,7 +132,8 @@ HelicalPairs helicalPairs(const JointData& data, const std::vector<int>& sel, co
 void helicalPairs(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o, HelicalPairs& out,
                   const Result* sara = nullptr);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, bool weighted);
-Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging);
+Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging,
+                bool residuals = true);
 /// Mean, median and mode at once (shared sign alignment and component arrays). residuals = false
 /// skips residualRmsMm (left 0; a pass over all pairs per average), which no other field depends on.
 std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,

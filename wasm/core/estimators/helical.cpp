@@ -707,7 +707,7 @@ Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const
 }
 
 Result schwartz(const JointData& data, const std::vector<int>& sel, Averaging averaging, const EstimateOptions& o) {
-  return schwartz(data, sel, helicalPairs(data, sel, o), averaging);
+  return schwartz(data, sel, helicalPairs(data, sel, o), averaging, o.residuals);
 }
 
 namespace {
@@ -793,6 +793,7 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
     axis.point = O + point[w] - axis.direction * axis.direction.dot(point[w]);  // orthogonalise the point about O
     out[w] = finishAxis(m, data, sel, axis, static_cast<int>(n));
     ok[w] = out[w].ok() && residuals;
+    if (!residuals) out[w].residualRmsMm = std::numeric_limits<double>::quiet_NaN();  // not computed
   }
   // Sums of squared distances of each point to the pair axes, |v|^2 - (n.v)^2: one pass each.
   for (int w = 0; w < count; ++w) {
@@ -810,9 +811,10 @@ void schwartzAverages(const JointData& data, const std::vector<int>& sel, const 
 
 }  // namespace
 
-Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging) {
+Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging,
+                bool residuals) {
   Result r;
-  schwartzAverages(data, sel, pairs, &averaging, 1, &r, true);
+  schwartzAverages(data, sel, pairs, &averaging, 1, &r, residuals);
   return r;
 }
 

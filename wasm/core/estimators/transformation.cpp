@@ -20,6 +20,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
+#include <limits>
 
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
@@ -111,7 +112,6 @@ Result axisFromDecomposition(Method method, const JointData& data, const std::ve
   // Whether the motion is a hinge at all is the hinge-or-ball reading's call (joint_reading.h),
   // made once in estimate() for every axis method; here the line is defined whenever sigma5 is.
   (void)s6;
-  (void)o;
   // Eq. (2): the axis is x + s v6 with x the minimum-norm solution on sigma1..sigma5.
   const Vector6d x = solveRank(dec, 5);
   const Vector6d v6 = dec.V.col(5);
@@ -129,14 +129,18 @@ Result axisFromDecomposition(Method method, const JointData& data, const std::ve
   }
   // Residuals: distance between the axis point as carried by each segment, and the angle
   // between the axis directions as carried by each segment.
-  double ss = 0.0, angles = 0.0;
-  for (int i : sel) {
-    ss += (data.R[i] * r.axisRef.point + data.t[i] - data.S[i] * r.axisMov.point - data.d[i]).squaredNorm();
-    const double c = (data.R[i] * r.axisRef.direction).dot(data.S[i] * r.axisMov.direction);
-    angles += deg(std::acos(std::max(-1.0, std::min(1.0, c))));
+  if (o.residuals) {
+    double ss = 0.0, angles = 0.0;
+    for (int i : sel) {
+      ss += (data.R[i] * r.axisRef.point + data.t[i] - data.S[i] * r.axisMov.point - data.d[i]).squaredNorm();
+      const double c = (data.R[i] * r.axisRef.direction).dot(data.S[i] * r.axisMov.direction);
+      angles += deg(std::acos(std::max(-1.0, std::min(1.0, c))));
+    }
+    r.residualRmsMm = std::sqrt(ss / dec.n);
+    r.axisMismatchDeg = angles / dec.n;
+  } else {
+    r.residualRmsMm = r.axisMismatchDeg = std::numeric_limits<double>::quiet_NaN();  // not computed
   }
-  r.residualRmsMm = std::sqrt(ss / dec.n);
-  r.axisMismatchDeg = angles / dec.n;
   if (!r.axisRef.point.allFinite() || !r.axisMov.point.allFinite() || !r.axisRef.direction.allFinite())
     return failed(method, Status::IllConditioned, "the least-squares system has no finite solution");
   return r;
@@ -201,9 +205,13 @@ Result score(const JointData& data, const std::vector<int>& sel, const EstimateO
   const Vector6d x = solveRank(dec, 6);  // SCoRE: full rank
   r.centreRef = x.head<3>();
   r.centreMov = x.tail<3>();
-  double ss = 0.0;
-  for (int i : sel) ss += (data.R[i] * r.centreRef + data.t[i] - data.S[i] * r.centreMov - data.d[i]).squaredNorm();
-  r.residualRmsMm = std::sqrt(ss / dec.n);
+  if (o.residuals) {
+    double ss = 0.0;
+    for (int i : sel) ss += (data.R[i] * r.centreRef + data.t[i] - data.S[i] * r.centreMov - data.d[i]).squaredNorm();
+    r.residualRmsMm = std::sqrt(ss / dec.n);
+  } else {
+    r.residualRmsMm = std::numeric_limits<double>::quiet_NaN();  // not computed
+  }
   if (!r.centreRef.allFinite() || !r.centreMov.allFinite())
     return failed(Method::Score, Status::IllConditioned, "the least-squares system has no finite solution");
   return r;

@@ -81,13 +81,16 @@ std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell
   if (ref.status != Status::Ok || mov.status != Status::Ok) return std::vector<Line>(methods.size(), failed);
   const JointData data = makeJointData(sim.trial, ref, mov);
   const std::vector<int> sel = allFrames(data);
+  // The grid scores the axes only: the residual passes of SARA, the ATT and Schwartz (over the
+  // frames, or the pairs) are skipped.
+  EstimateOptions eo = o.estimate;
+  eo.residuals = false;
   // Work several methods share, done once: SARA (also the Schwartz origin and the iterative fits'
   // second start), the frame pairs (five methods), the fits' samples and algebraic axis (three).
-  const Result saraResult = runMethod(Method::Sara, data, sel, o.estimate);
-  helicalPairs(data, sel, o.estimate, pairs, &saraResult);
-  // The grid scores the axes only: the Schwartz residuals (a pass over the pairs each) are skipped.
-  const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, /*residuals=*/false);
-  const std::array<Result, 3> fits = axisFits(data, sel, o.estimate, &saraResult);
+  const Result saraResult = runMethod(Method::Sara, data, sel, eo);
+  helicalPairs(data, sel, eo, pairs, &saraResult);
+  const std::array<Result, 3> sz = schwartzAll(data, sel, pairs, eo.residuals);
+  const std::array<Result, 3> fits = axisFits(data, sel, eo, &saraResult);
   std::vector<Line> local;
   std::vector<bool> ok;
   for (Method m : methods) {
@@ -102,7 +105,7 @@ std::vector<Line> trialAxesInDesign(const ReproductionOptions& o, const GridCell
       case Method::AlgebraicAxis: r = fits[0]; break;
       case Method::GeometricAxis: r = fits[1]; break;
       case Method::CylinderAxis: r = fits[2]; break;
-      default: r = runMethod(m, data, sel, o.estimate);
+      default: r = runMethod(m, data, sel, eo);
     }
     ok.push_back(r.ok());
     local.push_back(r.ok() ? r.axisRef : failed);
