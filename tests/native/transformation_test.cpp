@@ -4,6 +4,7 @@
 
 #include "eigen_near.h"
 #include "estimators/method_registry.h"
+#include "util/rng.h"
 #include "joint_test_support.h"
 
 using namespace jointfit;
@@ -223,4 +224,43 @@ TEST(Residuals, SkippingThemKeepsEveryAxisAndCentreBitForBitAndLeavesTheFiguresN
   EXPECT_TRUE(same(a.centreRef, b.centreRef) && same(a.centreMov, b.centreMov));
   EXPECT_GT(a.residualRmsMm, 0.1);
   EXPECT_TRUE(std::isnan(b.residualRmsMm));
+}
+
+// The bootstrap's path: the normal equations' terms formed once and summed per selection give the
+// bits of forming them per selection, and so SARA's and SCoRE's results.
+TEST(NormalEquationTerms, SummedOverASelectionGiveTheBitsOfTheDirectSums) {
+  SyntheticOptions ho;
+  ho.noiseSdMm = 1.0;
+  ho.gapFraction = 0.1;
+  const Fixture hinge = fixture(makeSynthetic(ho));
+  const JointData& data = hinge.data;
+  const NormalEquationTerms terms = normalEquationTerms(data);
+  ASSERT_EQ(static_cast<int>(terms.RtS.size()), data.size());
+  Rng rng(5);
+  std::vector<int> sel(static_cast<std::size_t>(data.size()));
+  for (int& i : sel) i = static_cast<int>(rng.below(static_cast<std::uint32_t>(data.size())));  // with repeats
+  const NormalEquations a = normalEquations(data, sel), b = normalEquations(terms, sel);
+  EXPECT_EQ(std::memcmp(a.N.data(), b.N.data(), sizeof(double) * 36), 0);
+  EXPECT_EQ(std::memcmp(a.g.data(), b.g.data(), sizeof(double) * 6), 0);
+  EstimateOptions o;
+  o.residuals = false;
+  const Result ra = sara(data, sel, o), rb = sara(data, sel, terms, o);
+  ASSERT_TRUE(ra.ok() && rb.ok());
+  EXPECT_EQ(std::memcmp(ra.axisRef.point.data(), rb.axisRef.point.data(), sizeof(double) * 3), 0);
+  EXPECT_EQ(std::memcmp(ra.axisRef.direction.data(), rb.axisRef.direction.data(), sizeof(double) * 3), 0);
+  EXPECT_EQ(std::memcmp(ra.singularValues.data(), rb.singularValues.data(), sizeof(double) * 6), 0);
+  // A different selection sums different terms (the test would pass on a constant otherwise).
+  std::vector<int> half(sel.begin(), sel.begin() + static_cast<std::ptrdiff_t>(sel.size() / 2));
+  EXPECT_NE(normalEquations(terms, half).g[0], b.g[0]);
+  EXPECT_EQ(sara(data, {0}, terms, o).status, Status::TooFewFrames);
+  SyntheticOptions bo = ho;
+  bo.ball = true;
+  bo.romDeg = 40;
+  const Fixture ball = fixture(makeSynthetic(bo));
+  const NormalEquationTerms bt = normalEquationTerms(ball.data);
+  const std::vector<int> all = allFrames(ball.data);
+  const Result sa = score(ball.data, all, o), sb = score(ball.data, all, bt, o);
+  ASSERT_TRUE(sa.ok() && sb.ok());
+  EXPECT_EQ(std::memcmp(sa.centreRef.data(), sb.centreRef.data(), sizeof(double) * 3), 0);
+  EXPECT_EQ(std::memcmp(sa.centreMov.data(), sb.centreMov.data(), sizeof(double) * 3), 0);
 }

@@ -46,13 +46,19 @@ BootstrapSummary bootstrapResult(Method method, const JointData& data, const Res
   EstimateOptions inner = o;
   inner.bootstrap = 0;
   inner.residuals = false;  // a resample's axis or centre is all that is read
+  // SARA and SCoRE on their normal equations: each frame's terms are formed once, and a resample
+  // only sums its frames' (the same bits as forming them per resample).
+  const bool normal = (method == Method::Sara || method == Method::Score) && !o.stackedSvd;
+  const NormalEquationTerms terms = normal ? normalEquationTerms(data) : NormalEquationTerms{};
   for (int k = 0; k < o.bootstrap; ++k) {
     Rng rng(mixSeed(o.bootstrapSeed, static_cast<std::uint64_t>(k), 0x626f6f74ULL));
     if (b.mode == BootstrapMode::Frames)
       for (int i = 0; i < n; ++i) sel[static_cast<std::size_t>(i)] = static_cast<int>(rng.below(static_cast<std::uint32_t>(n)));
     else
       circularBlockResample(n, b.blockLength, rng, sel);
-    const Result r = runMethod(method, data, sel, inner);
+    const Result r = !normal                ? runMethod(method, data, sel, inner)
+                     : method == Method::Sara ? sara(data, sel, terms, inner)
+                                              : score(data, sel, terms, inner);
     if (!r.ok()) { ++b.failed; continue; }
     if (estimateResult.isAxis) {
       angles.push_back(lineAngleDeg(r.axisRef.direction, estimateResult.axisRef.direction));

@@ -74,9 +74,25 @@ struct NormalEquations {
   Eigen::Matrix<double, 6, 1> g;
 };
 NormalEquations normalEquations(const JointData& data, const std::vector<int>& sel);
+/// Every frame's terms of those sums, R_i^T S_i, R_i^T (d_i - t_i) and S_i^T (d_i - t_i), formed
+/// once for callers that sum them over many selections of frames (the bootstrap's resamples):
+/// a selection's sums then take 15 additions a frame, where forming the terms takes 45
+/// multiplications, and they have the bits of normalEquations(data, sel).
+struct NormalEquationTerms {
+  std::vector<Eigen::Matrix3d> RtS;
+  std::vector<Eigen::Vector3d> Rtb, Stb;
+};
+NormalEquationTerms normalEquationTerms(const JointData& data);
+NormalEquations normalEquations(const NormalEquationTerms& terms, const std::vector<int>& sel);
 Result sara(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result att(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result score(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
+/// SARA and SCoRE on the normal equations' terms formed beforehand (normalEquationTerms(data)):
+/// the same results as sara(data, sel, o) and score(data, sel, o) without o.stackedSvd.
+Result sara(const JointData& data, const std::vector<int>& sel, const NormalEquationTerms& terms,
+            const EstimateOptions& o);
+Result score(const JointData& data, const std::vector<int>& sel, const NormalEquationTerms& terms,
+             const EstimateOptions& o);
 Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, bool weighted,
                        const EstimateOptions& o = {});
 enum class Averaging { Mean, Median, Mode };

@@ -45,19 +45,22 @@ struct Decomposition {
   int n = 0;
 };
 
-Decomposition decomposeNormal(const JointData& data, const std::vector<int>& sel) {
-  const NormalEquations ne = normalEquations(data, sel);
+// Eq. (2)'s decomposition from its normal equations over n frames: sigma_k = sqrt(lambda_k).
+Decomposition decomposeNormal(const NormalEquations& ne, int n) {
   const Matrix6d& N = ne.N;
   const Vector6d& g = ne.g;
   Eigen::SelfAdjointEigenSolver<Matrix6d> es(N);
   Decomposition dec;
-  dec.n = static_cast<int>(sel.size());
+  dec.n = n;
   for (int k = 0; k < 6; ++k) {
     dec.sigma[k] = std::sqrt(std::max(0.0, es.eigenvalues()[5 - k]));
     dec.V.col(k) = es.eigenvectors().col(5 - k);
   }
   dec.Utb = dec.V.transpose() * g;
   return dec;
+}
+Decomposition decomposeNormal(const JointData& data, const std::vector<int>& sel) {
+  return decomposeNormal(normalEquations(data, sel), static_cast<int>(sel.size()));
 }
 
 // The stacked system of SARA (relative = false) or of the ATT (relative = true).
@@ -148,22 +151,58 @@ Result axisFromDecomposition(Method method, const JointData& data, const std::ve
 
 }  // namespace
 
-NormalEquations normalEquations(const JointData& data, const std::vector<int>& sel) {
+namespace {
+// Frame i's terms of the normal equations: R^T S, R^T b and S^T b with b = d - t.
+inline void frameTerms(const JointData& data, int i, Eigen::Matrix3d& RtS, Eigen::Vector3d& Rtb, Eigen::Vector3d& Stb) {
+  const Eigen::Matrix3d& R = data.R[i];
+  const Eigen::Matrix3d& S = data.S[i];
+  const Eigen::Vector3d b = data.d[i] - data.t[i];
+  RtS.noalias() = R.transpose() * S;
+  Rtb.noalias() = R.transpose() * b;
+  Stb.noalias() = S.transpose() * b;
+}
+// The sums over the selected frames, term(i, RtS, Rtb, Stb) giving frame i's: one loop for the
+// terms formed as it goes and for those formed beforehand, so that both have the same bits.
+template <class Terms>
+NormalEquations sumTerms(const std::vector<int>& sel, Terms&& term) {
   Eigen::Matrix3d sumQ = Eigen::Matrix3d::Zero();
   Eigen::Vector3d g1 = Eigen::Vector3d::Zero(), g2 = Eigen::Vector3d::Zero();
   for (int i : sel) {
-    const Eigen::Matrix3d& R = data.R[i];
-    const Eigen::Matrix3d& S = data.S[i];
-    const Eigen::Vector3d b = data.d[i] - data.t[i];
-    sumQ.noalias() += R.transpose() * S;
-    g1.noalias() += R.transpose() * b;
-    g2.noalias() -= S.transpose() * b;
+    term(i, [&](const Eigen::Matrix3d& RtS, const Eigen::Vector3d& Rtb, const Eigen::Vector3d& Stb) {
+      sumQ += RtS;
+      g1 += Rtb;
+      g2 -= Stb;
+    });
   }
   const double n = static_cast<double>(sel.size());
   NormalEquations ne;
   ne.N << n * Eigen::Matrix3d::Identity(), -sumQ, -sumQ.transpose(), n * Eigen::Matrix3d::Identity();
   ne.g << g1, g2;
   return ne;
+}
+}  // namespace
+
+NormalEquations normalEquations(const JointData& data, const std::vector<int>& sel) {
+  return sumTerms(sel, [&](int i, auto&& add) {
+    Eigen::Matrix3d RtS;
+    Eigen::Vector3d Rtb, Stb;
+    frameTerms(data, i, RtS, Rtb, Stb);
+    add(RtS, Rtb, Stb);
+  });
+}
+
+NormalEquationTerms normalEquationTerms(const JointData& data) {
+  const int n = data.size();
+  NormalEquationTerms t;
+  t.RtS.resize(static_cast<std::size_t>(n));
+  t.Rtb.resize(static_cast<std::size_t>(n));
+  t.Stb.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) frameTerms(data, i, t.RtS[i], t.Rtb[i], t.Stb[i]);
+  return t;
+}
+
+NormalEquations normalEquations(const NormalEquationTerms& terms, const std::vector<int>& sel) {
+  return sumTerms(sel, [&](int i, auto&& add) { add(terms.RtS[i], terms.Rtb[i], terms.Stb[i]); });
 }
 
 std::vector<int> allFrames(const JointData& data) {
@@ -172,26 +211,57 @@ std::vector<int> allFrames(const JointData& data) {
   return sel;
 }
 
+namespace {
+// The methods' own checks before any decomposition.
+bool tooFewFrames(Method m, const std::vector<int>& sel, Result& fail) {
+  if (sel.size() >= 2) return false;
+  const char* who = m == Method::Sara ? "SARA needs" : m == Method::Att ? "the ATT needs" : "SCoRE needs";
+  fail = failed(m, Status::TooFewFrames, std::string(who) + " at least 2 frames with both poses; " +
+                                             std::to_string(sel.size()) + " available");
+  return true;
+}
+Result scoreFromDecomposition(const JointData& data, const std::vector<int>& sel, const Decomposition& dec,
+                              const EstimateOptions& o);
+}  // namespace
+
 Result sara(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  if (sel.size() < 2)
-    return failed(Method::Sara, Status::TooFewFrames, "SARA needs at least 2 frames with both poses; " +
-                                                          std::to_string(sel.size()) + " available");
+  Result fail;
+  if (tooFewFrames(Method::Sara, sel, fail)) return fail;
   const Decomposition dec = o.stackedSvd ? decomposeStacked(data, sel, false) : decomposeNormal(data, sel);
   return axisFromDecomposition(Method::Sara, data, sel, dec, o);
 }
 
+Result sara(const JointData& data, const std::vector<int>& sel, const NormalEquationTerms& terms,
+            const EstimateOptions& o) {
+  Result fail;
+  if (tooFewFrames(Method::Sara, sel, fail)) return fail;
+  const Decomposition dec = decomposeNormal(normalEquations(terms, sel), static_cast<int>(sel.size()));
+  return axisFromDecomposition(Method::Sara, data, sel, dec, o);
+}
+
 Result att(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  if (sel.size() < 2)
-    return failed(Method::Att, Status::TooFewFrames, "the ATT needs at least 2 frames with both poses; " +
-                                                         std::to_string(sel.size()) + " available");
+  Result fail;
+  if (tooFewFrames(Method::Att, sel, fail)) return fail;
   return axisFromDecomposition(Method::Att, data, sel, decomposeStacked(data, sel, true), o);
 }
 
 Result score(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o) {
-  if (sel.size() < 2)
-    return failed(Method::Score, Status::TooFewFrames, "SCoRE needs at least 2 frames with both poses; " +
-                                                           std::to_string(sel.size()) + " available");
+  Result fail;
+  if (tooFewFrames(Method::Score, sel, fail)) return fail;
   const Decomposition dec = o.stackedSvd ? decomposeStacked(data, sel, false) : decomposeNormal(data, sel);
+  return scoreFromDecomposition(data, sel, dec, o);
+}
+
+Result score(const JointData& data, const std::vector<int>& sel, const NormalEquationTerms& terms,
+             const EstimateOptions& o) {
+  Result fail;
+  if (tooFewFrames(Method::Score, sel, fail)) return fail;
+  return scoreFromDecomposition(data, sel, decomposeNormal(normalEquations(terms, sel), static_cast<int>(sel.size())), o);
+}
+
+namespace {
+Result scoreFromDecomposition(const JointData& data, const std::vector<int>& sel, const Decomposition& dec,
+                              const EstimateOptions& o) {
   Result r;
   r.method = Method::Score;
   r.isAxis = false;
@@ -216,5 +286,6 @@ Result score(const JointData& data, const std::vector<int>& sel, const EstimateO
     return failed(Method::Score, Status::IllConditioned, "the least-squares system has no finite solution");
   return r;
 }
+}  // namespace
 
 }  // namespace jointfit
