@@ -57,8 +57,8 @@ struct EstimateOptions {
   // The fit's own residual figures (Result::residualRmsMm, axisMismatchDeg). Where they take a
   // pass over the frames or pairs of their own (SARA, ATT, SCoRE, Schwartz), false skips it and
   // leaves them NaN: for callers that read only the axis or the centre (the bootstrap's resamples,
-  // the expected error's virtual trials). The other methods' residuals come with the fit and are
-  // always given.
+  // the expected error's virtual trials, the grid's trials). The other methods' residuals come
+  // with the fit and are always given.
   bool residuals = true;
 };
 
@@ -151,7 +151,8 @@ Result meanHelicalAxis(const JointData& data, const std::vector<int>& sel, const
 Result schwartz(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs, Averaging averaging,
                 bool residuals = true);
 /// Mean, median and mode at once (shared sign alignment and component arrays). residuals = false
-/// skips residualRmsMm (left 0; a pass over all pairs per average), which no other field depends on.
+/// skips residualRmsMm (left NaN, as EstimateOptions::residuals; a pass over all pairs per average),
+/// which no other field depends on.
 std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
                                   bool residuals = true);
 

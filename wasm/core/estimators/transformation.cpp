@@ -15,7 +15,9 @@
 //   N = A^T A = [ n I, -sum Q_i ; -sum Q_i^T, n I ],   g = A^T b,
 // in one pass (constant memory) and take its eigen-decomposition (sigma_k = sqrt(lambda_k));
 // options.stackedSvd forces the SVD of the stacked system (through its QR factor), which ATT
-// always uses. Tests check that both paths agree on ill-conditioned cases.
+// always uses. Tests check that both paths agree on ill-conditioned cases. The bootstrap forms
+// every frame's terms of N and g once (normalEquationTerms) and sums them per resample, through
+// the same loop as normalEquations, so that both have the same bits.
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 #include <Eigen/SVD>
