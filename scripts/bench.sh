@@ -17,18 +17,44 @@ cmake --build build-wasm --target jointfit_bench_wasm >&2 && node build-wasm/joi
 # wasm/native of the whole SARA analysis, paired: the two runs above are minutes apart, and this
 # VM's speed drifts by more than the ratio's target in that time. Here the native program and its
 # wasm build take turns, five rounds, and each keeps its fastest (sara-analysis-paired).
+# Issue 14's first target is a ratio to numpy: SARA's poses and solve in numpy (tests/bench/
+# numpy_sara.py, Debian's python3-numpy) take their turn in the same rounds, on the same 100 k
+# frames (sara-core-paired is the core's poses and solve, sara-lean-paired the plain loop of QCP
+# poses and the 6x6 update; sara-vs-numpy gives each one's ratio to numpy).
 paired=$(mktemp)
+xyz=$(mktemp)
+numpy=""
+if bash scripts/setup.sh python3-numpy && /usr/bin/python3 -c 'import numpy' 2>/dev/null; then
+  numpy=$(./build-native/jointfit_bench --write-xyz "$xyz")
+else
+  echo "bench: no numpy (apt-get install python3-numpy): the sara-vs-numpy rows are skipped" >&2
+fi
 for round in 1 2 3 4 5; do
   ./build-native/jointfit_bench --json --analysis-only >> "$paired"
   node build-wasm/jointfit_bench_wasm.cjs --json --analysis-only >> "$paired"
+  if [ -n "$numpy" ]; then
+    node -e 'const m = JSON.parse(process.argv[1]); console.log([m.frames, m.markers, m.reference, m.moving].join(" "))' "$numpy" |
+      { read -r f m r v; /usr/bin/python3 tests/bench/numpy_sara.py "$xyz" "$f" "$m" "$r" "$v" 5 >> "$paired"; }
+  fi
 done
 node -e '
   const rows = require("fs").readFileSync(process.argv[1], "utf8").split("\n").filter(Boolean).map(JSON.parse);
   const best = new Map();
-  for (const r of rows) if (!best.has(r.impl) || r.median_s < best.get(r.impl).median_s) best.set(r.impl, r);
-  for (const r of best.values()) console.log(JSON.stringify({ ...r, statistic: "fastest of 5 rounds x 5, alternating" }));
+  for (const r of rows) {
+    const t = r.fastest_s ?? r.median_s, k = r.bench + "|" + r.impl;
+    if (!best.has(k) || t < best.get(k).median_s) best.set(k, { ...r, median_s: t });
+  }
+  const statistic = "fastest of 5 rounds x 5, alternating";
+  for (const r of best.values()) { delete r.fastest_s; delete r.axis_ref; console.log(JSON.stringify({ ...r, statistic })); }
+  const np = best.get("sara-numpy|numpy");
+  if (np) for (const impl of ["wasm-core", "native"])
+    for (const b of ["sara-lean-paired", "sara-core-paired", "sara-analysis-paired"]) {
+      const r = best.get(b + "|" + impl);
+      if (r) console.log(JSON.stringify({ bench: "sara-vs-numpy", impl, frames: r.frames, median_s: r.median_s,
+        of: b.replace("-paired", ""), numpy_s: np.median_s, numpy_over: Number((np.median_s / r.median_s).toFixed(2)), statistic }));
+    }
 ' "$paired" >> "$lines"
-rm -f "$paired"
+rm -f "$paired" "$xyz"
 node tests/bench/wasm_bench.mjs $quick >> "$lines"
 [ -f tests/bench/wasm_readers_bench.mjs ] && node tests/bench/wasm_readers_bench.mjs $quick >> "$lines" || true
 # The page in headless Chromium (single file from file://): size, time to ready, the teaching grid.

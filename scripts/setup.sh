@@ -2,10 +2,11 @@
 # Installs what a fresh Debian 12 machine lacks for jointfit, and nothing when all is there.
 #   apt: emscripten, Eigen, GoogleTest, Chromium, the build tools and clang-14's sanitizer runtimes
 #   npm: the locked front-end and test packages (npm ci)
+# Arguments are further apt packages (scripts/bench.sh asks for python3-numpy, its reference).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-APT_PACKAGES=(cmake ninja-build g++ emscripten libeigen3-dev libgtest-dev chromium clang-14 libclang-rt-14-dev)
+APT_PACKAGES=(cmake ninja-build g++ emscripten libeigen3-dev libgtest-dev chromium clang-14 libclang-rt-14-dev "$@")
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

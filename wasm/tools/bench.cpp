@@ -141,12 +141,33 @@ void benchAccuracy() {
 
 int main(int argc, char** argv) {
   bool quick = false, accuracyOnly = false, saraOnly = false, analysisOnly = false;
+  const char* xyzPath = nullptr;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--json")) json = true;
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     if (!std::strcmp(argv[i], "--accuracy-only")) accuracyOnly = true;
     if (!std::strcmp(argv[i], "--sara-only")) saraOnly = true;  // the SARA rows only (the wasm build runs these)
     if (!std::strcmp(argv[i], "--analysis-only")) analysisOnly = true;
+    if (!std::strcmp(argv[i], "--write-xyz") && i + 1 < argc) xyzPath = argv[++i];
+  }
+  if (xyzPath) {
+    // The 100 k-frame trial of the SARA rows, for the numpy reference (tests/bench/numpy_sara.py):
+    // Trial::xyz as raw doubles, frames x markers x 3, and one JSON line with its shape and segments.
+    const SimulatedTrial sim = hingeTrial(100000);
+    std::FILE* f = std::fopen(xyzPath, "wb");
+    if (!f || std::fwrite(sim.trial.xyz.data(), sizeof(double), sim.trial.xyz.size(), f) != sim.trial.xyz.size()) {
+      std::fprintf(stderr, "cannot write %s\n", xyzPath);
+      return 1;
+    }
+    std::fclose(f);
+    auto list = [](const std::vector<int>& v) {
+      std::string out;
+      for (int i : v) out += (out.empty() ? "" : ",") + std::to_string(i);
+      return out;
+    };
+    std::printf("{\"frames\":%d,\"markers\":%d,\"reference\":\"%s\",\"moving\":\"%s\"}\n", sim.trial.frames,
+                sim.trial.markers, list(sim.reference).c_str(), list(sim.moving).c_str());
+    return 0;
   }
   if (analysisOnly) {
     // One round of the paired wasm/native measurement (scripts/bench.sh runs this program and its
@@ -171,6 +192,27 @@ int main(int argc, char** argv) {
       if (r > 0) best = std::min(best, s);
     }
     report("sara-analysis-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "sara analysis 100000 frames, fastest of 5", best);
+    // Poses and solve alone (the "sara" row's work, and what the numpy reference does), the same way.
+    double core = 1e300, sink = 0;
+    for (int r = 0; r < 6; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const SegmentPoses a = estimatePoses(sim.trial, sim.reference);
+      const SegmentPoses b = estimatePoses(sim.trial, sim.moving);
+      const JointData d = makeJointData(sim.trial, a, b, false);
+      sink += sara(d, allFrames(d)).axisRef.point.x();
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (r > 0) core = std::min(core, s);
+    }
+    double lean = 1e300;
+    for (int r = 0; r < 6; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      sink += leanSara(sim);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (r > 0) lean = std::min(lean, s);
+    }
+    if (sink == 12345.678) std::printf(" ");
+    report("sara-lean-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "lean QCP+normal-equation loop 100000 frames, fastest of 5", lean);
+    report("sara-core-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "sara poses + solve 100000 frames, fastest of 5", core);
     return 0;
   }
   if (accuracyOnly) {  // just the expected-error figures (a quick check of that cost)
