@@ -1,5 +1,7 @@
 #include "pose/pose.h"
 
+#include "estimators/joint_data.h"
+
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -50,6 +52,45 @@ TEST(Pose, FastPathAgreesWithUmeyamaOnNoisyDataWithGaps) {
     if (!a.hasPose(f)) continue;
     EXPECT_EIGEN_NEAR(a.R[f], b.R[f], 1e-9);
     EXPECT_EIGEN_NEAR(a.t[f], b.t[f], 1e-7);
+  }
+}
+
+// Each pose's quaternion is its rotation (QCP's own, two frames at a time and one at a time, or
+// converted where umeyama fitted or markers are missing), and the joint data's relative
+// quaternion from them is the rotation R^T S that Q(i) gives.
+TEST(Pose, QuaternionsAreTheRotationsOnEveryPathAndGiveTheRelativeRotation) {
+  SyntheticOptions o;
+  o.noiseSdMm = 1.0;
+  o.gapFraction = 0.1;
+  o.frames = 301;  // odd: the full-visibility path's lone last frame
+  for (const double gaps : {0.0, 0.1}) {
+    o.gapFraction = gaps;
+    const auto s = makeSynthetic(o);
+    for (const bool fast : {true, false}) {
+      PoseOptions po;
+      po.fastRotation = fast;
+      const SegmentPoses a = estimatePoses(s.trial, s.reference, po), b = estimatePoses(s.trial, s.moving, po);
+      ASSERT_EQ(a.status, Status::Ok);
+      ASSERT_EQ(b.status, Status::Ok);
+      ASSERT_EQ(a.q.size(), a.R.size());
+      for (int f = 0; f < s.trial.frames; ++f) {
+        EXPECT_NEAR(a.q[f].norm(), 1.0, 1e-15);
+        // QCP forms R from its quaternion by Eigen's own formula: the same bits where it fitted.
+        if (fast && gaps == 0.0) EXPECT_TRUE(a.q[f].toRotationMatrix() == a.R[f]) << "frame " << f;
+        EXPECT_EIGEN_NEAR(a.q[f].toRotationMatrix(), a.R[f], 4e-15) << "frame " << f << " gaps " << gaps << " fast " << fast;
+      }
+      const JointData d = makeJointData(s.trial, a, b, false);
+      ASSERT_GT(d.size(), 100);
+      ASSERT_EQ(d.qR.size(), d.R.size());
+      JointData matrices = d;  // the same rotations without their quaternions: Q(i)'s path
+      matrices.qR = {};
+      matrices.qS = {};
+      for (int i = 0; i < d.size(); ++i) {
+        const Eigen::Quaterniond u = d.relativeQuaternion(i), v = matrices.relativeQuaternion(i);
+        EXPECT_NEAR(std::abs(u.dot(v)), 1.0, 1e-15);
+        EXPECT_EIGEN_NEAR(u.toRotationMatrix(), d.Q(i), 1e-14);
+      }
+    }
   }
 }
 

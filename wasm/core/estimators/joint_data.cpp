@@ -29,12 +29,17 @@ JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const
   // The frames with both poses are one contiguous range (the usual case: no gaps, perhaps a
   // frame range chosen): the poses are viewed, not copied.
   const bool contiguous = count > 0 && hi - lo + 1 == count;
+  // The poses' quaternions, where they have them (estimatePoses gives them; poses built by hand
+  // may have R alone).
+  const bool quaternions = reference.q.size() == reference.R.size() && moving.q.size() == moving.R.size();
   data.frames.reserve(count);
   if (contiguous) {
     data.R = reference.R.view(lo, count); data.t = reference.t.view(lo, count);
     data.S = moving.R.view(lo, count); data.d = moving.t.view(lo, count);
+    if (quaternions) { data.qR = reference.q.view(lo, count); data.qS = moving.q.view(lo, count); }
   } else {
     data.R.reserve(count); data.S.reserve(count); data.t.reserve(count); data.d.reserve(count);
+    if (quaternions) { data.qR.reserve(count); data.qS.reserve(count); }
   }
   if (withMarkers) data.movingInRef.reserve(count);
   const int K = static_cast<int>(moving.markers.size());
@@ -48,6 +53,7 @@ JointData makeJointData(const Trial& trial, const SegmentPoses& reference, const
     if (!contiguous) {
       data.R.push_back(R); data.t.push_back(t);
       data.S.push_back(moving.R[f]); data.d.push_back(moving.t[f]);
+      if (quaternions) { data.qR.push_back(reference.q[f]); data.qS.push_back(moving.q[f]); }
     }
     if (withMarkers) {
       Eigen::Matrix3Xd m(3, K);

@@ -18,6 +18,9 @@ struct JointData {
   /// segments' poses when every frame of a range has both (makeJointData), copies otherwise.
   Series<Eigen::Matrix3d> R, S;
   Series<Eigen::Vector3d> t, d;
+  /// R and S as unit quaternions (SegmentPoses::q, viewed or copied as R and S are), from which
+  /// relativeQuaternion forms Q. Empty in joint data built without them (R and S alone).
+  Series<Eigen::Quaterniond> qR, qS;
   /// Moving markers in reference coordinates, c_ref = R^T (x_lab - t); one column per marker of
   /// the moving segment, NaN where the marker is missing. Size = frames.size().
   std::vector<Eigen::Matrix3Xd> movingInRef;
@@ -34,8 +37,11 @@ struct JointData {
   Eigen::Matrix3d Q(int i) const { return R[i].transpose() * S[i]; }
   Eigen::Vector3d q(int i) const { return R[i].transpose() * (d[i] - t[i]); }
   /// Q(i) as a unit quaternion (motionRange hands these on to readJoint).
+  /// From the poses' quaternions when the joint data has them, conj(q_R) q_S (16 products: a
+  /// third of the cost of converting R^T S), else from Q(i).
   Eigen::Quaterniond relativeQuaternion(int i) const {
-    const Eigen::Quaterniond u(Q(i));
+    const Eigen::Quaterniond u = qR.size() == R.size() && qS.size() == S.size() ? qR[i].conjugate() * qS[i]
+                                                                                 : Eigen::Quaterniond(Q(i));
     return Eigen::Quaterniond(u.coeffs() * (1.0 / u.norm()));
   }
 };

@@ -78,7 +78,9 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     // No pose is defined (the arrays were only sized).
     Eigen::Matrix3d* Rw = out.R.writable();
     Eigen::Vector3d* tw = out.t.writable();
+    Eigen::Quaterniond* qw = out.q.writable();
     for (std::size_t f = 0; f < out.R.size(); ++f) { Rw[f].setIdentity(); tw[f].setZero(); }
+    for (std::size_t f = 0; f < out.q.size(); ++f) qw[f].setIdentity();
     return out;
   };
   if (K < 3) return fail(Status::TooFewMarkers, "a segment needs at least 3 markers; " + std::to_string(K) + " given");
@@ -100,10 +102,12 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
   // sized, not filled.
   out.R.resize(F);
   out.t.resize(F);
+  out.q.resize(F);
   Eigen::Matrix3d* const poseR = out.R.writable();
   Eigen::Vector3d* const poseT = out.t.writable();
+  Eigen::Quaterniond* const poseQ = out.q.writable();
   for (int f = 0; f < F; ++f)
-    if (f < first || f > last) { poseR[f].setIdentity(); poseT[f].setZero(); }
+    if (f < first || f > last) { poseR[f].setIdentity(); poseT[f].setZero(); poseQ[f].setIdentity(); }
   out.issue.assign(F, FrameIssue::Excluded);
   out.rmsResidualMm.assign(F, kNaN);
   out.maxResidualMm.assign(F, kNaN);
@@ -219,8 +223,9 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     // trial into labOf(V), their centroid cb, H = sum_k a_k (b_k - cb)^T and G = sum_k |a_k|^2 +
     // |b_k - cb|^2, then QCP (rigid_fit.h) on H and G / 2, R row-major. ok[i]: lane i's rotation
     // is QCP's (else poseOf fits that frame with umeyama). With testVisible, false (and nothing
-    // fitted) when a marker is missing in a frame.
-    auto fitFull = [&](auto zero, const double* const* rows, auto* cb, auto* R, bool* ok, bool testVisible) {
+    // fitted) when a marker is missing in a frame. unit (may be null): QCP's unit quaternions.
+    auto fitFull = [&](auto zero, const double* const* rows, auto* cb, auto* R, bool* ok, bool testVisible,
+                       decltype(zero)* unit = nullptr) {
       using V = decltype(zero);
       const auto b = [](double x) { return lanes::broadcast<V>(x); };
       V* const lab = labOf(zero);
@@ -253,8 +258,8 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       ok[0] = ok[1] = false;
       if (!options.fastRotation) return true;
       const V E0 = b(0.5) * (b(shapeSs) + g);
-      if constexpr (std::is_same_v<V, double>) ok[0] = qcpRotation(h, E0, R);
-      else qcpRotation(h, E0, R, ok);
+      if constexpr (std::is_same_v<V, double>) ok[0] = qcpRotation(h, E0, R, unit);
+      else qcpRotation(h, E0, R, ok, unit);
       return true;
     };
     // Lane i's pose from fitFull: Ri from R and ti = cb - Ri mean a; umeyama (the fallback) on
@@ -405,6 +410,11 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
         worstK = lanes::select(larger, b(static_cast<double>(k)), worstK);
       }
     };
+    // A frame's rotation as a unit quaternion: QCP's (w, x, y, z) where it fitted the frame (ok),
+    // else converted from R (umeyama's, and the frames with markers missing).
+    auto quaternionOf = [](bool ok, double w, double x, double y, double z, const Eigen::Matrix3d& R) {
+      return ok ? Eigen::Quaterniond(w, x, y, z) : Eigen::Quaterniond(R).normalized();
+    };
     // Frame f's residuals into the output (its pose is written where it is found): their RMS and
     // largest, and the marker of the largest.
     auto keepResiduals = [&](int f, double rms, double largest, int worstK) {
@@ -420,10 +430,14 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
     if (fused) {
       for (; f + 1 <= last; f += 2) {
         const double* rows[2] = {rowOf(f), rowOf(f + 1)};
-        F64x2 cb[3], R[9];
+        F64x2 cb[3], R[9], unit[4];
         bool ok[2];
-        if (!fitFull(F64x2::splat(0.0), rows, cb, R, ok, true)) { gapFound = true; break; }
-        for (int i = 0; i < 2; ++i) poseOf(R, cb, ok[i], i, shape, poseR[f + i], poseT[f + i]);
+        if (!fitFull(F64x2::splat(0.0), rows, cb, R, ok, true, unit)) { gapFound = true; break; }
+        for (int i = 0; i < 2; ++i) {
+          poseOf(R, cb, ok[i], i, shape, poseR[f + i], poseT[f + i]);
+          poseQ[f + i] = quaternionOf(ok[i], laneOf(unit[0], i), laneOf(unit[1], i), laneOf(unit[2], i),
+                                      laneOf(unit[3], i), poseR[f + i]);
+        }
         F64x2 ss, worst, worstK;
         residuals(R, cb, ss, worst, worstK);
         const F64x2 rms = lanes::sqrt(ss / F64x2::splat(static_cast<double>(K))), largest = lanes::sqrt(worst);
@@ -438,15 +452,17 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
       const int n = fused ? K : out.visibleCount[f];
       Eigen::Matrix3d R;
       Eigen::Vector3d t;
+      Eigen::Quaterniond q;
       double ss = 0.0, worst = -1.0;
       int worstK = -1;
       if (m == full) {
         const double* rows[1] = {rowOf(f)};
-        double cb[3], Rr[9], at;
+        double cb[3], Rr[9], at, unit[4];
         bool ok[2];
-        if (!fitFull(0.0, rows, cb, Rr, ok, fused)) { gapFound = true; break; }
+        if (!fitFull(0.0, rows, cb, Rr, ok, fused, unit)) { gapFound = true; break; }
         if (fused) out.visibleCount[f] = static_cast<std::uint8_t>(K);
         poseOf(Rr, cb, ok[0], 0, shape, R, t);
+        q = quaternionOf(ok[0], unit[0], unit[1], unit[2], unit[3], R);
         residuals(Rr, cb, ss, worst, at);
         worstK = static_cast<int>(at);
       } else {
@@ -454,6 +470,7 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
           out.issue[f] = n < 3 ? FrameIssue::TooFewMarkers : FrameIssue::Collinear;
           poseR[f].setIdentity();
           poseT[f].setZero();
+          poseQ[f].setIdentity();
           continue;
         }
         Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
@@ -487,9 +504,11 @@ SegmentPoses estimatePoses(const Trial& trial, const std::vector<int>& markers, 
           ss += r2;
           if (r2 > worst) { worst = r2; worstK = idx[c]; }
         }
+        q = quaternionOf(false, 0, 0, 0, 0, R);
       }
       poseR[f] = R;
       poseT[f] = t;
+      poseQ[f] = q;
       keepResiduals(f, std::sqrt(ss / n), std::sqrt(worst), worstK);
     }
     if (fused && gapFound) { fused = false; continue; }  // a marker missing: the general path

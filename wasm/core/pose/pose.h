@@ -10,6 +10,7 @@
 // visible in that frame.
 #pragma once
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -73,6 +74,9 @@ struct SegmentPoses {
   // identity pose; their residuals are NaN.
   Series<Eigen::Matrix3d> R;  ///< (the joint data views these: util/series.h)
   Series<Eigen::Vector3d> t;
+  /// R as a unit quaternion: QCP's own where it fitted the frame (R is formed from it), else
+  /// converted from R. The joint data's relative rotations come from these (joint_data.h).
+  Series<Eigen::Quaterniond> q;
   std::vector<FrameIssue> issue;
   std::vector<double> rmsResidualMm;   ///< RMS marker fit residual per frame
   std::vector<double> maxResidualMm;   ///< largest marker fit residual per frame

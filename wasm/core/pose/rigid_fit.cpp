@@ -109,14 +109,15 @@ void eigenStep(const V* K, V c2, V c1, V c0, V& lambda, V* q) {
 
 // The rotation (row-major R) from lambda_max and the adjugate column q, and where it is valid:
 // false where the eigenvector is ill-determined (R is then not a rotation). The product formula
-// is Eigen's Quaternion::toRotationMatrix.
+// is Eigen's Quaternion::toRotationMatrix. unit (optional): the normalised q, (w, x, y, z).
 template <class V>
-auto finishRotation(V lambda, const V* q, V* R) {
+auto finishRotation(V lambda, const V* q, V* R, V* unit) {
   const auto b = [](double x) { return lanes::broadcast<V>(x); };
   const V norm = lanes::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   const auto ok = lanes::both(lanes::both(lanes::greater(lambda, b(0.0)), lanes::less(lambda, b(HUGE_VAL))),
                               lanes::greater(norm, b(kMinAdjugateRel) * (lambda * lambda * lambda)));
   const V w = q[0] / norm, x = q[1] / norm, y = q[2] / norm, z = q[3] / norm;
+  if (unit) { unit[0] = w; unit[1] = x; unit[2] = y; unit[3] = z; }
   const V tx = b(2.0) * x, ty = b(2.0) * y, tz = b(2.0) * z;
   const V twx = tx * w, twy = ty * w, twz = tz * w;
   const V txx = tx * x, txy = ty * x, txz = tz * x;
@@ -128,19 +129,19 @@ auto finishRotation(V lambda, const V* q, V* R) {
 }
 
 template <class V>
-auto qcp(const V* h, V E0, V* R) {
+auto qcp(const V* h, V E0, V* R, V* unit = nullptr) {
   V K[16], c2, c1, c0, q[4], lambda = E0;
   keyMatrix(h, K, c2, c1, c0);
   eigenStep<V>(K, c2, c1, c0, lambda, q);
-  return finishRotation(lambda, q, R);
+  return finishRotation(lambda, q, R, unit);
 }
 
 }  // namespace
 
-bool qcpRotation(const double h[9], double E0, double R[9]) { return qcp(h, E0, R); }
+bool qcpRotation(const double h[9], double E0, double R[9], double* unit) { return qcp(h, E0, R, unit); }
 
-void qcpRotation(const lanes::F64x2 h[9], lanes::F64x2 E0, lanes::F64x2 R[9], bool ok[2]) {
-  const lanes::Mask2 m = qcp(h, E0, R);
+void qcpRotation(const lanes::F64x2 h[9], lanes::F64x2 E0, lanes::F64x2 R[9], bool ok[2], lanes::F64x2* unit) {
+  const lanes::Mask2 m = qcp(h, E0, R, unit);
   ok[0] = lanes::lane0(m);
   ok[1] = lanes::lane1(m);
 }

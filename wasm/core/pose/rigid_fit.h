@@ -17,11 +17,12 @@ namespace jointfit {
 /// Returns false when that eigenvector is ill-determined (lambda_max nearly repeated: collinear
 /// or coincident points), so the caller can fall back to an SVD.
 bool qcpRotation(const Eigen::Matrix3d& H, double E0, Eigen::Matrix3d& R);
-/// The same on arrays: H and R row-major (R is not a rotation where false is returned).
-bool qcpRotation(const double H[9], double E0, double R[9]);
+/// The same on arrays: H and R row-major (R is not a rotation where false is returned). With
+/// `unit`, also R's unit quaternion (w, x, y, z), the one R is formed from.
+bool qcpRotation(const double H[9], double E0, double R[9], double* unit = nullptr);
 /// The same for two independent problems at once, one per lane of util/lanes.h (the same
 /// operations per problem, so the same bits as the one-problem call); ok[i]: lane i's result.
-void qcpRotation(const lanes::F64x2 H[9], lanes::F64x2 E0, lanes::F64x2 R[9], bool ok[2]);
+void qcpRotation(const lanes::F64x2 H[9], lanes::F64x2 E0, lanes::F64x2 R[9], bool ok[2], lanes::F64x2* unit = nullptr);
 
 /// qcpRotation of two independent problems at once (a and b), their Newton iterations and
 /// adjugate minors in the two lanes of util/lanes.h: the same operations per problem as
