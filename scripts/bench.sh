@@ -45,13 +45,21 @@ node -e '
     if (!best.has(k) || t < best.get(k).median_s) best.set(k, { ...r, median_s: t });
   }
   const statistic = "fastest of 5 rounds x 5, alternating";
-  for (const r of best.values()) { delete r.fastest_s; delete r.axis_ref; console.log(JSON.stringify({ ...r, statistic })); }
-  const np = best.get("sara-numpy|numpy");
+  // The numpy reference must find the same axis: the angle between its direction and the core'"'"'s.
+  const np = best.get("sara-numpy|numpy"), core = best.get("sara-core-paired|native");
+  let agreeDeg = null;
+  if (np && core) {
+    const a = np.axis_ref[1], b = core.direction;
+    const dot = Math.abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / Math.hypot(...a) / Math.hypot(...b);
+    agreeDeg = Number((Math.acos(Math.min(1, dot)) * 180 / Math.PI).toPrecision(2));
+    if (!(agreeDeg < 0.1)) console.error(`bench: numpy_sara.py found another axis (${agreeDeg} deg from the core'"'"'s)`);
+  }
+  for (const r of best.values()) { delete r.fastest_s; delete r.axis_ref; delete r.direction; console.log(JSON.stringify({ ...r, statistic })); }
   if (np) for (const impl of ["wasm-core", "native"])
     for (const b of ["sara-lean-paired", "sara-core-paired", "sara-analysis-paired"]) {
       const r = best.get(b + "|" + impl);
       if (r) console.log(JSON.stringify({ bench: "sara-vs-numpy", impl, frames: r.frames, median_s: r.median_s,
-        of: b.replace("-paired", ""), numpy_s: np.median_s, numpy_over: Number((np.median_s / r.median_s).toFixed(2)), statistic }));
+        of: b.replace("-paired", ""), numpy_s: np.median_s, numpy_over: Number((np.median_s / r.median_s).toFixed(2)), numpy_axis_deg: agreeDeg, statistic }));
     }
 ' "$paired" >> "$lines"
 rm -f "$paired" "$xyz"

@@ -194,12 +194,13 @@ int main(int argc, char** argv) {
     report("sara-analysis-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "sara analysis 100000 frames, fastest of 5", best);
     // Poses and solve alone (the "sara" row's work, and what the numpy reference does), the same way.
     double core = 1e300, sink = 0;
+    Eigen::Vector3d direction = Eigen::Vector3d::Zero();
     for (int r = 0; r < 6; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
       const SegmentPoses a = estimatePoses(sim.trial, sim.reference);
       const SegmentPoses b = estimatePoses(sim.trial, sim.moving);
       const JointData d = makeJointData(sim.trial, a, b, false);
-      sink += sara(d, allFrames(d)).axisRef.point.x();
+      direction = sara(d, allFrames(d)).axisRef.direction;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (r > 0) core = std::min(core, s);
     }
@@ -212,7 +213,11 @@ int main(int argc, char** argv) {
     }
     if (sink == 12345.678) std::printf(" ");
     report("sara-lean-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "lean QCP+normal-equation loop 100000 frames, fastest of 5", lean);
-    report("sara-core-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "sara poses + solve 100000 frames, fastest of 5", core);
+    // (The direction in the reference frame, for the numpy reference's check that it found the same axis.)
+    char extra[200];
+    std::snprintf(extra, sizeof extra, ",\"frames\":100000,\"statistic\":\"fastest of 5\",\"direction\":[%.17g,%.17g,%.17g]",
+                  direction.x(), direction.y(), direction.z());
+    report("sara-core-paired", extra, "sara poses + solve 100000 frames, fastest of 5", core);
     return 0;
   }
   if (accuracyOnly) {  // just the expected-error figures (a quick check of that cost)
