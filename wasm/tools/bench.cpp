@@ -155,11 +155,12 @@ int main(int argc, char** argv) {
     // Trial::xyz as raw doubles, frames x markers x 3, and one JSON line with its shape and segments.
     const SimulatedTrial sim = hingeTrial(100000);
     std::FILE* f = std::fopen(xyzPath, "wb");
-    if (!f || std::fwrite(sim.trial.xyz.data(), sizeof(double), sim.trial.xyz.size(), f) != sim.trial.xyz.size()) {
+    const bool written = f && std::fwrite(sim.trial.xyz.data(), sizeof(double), sim.trial.xyz.size(), f) == sim.trial.xyz.size();
+    if (f) std::fclose(f);
+    if (!written) {
       std::fprintf(stderr, "cannot write %s\n", xyzPath);
       return 1;
     }
-    std::fclose(f);
     auto list = [](const std::vector<int>& v) {
       std::string out;
       for (int i : v) out += (out.empty() ? "" : ",") + std::to_string(i);

@@ -36,9 +36,9 @@ struct JointData {
   /// Relative pose of the moving segment in the reference frame: Q = R^T S, q = R^T (d - t).
   Eigen::Matrix3d Q(int i) const { return R[i].transpose() * S[i]; }
   Eigen::Vector3d q(int i) const { return R[i].transpose() * (d[i] - t[i]); }
-  /// Q(i) as a unit quaternion (motionRange hands these on to readJoint).
-  /// From the poses' quaternions when the joint data has them, conj(q_R) q_S (16 products: a
-  /// third of the cost of converting R^T S), else from Q(i).
+  /// Q(i) as a unit quaternion (motionRange hands these on to readJoint): from the poses'
+  /// quaternions when the joint data has them, conj(q_R) q_S (16 products, a third of the cost of
+  /// converting R^T S), else from Q(i).
   Eigen::Quaterniond relativeQuaternion(int i) const {
     const Eigen::Quaterniond u = qR.size() == R.size() && qS.size() == S.size() ? qR[i].conjugate() * qS[i]
                                                                                  : Eigen::Quaterniond(Q(i));
