@@ -39,7 +39,7 @@
 // refinement), with the histogram counts in four lanes. The pairs' row
 // loop is vectorised by the compiler; the passes that accumulate are written once over
 // lanes::F64x2 (util/lanes.h: wasm SIMD, or two scalars natively, the same bits), and the two
-// index passes in wasm SIMD beside their scalar loop.
+// index passes and the candidates' skip in wasm SIMD (and SSE2 natively) beside their scalar loop.
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -57,6 +57,8 @@
 
 #ifdef __wasm_simd128__
 #include <wasm_simd128.h>
+#elif defined(__SSE2__)
+#include <emmintrin.h>
 #endif
 
 namespace jointfit {
@@ -102,7 +104,12 @@ inline double pairAxis(double iw, double ix, double iy, double iz, double jw, do
 // frames after it, into the columns n, s, sin^2(theta/2) and the flags ok (1 kept, 0 below the
 // minimum angle); returns the number below. Every buffer is distinct (__restrict, on parameters
 // where the compilers honour it), so the loop vectorises: two pairs per 128-bit register in wasm
-// SIMD and SSE2, the same IEEE operations in each lane as one pair at a time.
+// SIMD and SSE2, the same IEEE operations in each lane as one pair at a time. (Not inlined under
+// GCC: inlined, it loses the parameters' __restrict, needs more run-time alias checks than it
+// will version the loop for, and leaves the loop scalar, at 1.4 times the time.)
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((noinline))
+#endif
 std::size_t pairRow(std::size_t len, const double (&pi)[7], const double* __restrict jw, const double* __restrict jx,
                     const double* __restrict jy, const double* __restrict jz, const double* __restrict qjx,
                     const double* __restrict qjy, const double* __restrict qjz, double minSinHalf,
@@ -192,11 +199,12 @@ void helicalPairs(const JointData& data, const std::vector<int>& sel, const Esti
   out.minPairAngleDeg = o.minPairAngleDeg;
   const std::size_t n = sel.size();
   PairScratch& scratch = pairScratch();
-  // Per selected frame: the unit quaternion and the translation of the relative pose, as arrays.
+  // Per selected frame: the unit quaternion (JointData::relativeQuaternion) and the translation
+  // of the relative pose, as arrays.
   double* uw = atLeast(scratch.frames, 7 * n);
   double *ux = uw + n, *uy = ux + n, *uz = uy + n, *qx = uz + n, *qy = qx + n, *qz = qy + n;
   for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Quaterniond u = Eigen::Quaterniond(data.Q(sel[k])).normalized();
+    const Eigen::Quaterniond u = data.relativeQuaternion(sel[k]);
     const Eigen::Vector3d q = data.q(sel[k]);
     uw[k] = u.w(); ux[k] = u.x(); uy[k] = u.y(); uz[k] = u.z();
     qx[k] = q.x(); qy[k] = q.y(); qz[k] = q.z();
@@ -446,6 +454,22 @@ double bucketIndicesAndSum(const double* __restrict v, std::size_t n, double lo,
     const v128_t b = wasm_i32x4_shuffle(one(x2), one(x3), 0, 1, 4, 5);
     wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
   }
+#elif defined(__SSE2__)
+  // The same operations in SSE2: min/max keep the second operand for NaN as pmin/pmax do, and
+  // the indices (0 .. top) fit the signed 16-bit pack.
+  const __m128d vlo = _mm_set1_pd(lo), vscale = _mm_set1_pd(scale), vtop = _mm_set1_pd(top), vone = _mm_set1_pd(1.0),
+                vzero = _mm_setzero_pd();
+  auto one = [&](F64x2 x) {
+    const __m128d t = _mm_add_pd(_mm_mul_pd(_mm_sub_pd(x.v, vlo), vscale), vone);
+    return _mm_cvttpd_epi32(_mm_max_pd(_mm_min_pd(t, vtop), vzero));
+  };
+  for (; k + 8 <= n; k += 8) {
+    const F64x2 x0 = F64x2::load(v + k), x1 = F64x2::load(v + k + 2), x2 = F64x2::load(v + k + 4),
+                x3 = F64x2::load(v + k + 6);
+    sum += x0; sum += x1; sum += x2; sum += x3;
+    const __m128i a = _mm_unpacklo_epi64(one(x0), one(x1)), b = _mm_unpacklo_epi64(one(x2), one(x3));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(index + k), _mm_packs_epi32(a, b));
+  }
 #endif
   auto bucket = [&](double x) {
     return static_cast<std::uint16_t>(std::max(0.0, std::min(top, (x - lo) * scale + 1.0)));
@@ -480,6 +504,19 @@ void binIndices(const double* __restrict v, std::size_t n, double lo, double hi,
     const v128_t a = wasm_i32x4_shuffle(one(k), one(k + 2), 0, 1, 4, 5);
     const v128_t b = wasm_i32x4_shuffle(one(k + 4), one(k + 6), 0, 1, 4, 5);
     wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
+  }
+#elif defined(__SSE2__)
+  const __m128d vlo = _mm_set1_pd(lo), vhi = _mm_set1_pd(hi), vh = _mm_set1_pd(h), vlast = _mm_set1_pd(last),
+                vout = _mm_set1_pd(outside);
+  auto one = [&](std::size_t at) {
+    const __m128d x = _mm_loadu_pd(v + at);
+    const __m128d in = _mm_and_pd(_mm_cmpge_pd(x, vlo), _mm_cmplt_pd(x, vhi));
+    const __m128d b = _mm_min_pd(_mm_div_pd(_mm_sub_pd(x, vlo), vh), vlast);
+    return _mm_cvttpd_epi32(_mm_or_pd(_mm_and_pd(in, b), _mm_andnot_pd(in, vout)));
+  };
+  for (; k + 8 <= n; k += 8) {
+    const __m128i a = _mm_unpacklo_epi64(one(k), one(k + 2)), b = _mm_unpacklo_epi64(one(k + 4), one(k + 6));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(index + k), _mm_packs_epi32(a, b));
   }
 #endif
   for (; k < n; ++k) {
@@ -567,6 +604,22 @@ void packCandidates(const double* __restrict v, const std::uint16_t* __restrict 
     v128_t hit = wasm_u16x8_le(wasm_i16x8_sub(b, vfirst[0]), vspan[0]);
     for (int r = 1; r < K; ++r) hit = wasm_v128_or(hit, wasm_u16x8_le(wasm_i16x8_sub(b, vfirst[r]), vspan[r]));
     if (!wasm_v128_any_true(hit)) continue;
+    for (std::size_t j = k; j < k + 8; ++j) pack(j);
+  }
+#elif defined(__SSE2__)
+  // SSE2 has no unsigned 16-bit comparison: d <= span exactly when d - span saturates to 0.
+  __m128i vfirst[K], vspan[K];
+  for (int r = 0; r < K; ++r) {
+    vfirst[r] = _mm_set1_epi16(static_cast<short>(first[r]));
+    vspan[r] = _mm_set1_epi16(static_cast<short>(span[r]));
+  }
+  const __m128i zero = _mm_setzero_si128();
+  for (; k + 8 <= n; k += 8) {
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bucket + k));
+    __m128i hit = _mm_cmpeq_epi16(_mm_subs_epu16(_mm_sub_epi16(b, vfirst[0]), vspan[0]), zero);
+    for (int r = 1; r < K; ++r)
+      hit = _mm_or_si128(hit, _mm_cmpeq_epi16(_mm_subs_epu16(_mm_sub_epi16(b, vfirst[r]), vspan[r]), zero));
+    if (_mm_movemask_epi8(hit) == 0) continue;
     for (std::size_t j = k; j < k + 8; ++j) pack(j);
   }
 #endif
