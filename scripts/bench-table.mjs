@@ -9,7 +9,9 @@ console.log(`${'bench'.padEnd(44)}impl      median        extra                 
 for (const r of rows) {
   const label = [r.bench, r.method, r.frames && `${r.frames} frames`, r.bytes && `${(r.bytes / 1e6).toFixed(0)} MB`,
     r.trials && `N=${r.trials}`, r.resamples && `x${r.resamples}`].filter(Boolean).join(' ');
-  const extra = r.numpy_over ? `${r.of}: ${r.numpy_over}x numpy` : r.frames_per_s ? `${(r.frames_per_s / 1e6).toFixed(2)} M frames/s` : r.mb_per_s ? `${r.mb_per_s.toFixed(0)} MB/s` : r.status ?? '';
+  // The grid's budget: issue 14's N = 1000 target, 36 000 trials in 20 s on 2 workers.
+  const extra = r.numpy_over ? `${r.of}: ${r.numpy_over}x numpy` : r.bench === 'grid-trial' ? `${r.us_per_trial} us/trial (budget 1111)` :
+    r.us_per_trial ? `${r.of}: ${r.us_per_trial} us/trial` : r.frames_per_s ? `${(r.frames_per_s / 1e6).toFixed(2)} M frames/s` : r.mb_per_s ? `${r.mb_per_s.toFixed(0)} MB/s` : r.status ?? '';
   let ratio = '';
   if (r.impl === 'wasm' || r.impl === 'wasm-core') {
     const n = byKey.get(key(r) + '|native');

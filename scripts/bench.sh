@@ -37,32 +37,20 @@ for round in 1 2 3 4 5; do
       { read -r f m r v; /usr/bin/python3 tests/bench/numpy_sara.py "$xyz" "$f" "$m" "$r" "$v" 5 >> "$paired"; }
   fi
 done
-node -e '
-  const rows = require("fs").readFileSync(process.argv[1], "utf8").split("\n").filter(Boolean).map(JSON.parse);
-  const best = new Map();
-  for (const r of rows) {
-    const t = r.fastest_s ?? r.median_s, k = r.bench + "|" + r.impl;
-    if (!best.has(k) || t < best.get(k).median_s) best.set(k, { ...r, median_s: t });
-  }
-  const statistic = "fastest of 5 rounds x 5, alternating";
-  // The numpy reference must find the same axis: the angle between its direction and the core'"'"'s.
-  const np = best.get("sara-numpy|numpy"), core = best.get("sara-core-paired|native");
-  let agreeDeg = null;
-  if (np && core) {
-    const a = np.axis_ref[1], b = core.direction;
-    const dot = Math.abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / Math.hypot(...a) / Math.hypot(...b);
-    agreeDeg = Number((Math.acos(Math.min(1, dot)) * 180 / Math.PI).toPrecision(2));
-    if (!(agreeDeg < 0.1)) console.error(`bench: numpy_sara.py found another axis (${agreeDeg} deg from the core'"'"'s)`);
-  }
-  for (const r of best.values()) { delete r.fastest_s; delete r.axis_ref; delete r.direction; console.log(JSON.stringify({ ...r, statistic })); }
-  if (np) for (const impl of ["wasm-core", "native"])
-    for (const b of ["sara-lean-paired", "sara-core-paired", "sara-analysis-paired"]) {
-      const r = best.get(b + "|" + impl);
-      if (r) console.log(JSON.stringify({ bench: "sara-vs-numpy", impl, frames: r.frames, median_s: r.median_s,
-        of: b.replace("-paired", ""), numpy_s: np.median_s, numpy_over: Number((np.median_s / r.median_s).toFixed(2)), numpy_axis_deg: agreeDeg, statistic }));
-    }
-' "$paired" >> "$lines"
+node scripts/bench-paired.mjs "$paired" >> "$lines"
 rm -f "$paired" "$xyz"
+# One trial of the paper's grid by stage, on one thread (wasm/tools/native_grid_profile.cpp),
+# native and wasm taking turns, three rounds, each stage's fastest: where the grid's time goes,
+# beside the per-trial budget of issue 14's N = 1000 target (grid-trial).
+grid=$(mktemp)
+cmake --build build-native --target jointfit_native_grid_profile >&2
+cmake --build build-wasm --target jointfit_grid_profile >&2
+for round in 1 2 3; do
+  ./build-native/jointfit_native_grid_profile --trials 10 --json >> "$grid"
+  node build-wasm/jointfit_grid_profile.cjs --trials 10 --json >> "$grid"
+done
+node scripts/bench-paired.mjs "$grid" "fastest of 3 rounds, alternating, one thread" >> "$lines"
+rm -f "$grid"
 node tests/bench/wasm_bench.mjs $quick >> "$lines"
 [ -f tests/bench/wasm_readers_bench.mjs ] && node tests/bench/wasm_readers_bench.mjs $quick >> "$lines" || true
 # The page in headless Chromium (single file from file://): size, time to ready, the teaching grid.

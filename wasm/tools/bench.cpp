@@ -41,6 +41,19 @@ double medianSeconds(int repeats, const std::function<void()>& f) {
   return t[t.size() / 2];
 }
 
+// The fastest of `repeats` timed runs of f after one unmeasured (the paired rounds' statistic:
+// the first run pays for the heap's growth and, in wasm, for V8's optimising tier).
+double fastestSeconds(int repeats, const std::function<void()>& f) {
+  double best = 1e300;
+  for (int r = 0; r <= repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (r > 0) best = std::min(best, s);
+  }
+  return best;
+}
+
 // Built with em++ (the jointfit_bench_wasm target, run by Node), the same rows are the core's
 // own wasm: "wasm-core", beside the "wasm" rows of the JS library (tests/bench/wasm_bench.mjs).
 #ifdef __EMSCRIPTEN__
@@ -184,34 +197,21 @@ int main(int argc, char** argv) {
     q.reference = sim.reference;
     q.moving = sim.moving;
     q.methods = {Method::Sara};
-    double best = 1e300;
-    for (int r = 0; r < 6; ++r) {
-      const auto t0 = std::chrono::steady_clock::now();
+    const double best = fastestSeconds(5, [&] {
       const Analysis an = analyse(sim.trial, q);
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (an.status != Status::Ok || an.outputs.empty() || !an.outputs[0].result.ok()) std::fprintf(stderr, "sara analysis failed\n");
-      if (r > 0) best = std::min(best, s);
-    }
+    });
     report("sara-analysis-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "sara analysis 100000 frames, fastest of 5", best);
     // Poses and solve alone (the "sara" row's work, and what the numpy reference does), the same way.
-    double core = 1e300, sink = 0;
+    double sink = 0;
     Eigen::Vector3d direction = Eigen::Vector3d::Zero();
-    for (int r = 0; r < 6; ++r) {
-      const auto t0 = std::chrono::steady_clock::now();
+    const double core = fastestSeconds(5, [&] {
       const SegmentPoses a = estimatePoses(sim.trial, sim.reference);
       const SegmentPoses b = estimatePoses(sim.trial, sim.moving);
       const JointData d = makeJointData(sim.trial, a, b, false);
       direction = sara(d, allFrames(d)).axisRef.direction;
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (r > 0) core = std::min(core, s);
-    }
-    double lean = 1e300;
-    for (int r = 0; r < 6; ++r) {
-      const auto t0 = std::chrono::steady_clock::now();
-      sink += leanSara(sim);
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (r > 0) lean = std::min(lean, s);
-    }
+    });
+    const double lean = fastestSeconds(5, [&] { sink += leanSara(sim); });
     if (sink == 12345.678) std::printf(" ");
     report("sara-lean-paired", ",\"frames\":100000,\"statistic\":\"fastest of 5\"", "lean QCP+normal-equation loop 100000 frames, fastest of 5", lean);
     // (The direction in the reference frame, for the numpy reference's check that it found the same axis.)

@@ -4,14 +4,15 @@
 // Schwartz origin and the iterative fits' second start), the frame pairs' helical axes (with the
 // mean helical axis's sums), the three Schwartz averages, the mean helical axes, the three axis
 // fits (axisFits: the samples and the algebraic axis shared), and each remaining axis method.
-//   jointfit_native_grid_profile [--trials N (per cell, default 10)] [--seed S]
+//   jointfit_native_grid_profile [--trials N (per cell, default 10)] [--seed S] [--json]
 // The same program builds to WebAssembly for Node (in build-wasm, not built by default):
 //   cmake --build build-wasm --target jointfit_grid_profile && node build-wasm/jointfit_grid_profile.cjs
 // After one unmeasured pass over the same trials (the warm-up: V8 runs WebAssembly in its
 // baseline tier until it has optimised it), prints one line per stage: total seconds over all 36
 // cells and microseconds per trial, in this thread's CPU time (the machine is shared: wall time
 // would count other processes' turns); then the whole trials again with one clock reading per
-// cell, since the stages' own readings cost time.
+// cell, since the stages' own readings cost time. --json prints the same figures as JSON lines
+// instead (npm run bench's grid-stage and grid-trial rows).
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
@@ -27,12 +28,14 @@ using namespace jointfit;
 
 #ifdef __EMSCRIPTEN__
 #include <emscripten.h>
+constexpr const char* kImpl = "wasm-core";
 // Node's process CPU time (WebAssembly's clock_gettime has no CPU clocks).
 EM_JS(double, cpuSeconds, (), {
   const u = process.cpuUsage();
   return (u.user + u.system) / 1e6;
 });
 #else
+constexpr const char* kImpl = "native";
 namespace {
 double cpuSeconds() {
   timespec ts;
@@ -45,9 +48,11 @@ double cpuSeconds() {
 int main(int argc, char** argv) {
   ReproductionOptions o;
   o.trials = 10;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--trials")) o.trials = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seed")) o.seed = std::strtoull(argv[i + 1], nullptr, 10);
+  bool json = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--json")) json = true;
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--trials")) o.trials = std::atoi(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--seed")) o.seed = std::strtoull(argv[++i], nullptr, 10);
   }
   std::vector<std::string> names = {"simulate", "poses", "joint data", "sara", "helical pairs", "schwartz x3", "mha x2",
                                      "axis fits x3"};
@@ -118,6 +123,16 @@ int main(int argc, char** argv) {
   }
   double total = 0.0;
   for (double s : secs) total += s;
+  if (json) {
+    // One line per stage and one for the whole trial, as npm run bench reads them (median_s: the
+    // seconds a trial, so that bench-table's wasm/native column compares them).
+    for (std::size_t k = 0; k < names.size(); ++k)
+      std::printf("{\"bench\":\"grid-stage\",\"impl\":\"%s\",\"of\":\"%s\",\"trials\":%d,\"median_s\":%.6g,\"us_per_trial\":%.1f}\n",
+                  kImpl, names[k].c_str(), trials, secs[k] / trials, 1e6 * secs[k] / trials);
+    std::printf("{\"bench\":\"grid-trial\",\"impl\":\"%s\",\"trials\":%d,\"median_s\":%.6g,\"us_per_trial\":%.1f,\"checksum\":%.6g}\n",
+                kImpl, trials, whole / trials, 1e6 * whole / trials, sink);
+    return 0;
+  }
   std::printf("%d trials (%d per cell), seed %llu, one thread\n", trials, o.trials, static_cast<unsigned long long>(o.seed));
   for (std::size_t k = 0; k < names.size(); ++k)
     std::printf("%-28s %8.3f s %9.1f us/trial %5.1f%%\n", names[k].c_str(), secs[k], 1e6 * secs[k] / trials,
