@@ -106,7 +106,8 @@ inline double pairAxis(double iw, double ix, double iy, double iz, double jw, do
 // where the compilers honour it), so the loop vectorises: two pairs per 128-bit register in wasm
 // SIMD and SSE2, the same IEEE operations in each lane as one pair at a time. (Not inlined under
 // GCC: inlined, it loses the parameters' __restrict, needs more run-time alias checks than it
-// will version the loop for, and leaves the loop scalar, at 1.4 times the time.)
+// will version the loop for, and leaves the loop scalar: 713 against 413 us a grid trial, the
+// fastest of 3 alternating runs.)
 #if defined(__GNUC__) && !defined(__clang__)
 __attribute__((noinline))
 #endif
