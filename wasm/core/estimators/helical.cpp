@@ -38,8 +38,8 @@
 // sum; the candidates of the median's and the quartiles' ranks; the mode's bins; the mode's
 // refinement), with the histogram counts in four lanes. The pairs' row
 // loop is vectorised by the compiler; the passes that accumulate are written once over
-// lanes::F64x2 (util/lanes.h: wasm SIMD, or two scalars natively, the same bits), and the two
-// index passes and the candidates' skip in wasm SIMD (and SSE2 natively) beside their scalar loop.
+// lanes::F64x2 (util/lanes.h: wasm SIMD, or two scalars natively, the same bits), the two index
+// passes and the candidates' skip with lanes.h's storeIndices and anyWithin.
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -54,12 +54,6 @@
 #include "estimators/geometry.h"
 #include "util/lanes.h"
 #include "util/rng.h"
-
-#ifdef __wasm_simd128__
-#include <wasm_simd128.h>
-#elif defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 namespace jointfit {
 namespace {
@@ -404,11 +398,11 @@ inline void countInto(const std::uint16_t* index, std::size_t n, std::uint32_t* 
 }
 
 // The per-sample passes of the averages, two samples at a time. The sums, ranges and counts
-// near a value are written once over lanes::F64x2. The two index passes are written as scalar
-// arithmetic and, in WebAssembly, also with 128-bit SIMD: V8 lowers a scalar float-to-integer conversion to a
-// checked sequence and does not vectorise it, which made them cost 6 ns a sample against 1.6
-// with the vector conversion (lanes.h has no integer lanes); each element is independent, so
-// both loops give the same indices.
+// near a value are written once over lanes::F64x2. The two index passes convert eight values at
+// a time with lanes::storeIndices: V8 lowers a scalar float-to-integer conversion to a checked
+// sequence and does not vectorise it, which made them cost 6 ns a sample against 1.6 with the
+// vector conversion (and GCC left the native scalar loop behind branches). Their scalar tails
+// are the same arithmetic, so every element gets the same index either way.
 
 // Sum, minimum and maximum of v[0..n), n >= 1, over even and odd samples (two accumulators,
 // lanes::F64x2; an odd last sample goes into the even one; the two are added at the end).
@@ -440,38 +434,15 @@ double bucketIndicesAndSum(const double* __restrict v, std::size_t n, double lo,
   using lanes::F64x2;
   F64x2 sum = F64x2::splat(0.0);
   std::size_t k = 0;
-#ifdef __wasm_simd128__
-  const v128_t vlo = wasm_f64x2_splat(lo), vscale = wasm_f64x2_splat(scale), vtop = wasm_f64x2_splat(top),
-               vone = wasm_f64x2_splat(1.0), vzero = wasm_f64x2_splat(0.0);
-  auto one = [&](F64x2 x) {
-    const v128_t t = wasm_f64x2_add(wasm_f64x2_mul(wasm_f64x2_sub(x.v, vlo), vscale), vone);
-    return wasm_i32x4_trunc_sat_f64x2_zero(wasm_f64x2_pmax(vzero, wasm_f64x2_pmin(vtop, t)));
-  };
+  const F64x2 vlo = F64x2::splat(lo), vscale = F64x2::splat(scale), vtop = F64x2::splat(top), vone = F64x2::splat(1.0),
+              vzero = F64x2::splat(0.0);
+  auto one = [&](F64x2 x) { return lanes::max(vzero, lanes::min(vtop, (x - vlo) * vscale + vone)); };
   for (; k + 8 <= n; k += 8) {
     const F64x2 x0 = F64x2::load(v + k), x1 = F64x2::load(v + k + 2), x2 = F64x2::load(v + k + 4),
                 x3 = F64x2::load(v + k + 6);
     sum += x0; sum += x1; sum += x2; sum += x3;
-    const v128_t a = wasm_i32x4_shuffle(one(x0), one(x1), 0, 1, 4, 5);
-    const v128_t b = wasm_i32x4_shuffle(one(x2), one(x3), 0, 1, 4, 5);
-    wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
+    lanes::storeIndices(index + k, one(x0), one(x1), one(x2), one(x3));
   }
-#elif defined(__SSE2__)
-  // The same operations in SSE2: min/max keep the second operand for NaN as pmin/pmax do, and
-  // the indices (0 .. top) fit the signed 16-bit pack.
-  const __m128d vlo = _mm_set1_pd(lo), vscale = _mm_set1_pd(scale), vtop = _mm_set1_pd(top), vone = _mm_set1_pd(1.0),
-                vzero = _mm_setzero_pd();
-  auto one = [&](F64x2 x) {
-    const __m128d t = _mm_add_pd(_mm_mul_pd(_mm_sub_pd(x.v, vlo), vscale), vone);
-    return _mm_cvttpd_epi32(_mm_max_pd(_mm_min_pd(t, vtop), vzero));
-  };
-  for (; k + 8 <= n; k += 8) {
-    const F64x2 x0 = F64x2::load(v + k), x1 = F64x2::load(v + k + 2), x2 = F64x2::load(v + k + 4),
-                x3 = F64x2::load(v + k + 6);
-    sum += x0; sum += x1; sum += x2; sum += x3;
-    const __m128i a = _mm_unpacklo_epi64(one(x0), one(x1)), b = _mm_unpacklo_epi64(one(x2), one(x3));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(index + k), _mm_packs_epi32(a, b));
-  }
-#endif
   auto bucket = [&](double x) {
     return static_cast<std::uint16_t>(std::max(0.0, std::min(top, (x - lo) * scale + 1.0)));
   };
@@ -491,35 +462,16 @@ double bucketIndicesAndSum(const double* __restrict v, std::size_t n, double lo,
 // index[k] = min(last, (v[k] - lo) / h) truncated for lo <= v[k] < hi, else outside (the mode's bins).
 void binIndices(const double* __restrict v, std::size_t n, double lo, double hi, double h, double last, double outside,
                 std::uint16_t* __restrict index) {
+  using lanes::F64x2;
   std::size_t k = 0;
-#ifdef __wasm_simd128__
-  const v128_t vlo = wasm_f64x2_splat(lo), vhi = wasm_f64x2_splat(hi), vh = wasm_f64x2_splat(h),
-               vlast = wasm_f64x2_splat(last), vout = wasm_f64x2_splat(outside);
+  const F64x2 vlo = F64x2::splat(lo), vhi = F64x2::splat(hi), vh = F64x2::splat(h), vlast = F64x2::splat(last),
+              vout = F64x2::splat(outside);
   auto one = [&](std::size_t at) {
-    const v128_t x = wasm_v128_load(v + at);
-    const v128_t in = wasm_v128_and(wasm_f64x2_ge(x, vlo), wasm_f64x2_lt(x, vhi));
-    const v128_t b = wasm_f64x2_pmin(vlast, wasm_f64x2_div(wasm_f64x2_sub(x, vlo), vh));
-    return wasm_i32x4_trunc_sat_f64x2_zero(wasm_v128_bitselect(b, vout, in));
+    const F64x2 x = F64x2::load(v + at);
+    const auto in = lanes::both(lanes::lessEqual(vlo, x), lanes::less(x, vhi));
+    return lanes::select(in, lanes::min(vlast, (x - vlo) / vh), vout);
   };
-  for (; k + 8 <= n; k += 8) {
-    const v128_t a = wasm_i32x4_shuffle(one(k), one(k + 2), 0, 1, 4, 5);
-    const v128_t b = wasm_i32x4_shuffle(one(k + 4), one(k + 6), 0, 1, 4, 5);
-    wasm_v128_store(index + k, wasm_u16x8_narrow_i32x4(a, b));
-  }
-#elif defined(__SSE2__)
-  const __m128d vlo = _mm_set1_pd(lo), vhi = _mm_set1_pd(hi), vh = _mm_set1_pd(h), vlast = _mm_set1_pd(last),
-                vout = _mm_set1_pd(outside);
-  auto one = [&](std::size_t at) {
-    const __m128d x = _mm_loadu_pd(v + at);
-    const __m128d in = _mm_and_pd(_mm_cmpge_pd(x, vlo), _mm_cmplt_pd(x, vhi));
-    const __m128d b = _mm_min_pd(_mm_div_pd(_mm_sub_pd(x, vlo), vh), vlast);
-    return _mm_cvttpd_epi32(_mm_or_pd(_mm_and_pd(in, b), _mm_andnot_pd(in, vout)));
-  };
-  for (; k + 8 <= n; k += 8) {
-    const __m128i a = _mm_unpacklo_epi64(one(k), one(k + 2)), b = _mm_unpacklo_epi64(one(k + 4), one(k + 6));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(index + k), _mm_packs_epi32(a, b));
-  }
-#endif
+  for (; k + 8 <= n; k += 8) lanes::storeIndices(index + k, one(k), one(k + 2), one(k + 4), one(k + 6));
   for (; k < n; ++k) {
     const double x = v[k];
     const bool in = x >= lo && x < hi;
@@ -581,8 +533,8 @@ inline void selectRanks(double* c, std::size_t m, std::size_t below, std::size_t
 
 // Packs into c[r] (r < K) the values of v[0..n) whose coarse bucket is within
 // [first[r], first[r] + span[r]], without branching (a value outside is overwritten by the next),
-// and sets m[r] to their number. In wasm, eight buckets are tested at once and the rare group that
-// holds a candidate is packed one by one.
+// and sets m[r] to their number. Eight buckets are tested at once (lanes::anyWithin) and the rare
+// group that holds a candidate is packed one by one.
 template <int K>
 void packCandidates(const double* __restrict v, const std::uint16_t* __restrict bucket, std::size_t n,
                     const unsigned* first, const unsigned* span, double* const* c, std::size_t* m) {
@@ -594,36 +546,12 @@ void packCandidates(const double* __restrict v, const std::uint16_t* __restrict 
       count[r] += static_cast<unsigned>(bucket[j] - first[r]) <= span[r];
     }
   };
-#ifdef __wasm_simd128__
-  v128_t vfirst[K], vspan[K];
-  for (int r = 0; r < K; ++r) {
-    vfirst[r] = wasm_i16x8_splat(static_cast<std::int16_t>(first[r]));
-    vspan[r] = wasm_i16x8_splat(static_cast<std::int16_t>(span[r]));
-  }
   for (; k + 8 <= n; k += 8) {
-    const v128_t b = wasm_v128_load(bucket + k);
-    v128_t hit = wasm_u16x8_le(wasm_i16x8_sub(b, vfirst[0]), vspan[0]);
-    for (int r = 1; r < K; ++r) hit = wasm_v128_or(hit, wasm_u16x8_le(wasm_i16x8_sub(b, vfirst[r]), vspan[r]));
-    if (!wasm_v128_any_true(hit)) continue;
+    bool hit = false;
+    for (int r = 0; r < K; ++r) hit |= lanes::anyWithin(bucket + k, first[r], span[r]);
+    if (!hit) continue;
     for (std::size_t j = k; j < k + 8; ++j) pack(j);
   }
-#elif defined(__SSE2__)
-  // SSE2 has no unsigned 16-bit comparison: d <= span exactly when d - span saturates to 0.
-  __m128i vfirst[K], vspan[K];
-  for (int r = 0; r < K; ++r) {
-    vfirst[r] = _mm_set1_epi16(static_cast<short>(first[r]));
-    vspan[r] = _mm_set1_epi16(static_cast<short>(span[r]));
-  }
-  const __m128i zero = _mm_setzero_si128();
-  for (; k + 8 <= n; k += 8) {
-    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bucket + k));
-    __m128i hit = _mm_cmpeq_epi16(_mm_subs_epu16(_mm_sub_epi16(b, vfirst[0]), vspan[0]), zero);
-    for (int r = 1; r < K; ++r)
-      hit = _mm_or_si128(hit, _mm_cmpeq_epi16(_mm_subs_epu16(_mm_sub_epi16(b, vfirst[r]), vspan[r]), zero));
-    if (_mm_movemask_epi8(hit) == 0) continue;
-    for (std::size_t j = k; j < k + 8; ++j) pack(j);
-  }
-#endif
   for (; k < n; ++k) pack(k);
   for (int r = 0; r < K; ++r) m[r] = count[r];
 }

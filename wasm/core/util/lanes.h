@@ -8,11 +8,16 @@
 // The same loop body is also called with plain doubles for an odd last sample (every function
 // here has a scalar overload), so a body is written once. Where the odd sample goes is the
 // loop's choice: after lane 0 + lane 1 (the axis fits), or into lane 0 before it (the pairs'
-// passes, estimators/helical.cpp).
+// passes, estimators/helical.cpp). Beside the doubles, two helpers work on eight 16-bit indices
+// (storeIndices, anyWithin: the histogram passes of helical.cpp), in wasm SIMD, SSE2, or one at a
+// time, with the same results.
 #pragma once
+#include <cstdint>
 
 #ifdef __wasm_simd128__
 #include <wasm_simd128.h>
+#elif defined(__SSE2__)
+#include <emmintrin.h>
 #endif
 
 namespace jointfit {
@@ -57,6 +62,20 @@ inline bool lane0(Mask2 m) { return wasm_i64x2_extract_lane(m.v, 0) != 0; }
 inline bool lane1(Mask2 m) { return wasm_i64x2_extract_lane(m.v, 1) != 0; }
 /// m ? a : b, lane by lane.
 inline F64x2 select(Mask2 m, F64x2 a, F64x2 b) { return {wasm_v128_bitselect(a.v, b.v, m.v)}; }
+
+/// The eight lanes of a, b, c, d (in that order), each a whole number in [0, 32767], stored as
+/// 16-bit indices at p (truncated: what static_cast<std::uint16_t> gives for such a value).
+inline void storeIndices(std::uint16_t* p, F64x2 a, F64x2 b, F64x2 c, F64x2 d) {
+  const v128_t lo = wasm_i32x4_shuffle(wasm_i32x4_trunc_sat_f64x2_zero(a.v), wasm_i32x4_trunc_sat_f64x2_zero(b.v), 0, 1, 4, 5);
+  const v128_t hi = wasm_i32x4_shuffle(wasm_i32x4_trunc_sat_f64x2_zero(c.v), wasm_i32x4_trunc_sat_f64x2_zero(d.v), 0, 1, 4, 5);
+  wasm_v128_store(p, wasm_u16x8_narrow_i32x4(lo, hi));
+}
+/// Whether any of the eight 16-bit indices at p is within [first, first + span] (p[j] - first
+/// <= span as 16-bit unsigned numbers).
+inline bool anyWithin(const std::uint16_t* p, unsigned first, unsigned span) {
+  const v128_t d = wasm_i16x8_sub(wasm_v128_load(p), wasm_i16x8_splat(static_cast<std::int16_t>(first)));
+  return wasm_v128_any_true(wasm_u16x8_le(d, wasm_i16x8_splat(static_cast<std::int16_t>(span))));
+}
 
 #else
 
@@ -117,6 +136,40 @@ inline bool lane1(Mask2 m) { return m.v[1] != 0; }
 /// b < a ? b : a and a < b ? b : a, lane by lane: std::min(a, b) and std::max(a, b).
 inline F64x2 min(F64x2 a, F64x2 b) { return select(less(b, a), b, a); }
 inline F64x2 max(F64x2 a, F64x2 b) { return select(less(a, b), b, a); }
+
+/// As in the wasm build (above): SSE2 where the compiler targets it, else one lane at a time.
+/// (A scalar float-to-integer conversion per lane made these passes several times slower.)
+#ifdef __SSE2__
+inline __m128i truncated(F64x2 a) {
+  __m128d x;
+  __builtin_memcpy(&x, &a.v, sizeof x);
+  return _mm_cvttpd_epi32(x);
+}
+inline void storeIndices(std::uint16_t* p, F64x2 a, F64x2 b, F64x2 c, F64x2 d) {
+  const __m128i lo = _mm_unpacklo_epi64(truncated(a), truncated(b)), hi = _mm_unpacklo_epi64(truncated(c), truncated(d));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm_packs_epi32(lo, hi));  // (signed pack: values < 32768)
+}
+inline bool anyWithin(const std::uint16_t* p, unsigned first, unsigned span) {
+  // SSE2 has no unsigned 16-bit comparison: d <= span exactly when d - span saturates to 0.
+  const __m128i d = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)),
+                                  _mm_set1_epi16(static_cast<short>(first)));
+  const __m128i over = _mm_subs_epu16(d, _mm_set1_epi16(static_cast<short>(span)));
+  return _mm_movemask_epi8(_mm_cmpeq_epi16(over, _mm_setzero_si128())) != 0;
+}
+#else
+inline void storeIndices(std::uint16_t* p, F64x2 a, F64x2 b, F64x2 c, F64x2 d) {
+  const F64x2 all[4] = {a, b, c, d};
+  for (int i = 0; i < 4; ++i) {
+    p[2 * i] = static_cast<std::uint16_t>(all[i].v[0]);
+    p[2 * i + 1] = static_cast<std::uint16_t>(all[i].v[1]);
+  }
+}
+inline bool anyWithin(const std::uint16_t* p, unsigned first, unsigned span) {
+  bool hit = false;
+  for (int j = 0; j < 8; ++j) hit |= static_cast<std::uint16_t>(p[j] - first) <= span;
+  return hit;
+}
+#endif
 
 #endif
 
