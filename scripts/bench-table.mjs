@@ -1,12 +1,20 @@
 // Prints the benchmark JSON lines as a table, with wasm/native ratios for matching benches.
-import { readFileSync } from 'node:fs';
+//   node scripts/bench-table.mjs LINES [--write FILE] [--write-headline FILE] [--note TEXT]
+// --write also puts the table, as markdown, between the <!-- bench:begin --> and
+// <!-- bench:end --> markers of FILE (scripts/bench.sh: docs/benchmarks.md). --write-headline
+// does the same with the HEADLINE rows only (README.md). --note TEXT is the line above the table.
+import { readFileSync, writeFileSync } from 'node:fs';
+const args = process.argv.slice(3);
+const opt = (name) => { const i = args.indexOf(name); return i >= 0 ? args[i + 1] : undefined; };
 const rows = readFileSync(process.argv[2], 'utf8').split('\n').filter((l) => l.startsWith('{')).map((l) => JSON.parse(l));
 const key = (r) => [r.bench, r.of ?? '', r.method ?? '', r.frames ?? '', r.bytes ?? '', r.trials ?? '', r.resamples ?? ''].join('|');
 const byKey = new Map();
 for (const r of rows) byKey.set(key(r) + '|' + r.impl, r);
 const fmtS = (s) => (s < 1e-3 ? `${(s * 1e6).toFixed(0)} us` : s < 1 ? `${(s * 1e3).toFixed(2)} ms` : `${s.toFixed(2)} s`);
-console.log(`${'bench'.padEnd(44)}impl      median        extra                         wasm/native`);
-for (const r of rows) {
+// The README's rows: SARA against numpy and native, the grid, the readers, the page.
+const HEADLINE = new Set(['sara-numpy', 'sara-vs-numpy', 'sara-analysis-paired', 'grid-trial', 'reproduce', 'read-c3d', 'open-c3d',
+  'browser grid', 'app-file-size', 'app-right-knee-to-axis', 'app-large-c3d-to-axis']);
+const cells = (r) => {
   const label = [r.bench, r.method, r.frames && `${r.frames} frames`, r.bytes && `${(r.bytes / 1e6).toFixed(0)} MB`,
     r.trials && `N=${r.trials}`, r.resamples && `x${r.resamples}`].filter(Boolean).join(' ');
   // The grid's budget: issue 14's N = 1000 target, 36 000 trials in 20 s on 2 workers.
@@ -17,5 +25,21 @@ for (const r of rows) {
     const n = byKey.get(key(r) + '|native');
     if (n) ratio = `${(r.median_s / n.median_s).toFixed(2)}x`;
   }
-  console.log(`${label.padEnd(44)}${r.impl.padEnd(10)}${(r.median_s === 0 && r.bytes ? '–' : fmtS(r.median_s)).padEnd(14)}${String(extra).padEnd(30)}${ratio}`);
+  return [label, r.impl, r.median_s === 0 && r.bytes ? '–' : fmtS(r.median_s), String(extra), ratio];
+};
+console.log(`${'bench'.padEnd(44)}impl      median        extra                         wasm/native`);
+for (const r of rows) {
+  const [label, impl, median, extra, ratio] = cells(r);
+  console.log(`${label.padEnd(44)}${impl.padEnd(10)}${median.padEnd(14)}${extra.padEnd(30)}${ratio}`);
 }
+function writeBlock(file, list) {
+  const md = (c) => `| ${c.map((x) => x.replace(/\|/g, '\\|')).join(' | ')} |`;
+  const table = [md(['bench', 'impl', 'median', 'extra', 'wasm/native']), '|---|---|---|---|---|', ...list.map((r) => md(cells(r)))];
+  const body = [...(opt('--note') ? [opt('--note'), ''] : []), ...table].join('\n');
+  const text = readFileSync(file, 'utf8'), begin = '<!-- bench:begin -->', end = '<!-- bench:end -->';
+  const i = text.indexOf(begin), j = text.indexOf(end);
+  if (i < 0 || j < i) { console.error(`bench-table: no ${begin} ... ${end} block in ${file}`); return; }
+  writeFileSync(file, `${text.slice(0, i + begin.length)}\n${body}\n${text.slice(j)}`);
+}
+if (opt('--write')) writeBlock(opt('--write'), rows);
+if (opt('--write-headline')) writeBlock(opt('--write-headline'), rows.filter((r) => HEADLINE.has(r.bench)));

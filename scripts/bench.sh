@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # npm run bench [-- --json] [-- --quick]: native and WebAssembly benchmarks, side by side in one
-# run, with wasm/native ratios. --json prints one JSON object per measurement instead of a table.
+# run, with wasm/native ratios. --json prints one JSON object per measurement instead of a table;
+# without it the table is also written into docs/benchmarks.md and README.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -58,4 +59,7 @@ bash scripts/build-app.sh >&2
 node tests/bench/browser_app_bench.mjs $quick >> "$lines"
 [ -f tests/bench/browser_grid_bench.mjs ] && node tests/bench/browser_grid_bench.mjs $quick >> "$lines" || true
 if [ "$json" = 1 ]; then cat "$lines"; exit 0; fi
-node scripts/bench-table.mjs "$lines"
+# The table, also written as markdown between the <!-- bench:begin --> and <!-- bench:end -->
+# markers of docs/benchmarks.md (every row) and README.md (the headline rows).
+node scripts/bench-table.mjs "$lines" --write docs/benchmarks.md --write-headline README.md \
+  --note "\`npm run bench${quick:+ -- --quick}\`, $(date -u +%Y-%m-%d)."
