@@ -1,6 +1,6 @@
 # jointfit: one CMakeLists for the native build (g++: core library, GoogleTest suites,
 # benchmarks, the reproduction program, fuzz targets with clang) and, under emcmake, the
-# WebAssembly module (core + one bindings file). See ../shared/TOOLCHAIN.md for the recipe.
+# WebAssembly module (core + one bindings file). scripts/build.sh runs both (CONTRIBUTING.md).
 cmake_minimum_required(VERSION 3.21)
 project(jointfit CXX)
 

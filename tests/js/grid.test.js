@@ -152,7 +152,7 @@ describe('the liveTrial request', () => {
     expect(v.methods.map((m) => m.method)).toEqual(AXIS_METHODS);
     expect(v.markersDesign).toBeInstanceOf(Float32Array);
     expect(v.markersDesign.length).toBe(200 * 8 * 3);
-    // Scenario A: the reference segment stands still at its design position (METHODS §5).
+    // Scenario A: the reference segment stands still at its design position (docs/methods.md §5).
     expect(Array.from(v.markersDesign.slice(0, 3), (x) => Math.round(x))).toEqual([30, 105, 25]);
     const byName = Object.fromEntries(v.methods.map((m) => [m.method, m]));
     // Scenario A: SARA reduces to ATT (paper §3).

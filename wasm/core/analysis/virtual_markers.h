@@ -1,7 +1,7 @@
 // Virtual markers: a functional joint result as points a lab pipeline can consume. An axis
 // becomes its centre point and two points +-50 mm along it; a centre becomes one point. Each
 // point is fixed in a segment's local frame and carried into the lab by that segment's pose per
-// frame (x_lab = R x_local + t, METHODS §1), so it moves with the segment like a real marker.
+// frame (x_lab = R x_local + t, docs/methods.md §1), so it moves with the segment like a real marker.
 #pragma once
 #include <Eigen/Core>
 #include <string>

@@ -64,7 +64,7 @@ struct EstimateOptions {
 
 std::vector<int> allFrames(const JointData& data);
 
-// Transformation techniques (METHODS §2).
+// Transformation techniques (docs/methods.md §2).
 /// The normal equations of Eq. (2) over the selected frames, A^T A x = A^T b with x = (c1; c2):
 ///   N = [ n I, -sum R_i^T S_i ; -sum S_i^T R_i, n I ],  g = [ sum R_i^T (d_i - t_i) ; -sum S_i^T (d_i - t_i) ],
 /// accumulated in one pass. SARA and SCoRE decompose it (transformation.cpp); the segment
@@ -156,7 +156,7 @@ Result schwartz(const JointData& data, const std::vector<int>& sel, const Helica
 std::array<Result, 3> schwartzAll(const JointData& data, const std::vector<int>& sel, const HelicalPairs& pairs,
                                   bool residuals = true);
 
-// Fitting techniques (METHODS §3).
+// Fitting techniques (docs/methods.md §3).
 Result algebraicAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result geometricAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});
 Result cylinderAxisFit(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o = {});

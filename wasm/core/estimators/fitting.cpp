@@ -1,4 +1,4 @@
-// Fitting techniques for a hinge axis (METHODS §3): algebraic, geometric and cylinder axis fits.
+// Fitting techniques for a hinge axis (docs/methods.md §3): algebraic, geometric and cylinder axis fits.
 //
 // All three work on the moving segment's markers expressed in the reference segment's frame
 // (JointData::movingInRef). For a perfect hinge each moving marker k traces a circle: in a plane

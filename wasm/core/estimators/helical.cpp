@@ -9,7 +9,7 @@
 //   s = (t_perp + cot(theta/2) n x t) / 2,   t_perp = t - (n.t) n,
 // which follows from (I - R) s = t_perp for s perpendicular to n.
 //
-// Mean helical axis (METHODS §2): direction = principal eigenvector of sum w n n^T; point =
+// Mean helical axis (docs/methods.md §2): direction = principal eigenvector of sum w n n^T; point =
 // least-squares point nearest all axes, sum w (I - n n^T) p = sum w (I - n n^T) s, solved in
 // the plane through the joint midpoint normal to that direction (along it the system is
 // singular for parallel axes, the weakness of Woltring's 1990 averaging that the paper notes).

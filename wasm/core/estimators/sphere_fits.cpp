@@ -1,4 +1,4 @@
-// Sphere fits for a ball joint's centre (METHODS §3): algebraic, bias-compensated algebraic and
+// Sphere fits for a ball joint's centre (docs/methods.md §3): algebraic, bias-compensated algebraic and
 // geometric.
 //
 // All three work on the moving segment's markers expressed in the reference segment's frame

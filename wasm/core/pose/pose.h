@@ -1,4 +1,4 @@
-// Per-frame rigid poses of a marker cluster (METHODS §1).
+// Per-frame rigid poses of a marker cluster (docs/methods.md §1).
 //
 // A segment is a set of >= 3 markers assumed rigid. Its reference shape is the mean shape of
 // the cluster over the frames where every marker is visible (generalised Procrustes: align

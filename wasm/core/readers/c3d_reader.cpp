@@ -1,5 +1,5 @@
 // C3D reader (c3d.org "The C3D File Format User Guide", 2008 edition, plus the quirks other
-// readers' bug trackers record; see ../shared/METHODS.md section 6 and docs/formats.md).
+// readers' bug trackers record; see docs/methods.md §6 and docs/formats.md).
 //
 // Layout: a 512-byte header (block 1), a parameter section starting at the block named by header
 // byte 0, and a data section starting at header word 9. Every integer is 16-bit in the byte order

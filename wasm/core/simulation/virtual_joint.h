@@ -1,4 +1,4 @@
-// The virtual hinge joint of Ehrig et al. 2007, §2.1 and §2.3 (METHODS §5).
+// The virtual hinge joint of Ehrig et al. 2007, §2.1 and §2.3 (docs/methods.md §5).
 //
 // Two segments of four markers each share a hinge axis: the design frame's z axis through the
 // joint centre at its origin (the intersection of the two segments' long axes). The reference
