@@ -88,10 +88,22 @@ TEST(Anatomy, LabelsNameSideAndBodyPart) {
   check("RKneeOut", Side::Right, BodyPart::Thigh, "KNEEOUT");
   check("L_TIB", Side::Left, BodyPart::Shank, "TIB");
   check("RightThigh", Side::Right, BodyPart::Thigh, "THIGH");
-  check("RSHO", Side::Right, BodyPart::Other, "SHO");
-  check("C7", Side::Unknown, BodyPart::Other, "C7");
+  check("RSHO", Side::Right, BodyPart::Trunk, "SHO");  // the acromion, tracked with the thorax
+  check("C7", Side::Unknown, BodyPart::Trunk, "C7");
+  check("S3", Side::Unknown, BodyPart::Pelvis, "S3");
+  check("LTH1", Side::Left, BodyPart::Thigh, "TH1");      // two-letter codes with a number
+  check("PV1", Side::Unknown, BodyPart::Pelvis, "PV1");
+  check("RSK2", Side::Right, BodyPart::Shank, "SK2");
+  check("RTA1", Side::Right, BodyPart::Trunk, "TA1");
+  check("RAR3", Side::Right, BodyPart::UpperArm, "AR3");
+  check("LFA1", Side::Left, BodyPart::Forearm, "FA1");
+  check("RSHA_2", Side::Right, BodyPart::Shank, "SHA_2");
+  check("RUPA", Side::Right, BodyPart::UpperArm, "UPA");
+  check("LWRB", Side::Left, BodyPart::Forearm, "WRB");
+  check("RFIN", Side::Right, BodyPart::Hand, "FIN");
+  check("TH", Side::Unknown, BodyPart::Other, "TH");      // a code needs its number
   check("RTOE", Side::Right, BodyPart::Foot, "TOE");
-  check("LFHD", Side::Left, BodyPart::Other, "FHD");  // front head, not a fibula
+  check("LFHD", Side::Left, BodyPart::Head, "FHD");  // front head, not a fibula
   check("Daphnee:EPICm", Side::Unknown, BodyPart::Other, "EPICM");  // the elbow, not the knee
 
   EXPECT_EQ(sideFromFileName("Test_func_rknee.c3d"), Side::Right);
@@ -103,6 +115,32 @@ TEST(Anatomy, LabelsNameSideAndBodyPart) {
   EXPECT_EQ(jointFromFileName("Test_func_rknee.c3d"), JointName::Knee);
   EXPECT_EQ(jointFromFileName("right_hip.c3d"), JointName::Hip);
   EXPECT_EQ(jointFromFileName("RightBigCircle1.csv"), JointName::Unknown);
+  EXPECT_EQ(jointFromFileName("left_elbow_flexion.c3d"), JointName::Elbow);
+  EXPECT_EQ(jointFromFileName("knee_and_hip.c3d"), JointName::Unknown);
+
+  // Only adjacent parts form a joint, in either order, with the proximal one named.
+  bool proximal = false;
+  EXPECT_EQ(adjacentJoint(BodyPart::Pelvis, BodyPart::Thigh, proximal), JointName::Hip);
+  EXPECT_TRUE(proximal);
+  EXPECT_EQ(adjacentJoint(BodyPart::Shank, BodyPart::Thigh, proximal), JointName::Knee);
+  EXPECT_FALSE(proximal);
+  EXPECT_EQ(adjacentJoint(BodyPart::Shank, BodyPart::Foot, proximal), JointName::Ankle);
+  EXPECT_EQ(adjacentJoint(BodyPart::Forearm, BodyPart::UpperArm, proximal), JointName::Elbow);
+  EXPECT_EQ(adjacentJoint(BodyPart::Trunk, BodyPart::UpperArm, proximal), JointName::Shoulder);
+  EXPECT_EQ(adjacentJoint(BodyPart::Hand, BodyPart::Forearm, proximal), JointName::Wrist);
+  EXPECT_EQ(adjacentJoint(BodyPart::Trunk, BodyPart::Forearm, proximal), JointName::Unknown);
+  EXPECT_EQ(adjacentJoint(BodyPart::Pelvis, BodyPart::Shank, proximal), JointName::Unknown);
+  EXPECT_EQ(adjacentJoint(BodyPart::Thigh, BodyPart::Thigh, proximal), JointName::Unknown);
+  // Bony landmarks are not tracking markers.
+  EXPECT_TRUE(isLandmarkStem(readLabel("RKNE").stem));
+  EXPECT_TRUE(isLandmarkStem(readLabel("LKNEM").stem));
+  EXPECT_TRUE(isLandmarkStem(readLabel("RLFE").stem));
+  EXPECT_FALSE(isLandmarkStem(readLabel("RTHI2").stem));
+  EXPECT_FALSE(isLandmarkStem(readLabel("RTIB").stem));
+  JointName j = JointName::Unknown;
+  EXPECT_TRUE(jointFromName("ankle", j));
+  EXPECT_EQ(j, JointName::Ankle);
+  EXPECT_FALSE(jointFromName("neck", j));
 
   Trial t;
   t.markers = 6;

@@ -46,7 +46,7 @@ SlidingKnee makeSlidingKnee(double slideMm, double noiseMm, std::uint64_t seed, 
   const std::vector<Vector3d> shank = {{30, -150, 35}, {-35, -140, 25}, {-5, -200, -30}, {15, -120, -35}};
   k.trial.frames = frames;
   k.trial.markers = 9;
-  k.trial.labels = {"T1", "T2", "T3", "T4", "T5", "S1", "S2", "S3", "S4"};
+  k.trial.labels = {"T1", "T2", "T3", "T4", "T5", "K1", "K2", "K3", "K4"};
   k.trial.rateHz = 100;
   k.trial.xyz.resize(static_cast<std::size_t>(frames) * 27);
   const Vector3d c0(100, -50, 800);
@@ -360,7 +360,7 @@ Trial nearlyCollinearHinge(double offMm, double noiseMm, std::uint64_t seed, int
   Trial t;
   t.frames = frames;
   t.markers = 7;
-  t.labels = {"A", "B", "C", "S1", "S2", "S3", "S4"};
+  t.labels = {"A", "B", "C", "K1", "K2", "K3", "K4"};
   t.xyz.resize(static_cast<std::size_t>(frames) * 21);
   for (int f = 0; f < frames; ++f) {
     const double flex = 60.0 * (0.5 - 0.5 * std::cos(2 * kPiT * 2.5 * f / (frames - 1)));

@@ -213,7 +213,7 @@ TEST(Segments, FindsTheTwoRigidClustersAndTheLessMovingReference) {
 // maxFrames: the clusters, the reference and the RoM still come out.
 TEST(Segments, KneeLikeHingeWithGapsAndFrameSampling) {
   Body thigh{thighMarkers(), {"T1", "T2", "T3", "T4"}, thighPose};
-  Body shank{shankMarkers(), {"S1", "S2", "S3", "S4"}, [](int f) { return shankPose(f, 80.0); }};
+  Body shank{shankMarkers(), {"K1", "K2", "K3", "K4"}, [](int f) { return shankPose(f, 80.0); }};
   Trial t = makeBodies({shank, thigh}, 2000, 0.5);
   Rng rng(5);
   for (int f = 0; f < t.frames; ++f)
@@ -239,7 +239,7 @@ TEST(Segments, LabelSwapTakesTheSwappedMarkersOutOfTheCluster) {
   std::vector<Vector3d> five = thighMarkers();
   five.push_back(Vector3d(0, 50, -170));
   Body thigh{five, {"T1", "T2", "T3", "T4", "T5"}, thighPose};
-  Body shank{shankMarkers(), {"S1", "S2", "S3", "S4"}, [](int f) { return shankPose(f, 70.0); }};
+  Body shank{shankMarkers(), {"K1", "K2", "K3", "K4"}, [](int f) { return shankPose(f, 70.0); }};
   Trial t = makeBodies({thigh, shank}, 400, 0.3);
   for (int f = 200; f < t.frames; ++f) {
     const Vector3d a = t.at(f, 0), b = t.at(f, 2);
@@ -261,7 +261,7 @@ TEST(Segments, ClustersDoNotMixSubjectPrefixes) {
   six.push_back(Vector3d(60, 0, 30));
   six.push_back(Vector3d(-50, 10, -150));
   Body box{six, {"Daphnee:A", "Daphnee:B", "Daphnee:C", "boite:D", "boite:E", "boite:F"}, thighPose};
-  Body shank{shankMarkers(), {"Daphnee:S1", "Daphnee:S2", "Daphnee:S3", "Daphnee:S4"},
+  Body shank{shankMarkers(), {"Daphnee:K1", "Daphnee:K2", "Daphnee:K3", "Daphnee:K4"},
              [](int f) { return shankPose(f, 50.0); }};
   const Trial t = makeBodies({box, shank}, 300, 0.3);
   const SegmentSuggestion s = timedSuggest("prefixes", t);
@@ -340,7 +340,10 @@ TEST(Segments, StaticTrialIsStillNotACluster) {
 }
 
 // Two bodies turning independently (no point fixed in both): still a suggestion, but flagged.
-TEST(Segments, IndependentBodiesAreSuggestedOnlyAsNotJointLike) {
+// Two bodies that move independently are no joint: the point fixed in both leaves a residual far
+// beyond what the clusters' noise explains, and without labels naming a joint there is no
+// suggestion.
+TEST(Segments, IndependentBodiesAreNoJoint) {
   Body a{thighMarkers(), {"A1", "A2", "A3", "A4"}, thighPose};
   Body b{shankMarkers(), {"B1", "B2", "B3", "B4"}, [](int f) {
            Eigen::Isometry3d P = Eigen::Isometry3d::Identity();
@@ -349,11 +352,9 @@ TEST(Segments, IndependentBodiesAreSuggestedOnlyAsNotJointLike) {
            return P;
          }};
   const SegmentSuggestion s = timedSuggest("independent", makeBodies({a, b}, 400, 0.3));
-  ASSERT_TRUE(s.ok) << s.message;
-  EXPECT_FALSE(s.jointLike);
-  EXPECT_GT(s.jointResidualMm, 15.0);
-  EXPECT_GT(s.relativeRomDeg, 100.0);
-  EXPECT_NE(s.message.find("no pair of clusters behaves like a joint"), std::string::npos) << s.message;
+  EXPECT_FALSE(s.ok);
+  EXPECT_EQ(s.clusters.size(), 2u);
+  EXPECT_NE(s.message.find("no pair of clusters behaves like one joint"), std::string::npos) << s.message;
 }
 
 TEST(Segments, ClustersFarApartAreNotPaired) {
@@ -454,7 +455,8 @@ TEST(Segments, DegenerateInputGivesAMessageNotACrash) {
   expectFail(many, "too many markers");
 }
 
-// 40 bodies of 5 markers (200 markers), 3000 frames, 5% gaps: well under a second natively.
+// 40 bodies of 5 markers (200 markers), 3000 frames, 5% gaps: well under a second natively. The
+// bodies move independently, so every cluster is found and no pair is a joint.
 TEST(Segments, TwoHundredMarkersAreFast) {
   std::vector<Body> bodies;
   Rng shapeRng(9);
@@ -484,7 +486,8 @@ TEST(Segments, TwoHundredMarkersAreFast) {
   const SegmentSuggestion s = suggestSegments(t);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::printf("[200 markers x 3000 frames] %zu clusters, %s, %.1f ms\n", s.clusters.size(), s.message.c_str(), ms);
-  ASSERT_TRUE(s.ok) << s.message;
+  EXPECT_FALSE(s.ok) << s.message;
+  EXPECT_NE(s.message.find("no pair of clusters behaves like one joint"), std::string::npos) << s.message;
   ASSERT_EQ(s.clusters.size(), 40u);
   for (const Cluster& c : s.clusters) {
     ASSERT_EQ(c.markers.size(), 5u);
@@ -612,7 +615,7 @@ struct Expected {
   JointName joint;
   const char* method;
 };
-void checkFunctional(const Expected& e) {
+void checkFunctional(const Expected& e, std::size_t minReference = 3) {
   const Trial t = jointfit_test::readDataTrial(e.file);
   ASSERT_GT(t.markers, 0) << e.file;
   SegmentOptions o;
@@ -623,9 +626,12 @@ void checkFunctional(const Expected& e) {
   const auto mov = labelsOf(t, s.clusters[s.moving]);
   EXPECT_TRUE(allIn(ref, e.reference)) << e.file << " reference: " << join(ref);
   EXPECT_TRUE(allIn(mov, e.moving)) << e.file << " moving: " << join(mov);
-  EXPECT_GE(ref.size(), 3u);
+  EXPECT_GE(ref.size(), minReference) << e.file << " reference: " << join(ref);
   EXPECT_GE(mov.size(), 3u);
   EXPECT_GT(s.relativeRomDeg, 30.0) << e.file;
+  // A joint of two rigid bones: the residual within what their own deformation explains.
+  EXPECT_LE(s.jointResidualMm, 3 * s.explainedResidualMm + 5) << e.file;
+  EXPECT_TRUE(s.warnings.empty()) << e.file << ": " << (s.warnings.empty() ? "" : s.warnings[0]);
   EXPECT_EQ(s.side, e.side) << e.file;
   EXPECT_EQ(s.joint, e.joint) << e.file;
   EXPECT_EQ(s.defaultMethod, e.method) << e.file;
@@ -641,16 +647,121 @@ void checkFunctional(const Expected& e) {
 
 TEST(Segments, FunctionalTrialsGetTheirJointSideAndMethod) {
   const std::set<std::string> pigPelvis{"LASI", "RASI", "LPSI", "RPSI", "SACR", "S3"};  // S3: a sacral marker
-  checkFunctional({"c3d/Test_func_rknee.c3d", {"RTHI", "RTHIB", "RTHID", "RKNE", "RKNEM"},
+  // The knees track the thigh on its cluster, not on the epicondyles (landmarks, which slide).
+  checkFunctional({"c3d/Test_func_rknee.c3d", {"RTHI", "RTHIB", "RTHID"},
                    {"RTIB", "RTIBF", "RTIBD", "RANK", "RANKM"}, Side::Right, JointName::Knee, "sara"});
-  checkFunctional({"c3d/Test_func_lknee.c3d", {"LTHI", "LTHIB", "LTHID", "LKNE", "LKNEM"},
+  checkFunctional({"c3d/Test_func_lknee.c3d", {"LTHI", "LTHIB", "LTHID"},
                    {"LTIB", "LTIBF", "LTIBD", "LANK", "LANKM"}, Side::Left, JointName::Knee, "sara"});
-  checkFunctional({"c3d/Test_func_rhip.c3d", pigPelvis, {"RTHI", "RTHIB", "RTHID", "RKNE", "RKNEM", "RTIB", "RTIBF", "RTIBD", "RANK", "RANKM"}, Side::Right,
-                   JointName::Hip, "score"});
-  checkFunctional({"c3d/Test_func_lhip.c3d", pigPelvis, {"LTHI", "LTHIB", "LTHID", "LKNE", "LKNEM", "LTIB", "LTIBF", "LTIBD", "LANK", "LANKM"}, Side::Left,
-                   JointName::Hip, "score"});
-  checkFunctional({"c3d/right_knee.c3d", {"RGT", "RLFE", "RMFE", "RTHI1", "RTHI2", "RTHI3"},
+  // The hips: the pelvis on >= 4 of its markers, the thigh cluster (not the shank).
+  checkFunctional({"c3d/Test_func_rhip.c3d", pigPelvis, {"RTHI", "RTHIB", "RTHID"}, Side::Right, JointName::Hip, "score"}, 4);
+  checkFunctional({"c3d/Test_func_lhip.c3d", pigPelvis, {"LTHI", "LTHIB", "LTHID"}, Side::Left, JointName::Hip, "score"}, 4);
+  checkFunctional({"c3d/right_knee.c3d", {"RGT", "RTHI1", "RTHI2", "RTHI3"},
                    {"RATT", "RLEG1", "RLEG2", "RLEG3", "RLM", "RSPH"}, Side::Right, JointName::Knee, "sara"});
+}
+
+// Pairs that are no joint: the sample files' trunk and forearm (an adjacent pair is suggested
+// instead), both legs or several bones in one cluster (no suggestion).
+TEST(Segments, OnlyAdjacentSegmentsFormAJoint) {
+  for (const char* file : {"c3d/pc_real.c3d", "c3d/dec_int.c3d", "c3d/sgi_real.c3d"}) {
+    const Trial t = jointfit_test::readDataTrial(file);
+    const SegmentSuggestion s = timedSuggest(file, t);
+    ASSERT_TRUE(s.ok) << file << ": " << s.message;
+    EXPECT_TRUE(s.anatomical) << file;
+    bool proximal = false;
+    EXPECT_NE(adjacentJoint(s.clusters[s.reference].part, s.clusters[s.moving].part, proximal), JointName::Unknown)
+        << file << ": " << bodyPartName(s.clusters[s.reference].part) << " -> " << bodyPartName(s.clusters[s.moving].part);
+    EXPECT_TRUE(proximal) << file;
+    EXPECT_LE(s.jointResidualMm, 3 * s.explainedResidualMm + 5) << file;
+  }
+  for (const char* file : {"c3d/admarche2.c3d", "c3d/kyowadengyo.c3d"}) {
+    const Trial t = jointfit_test::readDataTrial(file);
+    const SegmentSuggestion s = timedSuggest(file, t);
+    EXPECT_FALSE(s.ok) << file << ": " << s.message;
+    EXPECT_TRUE(s.message.find("joint") != std::string::npos) << s.message;
+  }
+}
+
+TEST(Segments, ExtendedTrialsThatAreNoJointGetNoSuggestion) {
+  JOINTFIT_REQUIRE_DATA(bts, "c3d/BTS.c3d");
+  JOINTFIT_REQUIRE_DATA(phasespace, "c3d/phasespace_sample.c3d");
+  for (const char* file : {"c3d/BTS.c3d", "c3d/phasespace_sample.c3d"}) {
+    const SegmentSuggestion s = timedSuggest(file, jointfit_test::readDataTrial(file));
+    EXPECT_FALSE(s.ok) << file << ": " << s.message;
+  }
+}
+
+// A hip with a realistic thigh soft-tissue artefact (5-8 mm, each marker its own smooth motion
+// partly locked to the hip angle, so the thigh's inter-marker distances vary by several mm) and a
+// knee that bends a little: the pelvis -> thigh pair, not the shank, with labels and without.
+namespace {
+Trial artefactHip(bool labelled, double artefactMm, std::uint64_t seed) {
+  Rng rng(seed);
+  const int F = 600;
+  const Vector3d hip(0, -90, 900);  // lab, mm
+  const std::vector<Vector3d> pelvis{{120, 0, 100}, {120, -180, 100}, {-60, -40, 120}, {-60, -140, 120}};
+  const std::vector<Vector3d> thigh{{40, -10, -150}, {60, 20, -260}, {20, -40, -330}, {50, 30, -200}};
+  const std::vector<Vector3d> shank{{40, -10, -520}, {60, 20, -600}, {20, -40, -700}, {50, 30, -650}};
+  std::vector<Vector3d> amp(thigh.size()), phase(thigh.size());
+  for (std::size_t k = 0; k < thigh.size(); ++k) {
+    amp[k] = Vector3d(rng.uniform(), rng.uniform(), rng.uniform()).normalized() * artefactMm;
+    phase[k] = Vector3d(rng.uniform(), rng.uniform(), rng.uniform()) * 2 * kPi;
+  }
+  Trial t;
+  t.frames = F;
+  t.rateHz = 100;
+  t.labels = labelled ? std::vector<std::string>{"RASI", "LASI", "RPSI", "LPSI", "RTHI1", "RTHI2", "RTHI3", "RTHI4",
+                                                 "RTIB1", "RTIB2", "RTIB3", "RTIB4"}
+                      : std::vector<std::string>{"M1", "M2", "M3", "M4", "M5", "M6", "M7", "M8", "M9", "M10", "M11", "M12"};
+  t.markers = 12;
+  t.xyz.assign(static_cast<std::size_t>(F) * 12 * 3, 0.0);
+  for (int f = 0; f < F; ++f) {
+    const double s = 2 * kPi * f / 200.0;
+    // The pelvis sways a little; the thigh flexes +-30 deg and abducts +-15 deg about the hip.
+    const Eigen::Matrix3d P = Eigen::AngleAxisd(rad(4) * std::sin(0.5 * s), Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d T = P * (Eigen::AngleAxisd(rad(30) * std::sin(s), Vector3d::UnitY()) *
+                                   Eigen::AngleAxisd(rad(15) * std::sin(0.7 * s), Vector3d::UnitX()))
+                                      .toRotationMatrix();
+    const double knee = rad(8) * (1 + std::sin(1.3 * s));
+    const Vector3d kneeCentre(0, 0, -420);
+    int m = 0;
+    auto put = [&](const Vector3d& x) {
+      setMarker(t, f, m++, x + 0.4 * Vector3d(rng.normal(), rng.normal(), rng.normal()));
+    };
+    for (const Vector3d& x : pelvis) put(hip + P * (x - Vector3d(0, -90, 0)));
+    for (std::size_t k = 0; k < thigh.size(); ++k) {
+      const Vector3d skin(amp[k].x() * std::sin(s + phase[k].x()), amp[k].y() * std::sin(1.9 * s + phase[k].y()),
+                          amp[k].z() * std::sin(0.6 * s + phase[k].z()));
+      put(hip + T * (thigh[k] + skin));
+    }
+    const Eigen::Matrix3d K = Eigen::AngleAxisd(-knee, Vector3d::UnitY()).toRotationMatrix();
+    for (const Vector3d& x : shank) put(hip + T * (kneeCentre + K * (x - kneeCentre)));
+  }
+  return t;
+}
+}  // namespace
+
+TEST(Segments, HipWithThighSkinArtefactGivesPelvisAndThigh) {
+  // Unlabelled markers are grouped by their distance SDs alone, up to 8 mm SD (kMaxAdaptiveSdMm):
+  // the 8 mm artefact needs the labels, and at 5 mm the linkage may leave one thigh marker out.
+  for (bool labelled : {true, false})
+    for (double mm : {5.0, 8.0}) {
+      if (!labelled && mm > 5) continue;
+      const Trial t = artefactHip(labelled, mm, 11);
+      SegmentOptions o;
+      o.fileName = "session_right_hip.c3d";
+      const SegmentSuggestion s = timedSuggest(labelled ? "artefact hip, labelled" : "artefact hip, unlabelled", t, nullptr, o);
+      ASSERT_TRUE(s.ok) << s.message;
+      EXPECT_EQ(s.clusters[s.reference].markers, (std::vector<int>{0, 1, 2, 3})) << labelled << " " << mm;
+      const std::vector<int>& mov = s.clusters[s.moving].markers;
+      if (labelled) {
+        EXPECT_EQ(mov, (std::vector<int>{4, 5, 6, 7})) << mm;
+      } else {  // the thigh, perhaps without its most deforming marker: never the shank
+        EXPECT_GE(mov.size(), 3u);
+        for (int m : mov) EXPECT_TRUE(m >= 4 && m <= 7) << m;
+      }
+      EXPECT_EQ(s.joint, JointName::Hip);
+      EXPECT_EQ(s.defaultMethod, "score");
+    }
 }
 
 TEST(Segments, ExtendedFunctionalTrialsGetTheirJointSideAndMethod) {

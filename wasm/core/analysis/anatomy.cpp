@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <utility>
 
 #include "analysis/analysis.h"
 #include "analysis/segments.h"
@@ -20,17 +21,45 @@ std::string upper(const std::string& s) {
 
 bool startsWith(const std::string& s, const char* p) { return s.rfind(p, 0) == 0; }
 
+// Two-letter segment codes followed by a number (Eb015's PV1 LTH1 LSK1 RFT1, the sample files'
+// RTA1 RAR1 RFA1): TH thigh, SK/SH shank, FT foot, PV/PL pelvis, TA/TR trunk, HD head, AR/UA
+// upper arm, FA forearm, HA/HN hand.
+BodyPart partOfCode(const std::string& stem) {
+  if (stem.size() < 3 || !std::isdigit(static_cast<unsigned char>(stem[2]))) return BodyPart::Other;
+  const std::string code = stem.substr(0, 2);
+  static const std::pair<const char*, BodyPart> codes[] = {
+      {"TH", BodyPart::Thigh},  {"SK", BodyPart::Shank},    {"SH", BodyPart::Shank},   {"FT", BodyPart::Foot},
+      {"PV", BodyPart::Pelvis}, {"PL", BodyPart::Pelvis},   {"TA", BodyPart::Trunk},   {"TR", BodyPart::Trunk},
+      {"HD", BodyPart::Head},   {"AR", BodyPart::UpperArm}, {"UA", BodyPart::UpperArm}, {"FA", BodyPart::Forearm},
+      {"HA", BodyPart::Hand},   {"HN", BodyPart::Hand}};
+  for (const auto& c : codes)
+    if (code == c.first) return c.second;
+  return BodyPart::Other;
+}
+
 BodyPart partOfStem(const std::string& stem) {
-  static const char* pelvis[] = {"ASI", "PSI", "SACR", "SAC", "PELV", "ILC"};
+  const BodyPart coded = partOfCode(stem);
+  if (coded != BodyPart::Other) return coded;
+  static const char* pelvis[] = {"ASI", "PSI", "SACR", "SAC", "VSAC", "PELV", "ILC", "S1", "S2", "S3"};
   // Epicondyles belong to the femur; "KNE" also covers KNEE, KNEM, KNEEOUT.
   static const char* thigh[] = {"THI", "FEM", "GT", "TRO", "KNE", "LFE", "MFE", "FE", "LEPI", "MEPI",
                                 "LFC", "MFC", "FLE", "FME"};
-  static const char* shank[] = {"TIB", "SHK", "SHANK", "SHIN", "LEG", "ATT", "TT", "ANK", "LM", "MM", "SPH"};
+  static const char* shank[] = {"TIB", "SHK", "SHA", "SHIN", "LEG", "ATT", "TT", "ANK", "LM", "MM", "SPH"};
   static const char* foot[] = {"TOE", "HEE", "HEEL", "MT", "NAV", "CAL", "FOOT"};
+  static const char* trunk[] = {"C7", "T8", "T10", "T12", "CLAV", "STR", "STERN", "XIP", "SUP", "BAK", "SHO", "ACR"};
+  static const char* head[] = {"HD", "FHD", "BHD", "HEAD"};
+  static const char* upperArm[] = {"UPA", "HUM", "UARM", "ELB"};
+  static const char* forearm[] = {"FRA", "FRM", "FARM", "FORE", "WRA", "WRB", "WRI", "WRS", "RAD", "ULN"};
+  static const char* hand[] = {"FIN", "HAND", "MCP"};
   for (const char* p : pelvis) if (startsWith(stem, p)) return BodyPart::Pelvis;
   for (const char* p : thigh) if (startsWith(stem, p)) return BodyPart::Thigh;
   for (const char* p : shank) if (startsWith(stem, p)) return BodyPart::Shank;
   for (const char* p : foot) if (startsWith(stem, p)) return BodyPart::Foot;
+  for (const char* p : trunk) if (startsWith(stem, p)) return BodyPart::Trunk;
+  for (const char* p : head) if (startsWith(stem, p)) return BodyPart::Head;
+  for (const char* p : upperArm) if (startsWith(stem, p)) return BodyPart::UpperArm;
+  for (const char* p : forearm) if (startsWith(stem, p)) return BodyPart::Forearm;
+  for (const char* p : hand) if (startsWith(stem, p)) return BodyPart::Hand;
   return BodyPart::Other;
 }
 
@@ -79,7 +108,49 @@ bool meanVectorInReference(const JointData& d, VectorAt vectorAt, Eigen::Vector3
 }  // namespace
 
 const char* sideName(Side s) { return s == Side::Left ? "left" : s == Side::Right ? "right" : ""; }
-const char* jointName(JointName j) { return j == JointName::Knee ? "knee" : j == JointName::Hip ? "hip" : ""; }
+const char* jointName(JointName j) {
+  switch (j) {
+    case JointName::Knee: return "knee";
+    case JointName::Hip: return "hip";
+    case JointName::Ankle: return "ankle";
+    case JointName::Shoulder: return "shoulder";
+    case JointName::Elbow: return "elbow";
+    case JointName::Wrist: return "wrist";
+    default: return "";
+  }
+}
+const char* bodyPartName(BodyPart p) {
+  switch (p) {
+    case BodyPart::Pelvis: return "pelvis";
+    case BodyPart::Thigh: return "thigh";
+    case BodyPart::Shank: return "shank";
+    case BodyPart::Foot: return "foot";
+    case BodyPart::Trunk: return "trunk";
+    case BodyPart::Head: return "head";
+    case BodyPart::UpperArm: return "upper-arm";
+    case BodyPart::Forearm: return "forearm";
+    case BodyPart::Hand: return "hand";
+    default: return "other";
+  }
+}
+JointName adjacentJoint(BodyPart a, BodyPart b, bool& aProximal) {
+  struct Adjacent { BodyPart proximal, distal; JointName joint; };
+  static const Adjacent kAdjacent[] = {
+      {BodyPart::Pelvis, BodyPart::Thigh, JointName::Hip},      {BodyPart::Thigh, BodyPart::Shank, JointName::Knee},
+      {BodyPart::Shank, BodyPart::Foot, JointName::Ankle},      {BodyPart::Trunk, BodyPart::UpperArm, JointName::Shoulder},
+      {BodyPart::UpperArm, BodyPart::Forearm, JointName::Elbow}, {BodyPart::Forearm, BodyPart::Hand, JointName::Wrist}};
+  for (const Adjacent& j : kAdjacent) {
+    if (a == j.proximal && b == j.distal) { aProximal = true; return j.joint; }
+    if (b == j.proximal && a == j.distal) { aProximal = false; return j.joint; }
+  }
+  return JointName::Unknown;
+}
+bool isLandmarkStem(const std::string& stem) {
+  static const char* landmarks[] = {"KNE", "LFE", "MFE", "LEPI", "MEPI", "LFC", "MFC", "FLE", "FME", "ELB"};
+  for (const char* p : landmarks)
+    if (startsWith(stem, p)) return true;
+  return stem == "FE";
+}
 bool sideFromName(const std::string& name, Side& s) {
   if (name == "left") { s = Side::Left; return true; }
   if (name == "right") { s = Side::Right; return true; }
@@ -87,7 +158,9 @@ bool sideFromName(const std::string& name, Side& s) {
 }
 bool jointFromName(const std::string& name, JointName& j) {
   if (name == "knee") { j = JointName::Knee; return true; }
-  if (name == "hip") { j = JointName::Hip; return true; }
+  for (JointName k : {JointName::Knee, JointName::Hip, JointName::Ankle, JointName::Shoulder, JointName::Elbow,
+                      JointName::Wrist})
+    if (name == jointName(k)) { j = k; return true; }
   return false;
 }
 
@@ -135,9 +208,17 @@ Side sideFromFileName(const std::string& fileName) {
 
 JointName jointFromFileName(const std::string& fileName) {
   const std::string u = upper(fileName);
-  const bool knee = u.find("KNE") != std::string::npos, hip = u.find("HIP") != std::string::npos;
-  if (knee == hip) return JointName::Unknown;
-  return knee ? JointName::Knee : JointName::Hip;
+  // "KNE" and "HIP" as before; the other joints by their whole word. One joint named, or none.
+  const std::pair<const char*, JointName> words[] = {{"KNE", JointName::Knee},        {"HIP", JointName::Hip},
+                                                     {"ANKLE", JointName::Ankle},     {"SHOULDER", JointName::Shoulder},
+                                                     {"ELBOW", JointName::Elbow},     {"WRIST", JointName::Wrist}};
+  JointName found = JointName::Unknown;
+  for (const auto& w : words)
+    if (u.find(w.first) != std::string::npos) {
+      if (found != JointName::Unknown) return JointName::Unknown;
+      found = w.second;
+    }
+  return found;
 }
 
 Side sideOfMarkers(const Trial& trial, const std::vector<int>& markers) {
@@ -152,12 +233,12 @@ Side sideOfMarkers(const Trial& trial, const std::vector<int>& markers) {
 }
 
 BodyPart partOfMarkers(const Trial& trial, const std::vector<int>& markers) {
-  int count[5] = {0, 0, 0, 0, 0};
+  int count[kBodyPartCount] = {};
   for (int m : markers)
     if (m >= 0 && static_cast<std::size_t>(m) < trial.labels.size())
       ++count[static_cast<int>(readLabel(trial.labels[static_cast<std::size_t>(m)]).part)];
   int best = 0;
-  for (int k = 1; k < 5; ++k)
+  for (int k = 1; k < kBodyPartCount; ++k)
     if (count[k] > count[best] || (best == 0 && count[k] > 0 && 2 * count[k] >= count[0])) best = k;
   // A named part wins when at least a third of the markers name it.
   if (best != 0 && 3 * count[best] < static_cast<int>(markers.size())) best = 0;
@@ -217,10 +298,9 @@ AnatomyApplied applyAnatomy(const Trial& trial, const std::vector<int>& referenc
   if (q.joint != JointName::Unknown) { ap.joint = q.joint; ap.jointSource = "user"; }
   else {
     const BodyPart pr = partOfMarkers(trial, reference), pm = partOfMarkers(trial, moving);
-    if ((pr == BodyPart::Pelvis && pm == BodyPart::Thigh) || (pr == BodyPart::Thigh && pm == BodyPart::Pelvis)) {
-      ap.joint = JointName::Hip; ap.jointSource = "labels";
-    } else if ((pr == BodyPart::Thigh && pm == BodyPart::Shank) || (pr == BodyPart::Shank && pm == BodyPart::Thigh)) {
-      ap.joint = JointName::Knee; ap.jointSource = "labels";
+    bool refProximal = false;
+    if ((ap.joint = adjacentJoint(pr, pm, refProximal)) != JointName::Unknown) {
+      ap.jointSource = "labels";
     } else if ((ap.joint = jointFromFileName(q.fileName)) != JointName::Unknown) {
       ap.jointSource = "file-name";
     }

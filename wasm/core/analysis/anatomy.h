@@ -4,12 +4,28 @@
 // Labels. A marker label is read (case-insensitively, after its "Subject:" prefix) as an
 // optional side prefix, "L"/"R" (optionally followed by '_' or '.') or "LEFT"/"RIGHT", and a
 // stem. The stem's start names the body part (Plug-in Gait, CAST/IOR, QTM and common lab sets):
-//   pelvis  ASI ASIS PSI PSIS SACR SAC PELV ILC
+//   pelvis  ASI ASIS PSI PSIS SACR SAC VSAC PELV ILC S1 S2 S3
 //   thigh   THI THIGH FEM GT TRO, and the femoral epicondyles KNE KNEE LFE MFE FE LEPI MEPI
 //           LFC MFC FLE FME
-//   shank   TIB SHK SHANK SHIN LEG ATT TT ANK LM MM SPH (the malleoli move with the shank)
+//   shank   TIB SHK SHA(NK) SHIN LEG ATT TT ANK LM MM SPH (the malleoli move with the shank)
 //   foot    TOE HEE HEEL MT NAV CAL FOOT
-// Anything else is "other" (trunk, arms, head, or a label without a pattern).
+//   trunk   C7 T8 T10 T12 CLAV STRN STR STERN XIP SUP BAK SHO ACR (the acromion moves with the
+//           shoulder girdle, tracked with the thorax in Plug-in Gait)
+//   head    HD FHD BHD HEAD
+//   upper arm  UPA HUM UARM ELB (the humeral epicondyles move with the humerus)
+//   forearm FRA FRM FARM FORE WRA WRB WRI WRS RAD ULN (the wrist markers sit on the radius and ulna)
+//   hand    FIN HAND MCP
+// and two-letter segment codes followed by a number (LTH1 thigh, LSK1/SH1 shank, RFT1 foot, PV1
+// pelvis, RTA1 trunk, RAR1/UA1 upper arm, RFA1 forearm, HD1 head, HA1 hand).
+// Anything else is "other" (a label without a pattern).
+//
+// Landmark stems: the epicondyles (KNE, LFE, MFE, LEPI, MEPI, ...) and the humeral epicondyles
+// (ELB, ...) are bony landmarks; a segment with >= 3 other markers tracks on those and keeps the
+// landmarks for the axis (isLandmarkStem).
+//
+// Adjacent parts and their joint (adjacentJoint): pelvis-thigh hip, thigh-shank knee,
+// shank-foot ankle, trunk-upper arm shoulder, upper arm-forearm elbow, forearm-hand wrist.
+// Any other pair of named parts is no joint (the trunk and a forearm, a pelvis and a shank).
 //
 // Side. From the user; else from the labels of the two segments (the moving segment's side
 // prefixes first: a pelvis carries both sides, the thigh one); else from the file name
@@ -47,13 +63,22 @@
 namespace jointfit {
 
 enum class Side { Unknown, Left, Right };
-enum class JointName { Unknown, Knee, Hip };
-enum class BodyPart { Other, Pelvis, Thigh, Shank, Foot };
+enum class JointName { Unknown, Knee, Hip, Ankle, Shoulder, Elbow, Wrist };
+enum class BodyPart { Other, Pelvis, Thigh, Shank, Foot, Trunk, Head, UpperArm, Forearm, Hand };
+constexpr int kBodyPartCount = 10;
 
 const char* sideName(Side s);         ///< "left", "right", "" (unknown)
-const char* jointName(JointName j);   ///< "knee", "hip", ""
+const char* jointName(JointName j);   ///< "knee", "hip", "ankle", "shoulder", "elbow", "wrist", ""
+const char* bodyPartName(BodyPart p); ///< "pelvis", "thigh", ..., "upper-arm", "other"
 bool sideFromName(const std::string& name, Side& s);        ///< "left" | "right"
-bool jointFromName(const std::string& name, JointName& j);  ///< "knee" | "hip"
+bool jointFromName(const std::string& name, JointName& j);  ///< "knee" | "hip" | "ankle" | ...
+/// The joint between two named parts when they are adjacent (in either order), else Unknown;
+/// proximal is set to whether `a` is the proximal one.
+JointName adjacentJoint(BodyPart a, BodyPart b, bool& aProximal);
+/// Whether the joint is one the body carries on each side (every joint above; Unknown: false).
+inline bool isSidedJoint(JointName j) { return j != JointName::Unknown; }
+/// A bony landmark's stem (epicondyles of the femur or the humerus; see above).
+bool isLandmarkStem(const std::string& stem);
 
 struct LabelReading {
   Side side = Side::Unknown;

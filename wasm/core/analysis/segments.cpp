@@ -38,6 +38,17 @@ constexpr double kSeparation = 2.5;
 // less than kStillDeg are not a moving body segment.
 constexpr double kStillMm = 8.0;
 constexpr double kStillDeg = 5.0;
+// A label group (markers whose labels name one body part of one side) is one segment; a marker
+// leaves it only when it is loose (withoutLooseMarkers): it moves against the group far more than
+// the group's markers move against each other (a thigh's skin moves 5-20 mm, Cappozzo et al.
+// 1996; the ordinary per-marker rule, made for the noise of rigid clusters, would split it).
+constexpr double kLooseMinMm = 3.0;
+constexpr double kLooseFactor = 2.5;
+// The joint residual against what the two clusters' own deformation explains (explainedResidual):
+// a pair whose residual is more than kResidualFactor times that (and kResidualFloorMm above it)
+// is not one joint of two rigid bodies.
+constexpr double kResidualFactor = 3.0;
+constexpr double kResidualFloorMm = 5.0;
 
 std::string fmt(double v, int decimals = 1) {
   if (!std::isfinite(v)) return "n/a";
@@ -75,6 +86,7 @@ double labRotationRange(const SegmentPoses& p) {
 // sense. Gives the RMS residual and how far the point is from each cluster's nearest marker.
 struct JointFit {
   double rmsMm = kInf, refGapMm = kInf, movGapMm = kInf;
+  Eigen::Vector3d refPoint = Eigen::Vector3d::Zero(), movPoint = Eigen::Vector3d::Zero();  // local frames
 };
 JointFit fitJoint(const JointData& jd, const SegmentPoses& ref, const SegmentPoses& mov) {
   JointFit out;
@@ -94,6 +106,8 @@ JointFit fitJoint(const JointData& jd, const SegmentPoses& ref, const SegmentPos
   double ss = 0;
   for (int i = 0; i < n; ++i) ss += (cr - jd.Q(i) * cm - jd.q(i)).squaredNorm();
   out.rmsMm = std::sqrt(ss / n);
+  out.refPoint = cr;
+  out.movPoint = cm;
   out.refGapMm = (ref.shapeLocal.colwise() - cr).colwise().norm().minCoeff();
   out.movGapMm = (mov.shapeLocal.colwise() - cm).colwise().norm().minCoeff();
   return out;
@@ -154,129 +168,165 @@ std::string labelSubject(const std::string& label) {
   return label.substr(0, colon);
 }
 
-SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& options) {
-  SegmentSuggestion out;
-  auto fail = [&](std::string msg) {
-    out.ok = false;
-    out.message = std::move(msg);
-    out.reference = out.moving = -1;
-    out.relativeRomDeg = 0;
-    return out;
-  };
-  const int F = trial.frames, M = trial.markers;
-  if (F <= 0) return fail("the trial has no frames");
-  if (M < 6) return fail("fewer than 6 markers (" + std::to_string(std::max(M, 0)) +
-                         "): two segments need at least 3 markers each");
-  if (static_cast<std::size_t>(F) * static_cast<std::size_t>(M) * 3 != trial.xyz.size())
-    return fail("trial data size does not match frames x markers x 3");
-  if (!(options.maxDistanceSdMm > 0) || !std::isfinite(options.maxDistanceSdMm))
-    return fail("maxDistanceSdMm must be a positive number");
-  if (!std::isfinite(options.minVisibleFraction)) return fail("minVisibleFraction must be a number");
-  if (std::isnan(options.maxJointResidualMm) || std::isnan(options.maxJointGapMm))
-    return fail("maxJointResidualMm and maxJointGapMm must be numbers");
-  const double minVis = std::min(1.0, std::max(0.0, options.minVisibleFraction));
-  const double thr = options.maxDistanceSdMm;
+namespace {
 
-  // ---- 1. sampled frames, usable markers, pair statistics -----------------------------------
+// ---- 1. pair statistics ------------------------------------------------------------------------
+// The sampled frames, the usable markers and the distance SD of every pair of them.
+struct PairStats {
+  int S = 0;                       // sampled frames
+  std::vector<int> sampled;        // trial frame of each sample
+  std::vector<int> visCount;       // per trial marker: samples where it is visible
+  std::vector<int> cand;           // candidate index -> trial marker index
+  int minCommon = 0;
+  std::vector<double> pos;         // marker-major: per candidate S x, S y, S z
+  std::vector<std::uint8_t> vis;   // per candidate S flags
+  std::vector<std::string> subj;   // per candidate
+  std::vector<double> D;           // C x C distance SDs, +inf when unknown or across subjects
+  double noiseMm = 0;
+  int C() const { return static_cast<int>(cand.size()); }
+  double d(int i, int j) const { return D[static_cast<std::size_t>(i) * cand.size() + j]; }
+};
+
+// Fills `ps`; returns "" or why no statistics could be made.
+std::string pairStatistics(const Trial& trial, const SegmentOptions& options, double minVis, PairStats& ps) {
+  const int F = trial.frames, M = trial.markers;
   // Frames sampled evenly; if the usable markers are so many that the pair statistics would
   // exceed kPairFrameBudget distance evaluations, fewer frames are sampled (a second pass).
   int S = std::max(1, std::min(F, options.maxFrames));
-  std::vector<int> sampled, visCount, cand;  // cand: candidate index -> trial marker index
-  int minCommon = 0, anyVisible = 0;
+  int anyVisible = 0;
   for (int pass = 0; pass < 2; ++pass) {
-    sampled.resize(S);
+    ps.sampled.resize(S);
     for (int i = 0; i < S; ++i)
-      sampled[i] = S == 1 ? 0 : static_cast<int>((static_cast<long long>(i) * (F - 1)) / (S - 1));
-    visCount.assign(M, 0);
+      ps.sampled[i] = S == 1 ? 0 : static_cast<int>((static_cast<long long>(i) * (F - 1)) / (S - 1));
+    ps.visCount.assign(M, 0);
     for (int s = 0; s < S; ++s)
-      for (int m = 0; m < M; ++m) visCount[m] += trial.visible(sampled[s], m);
-    minCommon = std::max(kMinCommonFrames, static_cast<int>(std::ceil(minVis * S - 1e-9)));
-    cand.clear();
+      for (int m = 0; m < M; ++m) ps.visCount[m] += trial.visible(ps.sampled[s], m);
+    ps.minCommon = std::max(kMinCommonFrames, static_cast<int>(std::ceil(minVis * S - 1e-9)));
+    ps.cand.clear();
     anyVisible = 0;
     for (int m = 0; m < M; ++m) {
-      anyVisible += visCount[m] > 0;
-      if (visCount[m] >= minCommon) cand.push_back(m);
+      anyVisible += ps.visCount[m] > 0;
+      if (ps.visCount[m] >= ps.minCommon) ps.cand.push_back(m);
     }
-    const double pairs = 0.5 * static_cast<double>(cand.size()) * (static_cast<double>(cand.size()) - 1);
+    const double pairs = 0.5 * static_cast<double>(ps.cand.size()) * (static_cast<double>(ps.cand.size()) - 1);
     if (pass > 0 || pairs * S <= kPairFrameBudget) break;
     S = std::max(std::min(S, 4 * kMinCommonFrames), static_cast<int>(kPairFrameBudget / pairs));
   }
-  out.sampledFrames = S;
-  if (anyVisible == 0) return fail("no marker is visible in any frame (all samples missing)");
+  ps.S = S;
+  if (anyVisible == 0) return "no marker is visible in any frame (all samples missing)";
   if (S < kMinCommonFrames)
-    return fail("too few frames (" + std::to_string(S) + "): the rigidity statistics need at least " +
-                std::to_string(kMinCommonFrames));
-  const int C = static_cast<int>(cand.size());
+    return "too few frames (" + std::to_string(S) + "): the rigidity statistics need at least " +
+           std::to_string(kMinCommonFrames);
+  const int C = ps.C();
   if (C < 6)
-    return fail("fewer than 6 markers are visible in enough frames (" + std::to_string(C) +
-                " visible in at least " + std::to_string(minCommon) + " of " + std::to_string(S) +
-                " sampled frames)");
+    return "fewer than 6 markers are visible in enough frames (" + std::to_string(C) + " visible in at least " +
+           std::to_string(ps.minCommon) + " of " + std::to_string(S) + " sampled frames)";
   if (C > kMaxCandidates)
-    return fail("too many markers (" + std::to_string(C) + ") for an automatic segment suggestion (limit " +
-                std::to_string(kMaxCandidates) + ")");
+    return "too many markers (" + std::to_string(C) + ") for an automatic segment suggestion (limit " +
+           std::to_string(kMaxCandidates) + ")";
 
   // Marker-major copy of the sampled positions (x, y and z apart: the distance loops vectorise),
   // and visibility.
-  std::vector<double> pos(static_cast<std::size_t>(C) * S * 3);
-  std::vector<std::uint8_t> vis(static_cast<std::size_t>(C) * S);
+  ps.pos.assign(static_cast<std::size_t>(C) * S * 3, 0.0);
+  ps.vis.assign(static_cast<std::size_t>(C) * S, 0);
   for (int c = 0; c < C; ++c)
     for (int s = 0; s < S; ++s) {
       const std::size_t k = static_cast<std::size_t>(c) * S + s;
-      vis[k] = trial.visible(sampled[s], cand[c]);
-      const double* p = &trial.xyz[(static_cast<std::size_t>(sampled[s]) * M + cand[c]) * 3];
-      double* q = &pos[static_cast<std::size_t>(c) * S * 3];
+      ps.vis[k] = trial.visible(ps.sampled[s], ps.cand[c]);
+      const double* p = &trial.xyz[(static_cast<std::size_t>(ps.sampled[s]) * M + ps.cand[c]) * 3];
+      double* q = &ps.pos[static_cast<std::size_t>(c) * S * 3];
       q[s] = p[0]; q[S + s] = p[1]; q[2 * S + s] = p[2];
     }
   std::vector<double> dist(static_cast<std::size_t>(S));
-  std::vector<std::string> subj(C);
+  ps.subj.assign(C, "");
   for (int c = 0; c < C; ++c)
-    subj[c] = static_cast<std::size_t>(cand[c]) < trial.labels.size() ? labelSubject(trial.labels[cand[c]]) : "";
-
-  // D: distance SD per pair (C x C, symmetric), +inf when unknown or across subjects.
-  std::vector<double> D(static_cast<std::size_t>(C) * C, kInf);
+    ps.subj[c] = static_cast<std::size_t>(ps.cand[c]) < trial.labels.size() ? labelSubject(trial.labels[ps.cand[c]]) : "";
+  ps.D.assign(static_cast<std::size_t>(C) * C, kInf);
   for (int i = 0; i < C; ++i) {
-    const double* pi = &pos[static_cast<std::size_t>(i) * S * 3];
-    const std::uint8_t* vi = &vis[static_cast<std::size_t>(i) * S];
+    const double* pi = &ps.pos[static_cast<std::size_t>(i) * S * 3];
+    const std::uint8_t* vi = &ps.vis[static_cast<std::size_t>(i) * S];
     for (int j = i + 1; j < C; ++j) {
-      if (subj[i] != subj[j]) continue;
-      const double* pj = &pos[static_cast<std::size_t>(j) * S * 3];
-      const std::uint8_t* vj = &vis[static_cast<std::size_t>(j) * S];
+      if (ps.subj[i] != ps.subj[j]) continue;
+      const double* pj = &ps.pos[static_cast<std::size_t>(j) * S * 3];
+      const std::uint8_t* vj = &ps.vis[static_cast<std::size_t>(j) * S];
       distances(pi, pj, S, dist.data());
       DistanceSums ds;
       ds.add(dist.data(), vi, vj, S);
       const int n = ds.n;
-      if (n < minCommon) continue;
-      const double sum = ds.sum, sum2 = ds.sum2;
-      const double var = (sum2 - sum * sum / n) / (n - 1);
+      if (n < ps.minCommon) continue;
+      const double var = (ds.sum2 - ds.sum * ds.sum / n) / (n - 1);
       const double sd = std::sqrt(std::max(0.0, var));
-      if (std::isfinite(sd)) D[static_cast<std::size_t>(i) * C + j] = D[static_cast<std::size_t>(j) * C + i] = sd;
+      if (std::isfinite(sd)) ps.D[static_cast<std::size_t>(i) * C + j] = ps.D[static_cast<std::size_t>(j) * C + i] = sd;
     }
   }
   // The trial's noise: the median over markers of the second-smallest distance SD (a marker with
-  // two rigid neighbours, the smallest cluster), and the adaptive threshold from it.
-  {
-    std::vector<double> second;
-    for (int i = 0; i < C; ++i) {
-      double a = kInf, b = kInf;
-      for (int j = 0; j < C; ++j) {
-        const double v = D[static_cast<std::size_t>(i) * C + j];
-        if (j == i || !(v < kInf)) continue;
-        if (v < a) { b = a; a = v; } else if (v < b) b = v;
-      }
-      if (b < kInf) second.push_back(b);
+  // two rigid neighbours, the smallest cluster).
+  std::vector<double> second;
+  for (int i = 0; i < C; ++i) {
+    double a = kInf, b = kInf;
+    for (int j = 0; j < C; ++j) {
+      const double v = ps.d(i, j);
+      if (j == i || !(v < kInf)) continue;
+      if (v < a) { b = a; a = v; } else if (v < b) b = v;
     }
-    std::vector<double> scratch;
-    if (!second.empty()) out.noiseMm = upperMedian(second, scratch);
+    if (b < kInf) second.push_back(b);
   }
-  const double thr0 = std::max(thr, kNoiseFactor * out.noiseMm);
-  const double thrExt = std::max(thr0, kMaxAdaptiveSdMm);
-  out.thresholdMm = thr0;
+  std::vector<double> scratch;
+  if (!second.empty()) ps.noiseMm = upperMedian(second, scratch);
+  return "";
+}
 
-  // ---- 2. complete-linkage grouping ---------------------------------------------------------
-  std::vector<double> G = D;  // group-to-group worst SD, indexed by the group's first candidate
+// ---- 2a. label groups --------------------------------------------------------------------------
+// Markers whose labels name one body part (of one side, for the limbs; of one subject) form one
+// group. Bony landmarks (the epicondyles) are left out of a group that keeps >= 3 other markers:
+// they are landmarks for the axis, not tracking markers (they slide under the skin with the joint
+// angle). A group of < 3 markers is no segment by itself: its markers go to the linkage.
+// `inGroup[c]` marks the candidates a group (or a group's landmark) took.
+std::vector<std::vector<int>> labelGroups(const Trial& trial, const PairStats& ps, std::vector<std::uint8_t>& inGroup) {
+  const int C = ps.C();
+  inGroup.assign(C, 0);
+  std::vector<std::string> keys;
+  std::vector<std::vector<int>> groups, landmarks;
+  for (int c = 0; c < C; ++c) {
+    const int m = ps.cand[c];
+    if (static_cast<std::size_t>(m) >= trial.labels.size()) continue;
+    const LabelReading L = readLabel(trial.labels[static_cast<std::size_t>(m)]);
+    if (L.part == BodyPart::Other) continue;
+    const bool midline = L.part == BodyPart::Pelvis || L.part == BodyPart::Trunk || L.part == BodyPart::Head;
+    const std::string key = ps.subj[c] + "|" + bodyPartName(L.part) + "|" + (midline ? "" : sideName(L.side));
+    std::size_t g = std::find(keys.begin(), keys.end(), key) - keys.begin();
+    if (g == keys.size()) {
+      keys.push_back(key);
+      groups.emplace_back();
+      landmarks.emplace_back();
+    }
+    (isLandmarkStem(L.stem) ? landmarks[g] : groups[g]).push_back(c);
+  }
+  std::vector<std::vector<int>> out;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    std::vector<int> members = groups[g];
+    if (members.size() < 3) members.insert(members.end(), landmarks[g].begin(), landmarks[g].end());
+    else
+      for (int c : landmarks[g]) inGroup[c] = 1;  // a landmark: in no cluster
+    if (members.size() < 3) continue;
+    std::sort(members.begin(), members.end());
+    for (int c : members) inGroup[c] = 1;
+    out.push_back(std::move(members));
+  }
+  return out;
+}
+
+// ---- 2b. complete-linkage grouping of the markers no label places ------------------------------
+std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std::uint8_t>& taken, double thr0,
+                                      double thrExt) {
+  const int C = ps.C();
+  std::vector<double> G = ps.D;  // group-to-group worst SD, indexed by the group's first candidate
   std::vector<std::vector<int>> members(C);
   std::vector<std::uint8_t> active(C, 1);
-  for (int c = 0; c < C; ++c) members[c] = {c};
+  for (int c = 0; c < C; ++c) {
+    members[c] = {c};
+    if (taken[c]) active[c] = 0;
+  }
   std::vector<int> nn(C, -1);
   std::vector<double> nnd(C, kInf);
   auto refreshNn = [&](int i) {
@@ -319,98 +369,389 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     for (int k = 0; k < C; ++k)
       if (active[k] && k != a && (nn[k] == a || nn[k] == b)) refreshNn(k);
   }
+  std::vector<std::vector<int>> out;
+  for (int g = 0; g < C; ++g)
+    if (active[g] && members[g].size() >= 3) {
+      std::sort(members[g].begin(), members[g].end());
+      out.push_back(members[g]);
+    }
+  return out;
+}
 
-  // Sub-trial of the sampled frames and candidate markers (the poses are computed on it).
+// Loose markers of a label group: a marker whose median distance SD to the group's other markers
+// exceeds kLooseFactor times the median pair SD among those others (and kLooseMinMm) moves
+// against the group, not with it (a sacral marker on the lumbar skin, a marker come off); the
+// worst such marker leaves, and the test is repeated while >= 4 markers remain. Skin artefact
+// that deforms the whole group (a thigh, 5-20 mm) raises every pair alike and removes none.
+std::vector<int> withoutLooseMarkers(const PairStats& ps, std::vector<int> local) {
+  std::vector<double> v, scratch;
+  while (local.size() >= 4) {
+    int worst = -1;
+    double worstRatio = 0;
+    for (std::size_t x = 0; x < local.size(); ++x) {
+      v.clear();
+      for (std::size_t y = 0; y < local.size(); ++y)
+        if (y != x) v.push_back(ps.d(local[x], local[y]));
+      const double own = upperMedian(v, scratch);
+      v.clear();
+      for (std::size_t y = 0; y < local.size(); ++y)
+        for (std::size_t z = y + 1; z < local.size(); ++z)
+          if (y != x && z != x) v.push_back(ps.d(local[y], local[z]));
+      const double others = std::max(upperMedian(v, scratch), ps.noiseMm);
+      const double ratio = own / std::max(others, 1e-9);
+      if (own > kLooseMinMm && ratio > kLooseFactor && ratio > worstRatio) {
+        worstRatio = ratio;
+        worst = static_cast<int>(x);
+      }
+    }
+    if (worst < 0) break;
+    local.erase(local.begin() + worst);
+  }
+  return local;
+}
+
+struct Work {
+  Cluster cluster;
+  std::vector<int> local;  // candidate indices, ascending
+  SegmentPoses poses;
+  bool labelled = false;   // a label group
+};
+
+double worstPairSd(const PairStats& ps, const std::vector<int>& local) {
+  double worst = 0;
+  for (std::size_t x = 0; x < local.size(); ++x)
+    for (std::size_t y = x + 1; y < local.size(); ++y) worst = std::max(worst, ps.d(local[x], local[y]));
+  return worst;
+}
+
+// RMS distance of a cluster's markers from their mean lab position over the sampled frames (mm).
+double labMotion(const PairStats& ps, const std::vector<int>& local) {
+  const int S = ps.S;
+  double ss = 0;
+  long long n = 0;
+  for (int c : local) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    int k = 0;
+    const double* pc = &ps.pos[static_cast<std::size_t>(c) * S * 3];
+    const std::uint8_t* vc = &ps.vis[static_cast<std::size_t>(c) * S];
+    for (int s = 0; s < S; ++s)
+      if (vc[s]) { mean += Eigen::Vector3d(pc[s], pc[S + s], pc[2 * S + s]); ++k; }
+    if (k == 0) continue;
+    mean /= k;
+    for (int s = 0; s < S; ++s)
+      if (vc[s]) {
+        ss += (Eigen::Vector3d(pc[s], pc[S + s], pc[2 * S + s]) - mean).squaredNorm();
+        ++n;
+      }
+  }
+  return n > 0 ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
+}
+
+// One group -> a cluster with its poses, or false (collinear, too few rigid markers).
+bool makeCluster(const Trial& trial, const Trial& sub, const PairStats& ps, std::vector<int> local, bool labelled,
+                 double noiseThresholdMm, Work& w) {
+  w = Work();
+  w.labelled = labelled;
+  w.local = std::move(local);
+  // A label group loses only its loose markers. Another cluster of rigid markers (worst pair SD
+  // below the noise threshold) gets the per-marker rigidity test (pose/marker_rigidity.h) without a joint angle (none is known yet): markers far less
+  // rigid than their cluster's noise leave it; the chosen pair is tested again against its joint
+  // angle later.
+  // A cluster the linkage merged above the noise threshold (skin artefact: every marker moves)
+  // is treated the same way, since the per-marker test's noise model (independent noise about
+  // a rigid core) does not hold there.
+  w.local = withoutLooseMarkers(ps, w.local);
+  if (!labelled && worstPairSd(ps, w.local) < noiseThresholdMm &&
+      w.local.size() <= static_cast<std::size_t>(kMaxRigidityMarkers)) {
+    const ClusterRigidity cr = assessMarkerRigidity(sub, w.local, 0, ps.S - 1);
+    if (cr.assessed && !cr.nonRigid.empty()) {
+      if (cr.core.size() < 3) return false;
+      w.local = cr.core;
+      std::sort(w.local.begin(), w.local.end());
+    }
+  }
+  // Poses (and the collinearity test) on at most 64 markers: the most visible ones.
+  std::vector<int> poseMarkers = w.local;
+  if (static_cast<int>(poseMarkers.size()) > kMaxPoseMarkers) {
+    std::stable_sort(poseMarkers.begin(), poseMarkers.end(),
+                     [&](int x, int y) { return ps.visCount[ps.cand[x]] > ps.visCount[ps.cand[y]]; });
+    poseMarkers.resize(kMaxPoseMarkers);
+    std::sort(poseMarkers.begin(), poseMarkers.end());
+  }
+  w.poses = estimatePoses(sub, poseMarkers);
+  if (w.poses.status == Status::Collinear) return false;
+  Cluster& cl = w.cluster;
+  for (int c : w.local) cl.markers.push_back(ps.cand[c]);
+  cl.rigidityMm = worstPairSd(ps, w.local);
+  int framesWith3 = 0;
+  for (int s = 0; s < ps.S; ++s) {
+    int n = 0;
+    for (int c : w.local) n += ps.vis[static_cast<std::size_t>(c) * ps.S + s];
+    framesWith3 += n >= 3;
+  }
+  cl.visibleFraction = static_cast<double>(framesWith3) / ps.S;
+  cl.subject = ps.subj[w.local.front()];
+  cl.labRotationDeg = w.poses.status == Status::Ok ? labRotationRange(w.poses) : 0.0;
+  cl.labMotionMm = labMotion(ps, w.local);
+  cl.part = partOfMarkers(trial, cl.markers);
+  cl.side = sideOfMarkers(trial, cl.markers);
+  cl.labelled = labelled;
+  return true;
+}
+
+// ---- 3. the pair -------------------------------------------------------------------------------
+// What the clusters' own deformation explains of a joint residual (mm): each cluster's worst
+// pair SD s moves a point at lever g from its centroid by about s (translation) and s g / rho
+// (rotation, rho the cluster's RMS radius); the two clusters' parts add in quadrature.
+double explainedResidual(const Cluster& a, const SegmentPoses& pa, const Eigen::Vector3d& pointA, const Cluster& b,
+                         const SegmentPoses& pb, const Eigen::Vector3d& pointB) {
+  auto part = [](const Cluster& c, const SegmentPoses& p, const Eigen::Vector3d& x) {
+    const Eigen::Vector3d centroid = p.shapeLocal.rowwise().mean();
+    const double rho = std::sqrt((p.shapeLocal.colwise() - centroid).colwise().squaredNorm().mean());
+    const double lever = (x - centroid).norm();
+    const double s = std::max(c.rigidityMm, p.noiseMm);
+    return s * s * (1 + (rho > 1e-9 ? lever * lever / (rho * rho) : 0.0));
+  };
+  return std::sqrt(part(a, pa, pointA) + part(b, pb, pointB));
+}
+
+// Anatomy of a pair from the clusters' labels. Named parts: adjacent parts of one limb form
+// their joint (`joint`, `xProximal`); other named pairs are no joint (`refusal` says why).
+// rank: 2 = a joint of the wanted joint and side (or none wanted), 1 = a joint of another one,
+// 0 = labels name no joint for the pair (one or both unnamed), -1 = refused.
+struct PairAnatomy {
+  int rank = 0;
+  bool xProximal = true;
+  JointName joint = JointName::Unknown;
+  std::string refusal;
+};
+PairAnatomy anatomyOf(const Cluster& x, const Cluster& y, JointName wantedJoint, Side wantedSide) {
+  PairAnatomy pa;
+  if (x.part == BodyPart::Other || y.part == BodyPart::Other) return pa;
+  pa.joint = adjacentJoint(x.part, y.part, pa.xProximal);
+  const std::string both = std::string(bodyPartName(x.part)) + " and " + bodyPartName(y.part);
+  if (pa.joint == JointName::Unknown) {
+    pa.rank = -1;
+    pa.refusal = both + (x.part == y.part ? " are the same body part on two sides" : " are not adjacent segments");
+    return pa;
+  }
+  // One limb: the two of one side (a pelvis or a trunk carries both sides).
+  const bool xMid = x.part == BodyPart::Pelvis || x.part == BodyPart::Trunk;
+  const bool yMid = y.part == BodyPart::Pelvis || y.part == BodyPart::Trunk;
+  if (!xMid && !yMid && x.side != Side::Unknown && y.side != Side::Unknown && x.side != y.side) {
+    pa.rank = -1;
+    pa.refusal = both + " are of different sides";
+    return pa;
+  }
+  const Side limb = xMid ? y.side : x.side;
+  pa.rank = (wantedJoint != JointName::Unknown && pa.joint != wantedJoint) ||
+                    (wantedSide != Side::Unknown && limb != Side::Unknown && limb != wantedSide)
+                ? 1
+                : 2;
+  return pa;
+}
+
+struct PairChoice {
+  int ref = -1, mov = -1;
+  double rom = -1;
+  std::size_t size = 0;
+  bool jointLike = false;
+  int anatomy = -1;
+  JointFit fit;
+  double explainedMm = 0;
+  int eligible = 0;
+  std::vector<std::string> refusals;  // named pairs that rotate but are no joint
+};
+
+PairChoice choosePair(const Trial& sub, std::vector<Work>& work, const SegmentOptions& options, double minVis) {
+  const JointName wantedJoint = options.joint != JointName::Unknown ? options.joint : jointFromFileName(options.fileName);
+  const Side wantedSide = options.side != Side::Unknown ? options.side : sideFromFileName(options.fileName);
+  PairChoice best;
+  JointData jd;
+  const int K = static_cast<int>(work.size());
+  for (int a = 0; a < K; ++a) {
+    if (work[a].poses.status != Status::Ok || work[a].cluster.visibleFraction < minVis) continue;
+    for (int b = a + 1; b < K; ++b) {
+      if (work[b].poses.status != Status::Ok || work[b].cluster.visibleFraction < minVis) continue;
+      // Reference: the proximal segment when the labels say which; else the one whose lab
+      // orientation varies less.
+      int r = a, m = b;
+      const PairAnatomy pa = anatomyOf(work[a].cluster, work[b].cluster, wantedJoint, wantedSide);
+      if (pa.rank > 0) {
+        if (!pa.xProximal) std::swap(r, m);
+      } else if (work[b].cluster.labRotationDeg < work[a].cluster.labRotationDeg) {
+        std::swap(r, m);
+      }
+      if (!(pairPoses(sub, work[r].poses, work[m].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm)) continue;
+      double rom = motionRange(jd).primaryDeg;
+      if (!std::isfinite(rom)) rom = 0;
+      if (pa.rank < 0) {
+        if (rom > kMinRelativeRomDeg) best.refusals.push_back(pa.refusal);
+        continue;
+      }
+      ++best.eligible;
+      const JointFit jf = fitJoint(jd, work[r].poses, work[m].poses);
+      const double explained = explainedResidual(work[r].cluster, work[r].poses, jf.refPoint, work[m].cluster,
+                                                 work[m].poses, jf.movPoint);
+      const bool jointLike = rom > kMinRelativeRomDeg && jf.rmsMm <= options.maxJointResidualMm &&
+                             std::max(jf.refGapMm, jf.movGapMm) <= options.maxJointGapMm;
+      const std::size_t size = work[r].cluster.markers.size() + work[m].cluster.markers.size();
+      // The most plausible anatomy first (only for pairs that rotate, > 5 deg), then joint-like
+      // pairs, then the larger range (0.5 deg ties: more markers).
+      const int anat = rom > kMinRelativeRomDeg ? pa.rank : 0;
+      bool better = best.ref < 0 || anat > best.anatomy;
+      if (!better && anat == best.anatomy) {
+        if (jointLike != best.jointLike) better = jointLike;
+        else better = rom > best.rom + kRomTieDeg || (rom >= best.rom - kRomTieDeg && size > best.size);
+      }
+      if (better) {
+        best.ref = r;
+        best.mov = m;
+        best.rom = rom;
+        best.size = size;
+        best.jointLike = jointLike;
+        best.anatomy = anat;
+        best.fit = jf;
+        best.explainedMm = explained;
+      }
+    }
+  }
+  return best;
+}
+
+// The chosen pair against its own joint angle: markers that slide with it leave their cluster
+// (when >= 3 markers remain). A label group, or a cluster merged above the noise threshold, keeps
+// its markers: it lost its loose ones already, and its skin artefact is no slide of one marker.
+void retestAgainstAngle(const Trial& sub, const PairStats& ps, std::vector<Work>& work, std::vector<Cluster>& clusters,
+                        int ref, int mov, double noiseThresholdMm) {
+  JointData jd;
+  if (!(pairPoses(sub, work[ref].poses, work[mov].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm)) return;
+  const MotionRange mr = motionRange(jd);
+  std::vector<double> angle(static_cast<std::size_t>(ps.S), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t k = 0; k < mr.angleDeg.size() && k < jd.frames.size(); ++k)
+    angle[static_cast<std::size_t>(jd.frames[k])] = mr.angleDeg[k];
+  for (int w : {ref, mov}) {
+    if (work[w].labelled || work[w].cluster.rigidityMm >= noiseThresholdMm ||
+        work[w].local.size() > static_cast<std::size_t>(kMaxRigidityMarkers))
+      continue;
+    const ClusterRigidity cr = assessMarkerRigidity(sub, work[w].local, 0, ps.S - 1, &angle);
+    if (!cr.assessed || cr.nonRigid.empty() || cr.core.size() < 3) continue;
+    std::vector<int> keep = cr.core;
+    std::sort(keep.begin(), keep.end());
+    work[w].local = keep;
+    Cluster& cl = clusters[static_cast<std::size_t>(w)];
+    cl.markers.clear();
+    for (int c : keep) cl.markers.push_back(ps.cand[c]);
+    cl.rigidityMm = worstPairSd(ps, keep);
+    work[w].cluster = cl;
+  }
+}
+
+// The worst pair SD of a cluster's markers over every frame of the trial (the clustering used
+// the sampled ones). The markers are gathered a block of frames at a time, so that the pair loops
+// read them in order; each pair's sums run over the frames in order, as one pass would.
+double confirmedRigidity(const Trial& trial, const std::vector<int>& markers) {
+  constexpr int kBlock = 2048;
+  const int F = trial.frames, M = trial.markers;
+  const std::size_t K = markers.size(), P = K * (K - 1) / 2;
+  std::vector<DistanceSums> sums(P);
+  std::vector<double> xyz(static_cast<std::size_t>(kBlock) * K * 3), d(kBlock);  // per marker: x, y, z apart
+  std::vector<std::uint8_t> vis(static_cast<std::size_t>(kBlock) * K);
+  for (int f0 = 0; f0 < F; f0 += kBlock) {
+    const int nf = std::min(kBlock, F - f0);
+    for (int j = 0; j < nf; ++j)
+      for (std::size_t k = 0; k < K; ++k) {
+        const double* p = &trial.xyz[(static_cast<std::size_t>(f0 + j) * M + markers[k]) * 3];
+        double* q = &xyz[k * 3 * nf];
+        q[j] = p[0]; q[nf + j] = p[1]; q[2 * nf + j] = p[2];
+        vis[k * nf + j] = trial.visible(f0 + j, markers[k]);
+      }
+    std::size_t pr = 0;
+    for (std::size_t x = 0; x < K; ++x)
+      for (std::size_t y = x + 1; y < K; ++y, ++pr) {
+        distances(&xyz[x * 3 * nf], &xyz[y * 3 * nf], nf, d.data());
+        sums[pr].add(d.data(), &vis[x * nf], &vis[y * nf], nf);
+      }
+  }
+  double worst = 0;
+  for (const DistanceSums& ps : sums) {
+    const int n = ps.n;
+    if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (ps.sum2 - ps.sum * ps.sum / n) / (n - 1))));
+  }
+  return worst;
+}
+
+// The sub-trial of the sampled frames and candidate markers (the poses are computed on it).
+Trial sampledTrial(const Trial& trial, const PairStats& ps) {
+  const int S = ps.S, C = ps.C();
   Trial sub;
   sub.frames = S;
   sub.markers = C;
   sub.rateHz = 0;
   sub.labels.resize(C);
   for (int c = 0; c < C; ++c)
-    sub.labels[c] = static_cast<std::size_t>(cand[c]) < trial.labels.size() ? trial.labels[cand[c]]
-                                                                            : "M" + std::to_string(cand[c] + 1);
+    sub.labels[c] = static_cast<std::size_t>(ps.cand[c]) < trial.labels.size() ? trial.labels[ps.cand[c]]
+                                                                               : "M" + std::to_string(ps.cand[c] + 1);
   sub.xyz.resize(static_cast<std::size_t>(S) * C * 3);
   for (int s = 0; s < S; ++s)
     for (int c = 0; c < C; ++c)
       for (int k = 0; k < 3; ++k)
-        sub.xyz[(static_cast<std::size_t>(s) * C + c) * 3 + k] = pos[(static_cast<std::size_t>(c) * 3 + k) * S + s];
+        sub.xyz[(static_cast<std::size_t>(s) * C + c) * 3 + k] = ps.pos[(static_cast<std::size_t>(c) * 3 + k) * S + s];
+  return sub;
+}
 
-  struct Work {
-    Cluster cluster;
-    std::vector<int> local;  // candidate indices, ascending
-    SegmentPoses poses;
+}  // namespace
+
+SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& options) {
+  SegmentSuggestion out;
+  auto fail = [&](std::string msg) {
+    out.ok = false;
+    out.message = std::move(msg);
+    out.reference = out.moving = -1;
+    out.relativeRomDeg = 0;
+    return out;
   };
+  const int F = trial.frames, M = trial.markers;
+  if (F <= 0) return fail("the trial has no frames");
+  if (M < 6) return fail("fewer than 6 markers (" + std::to_string(std::max(M, 0)) +
+                         "): two segments need at least 3 markers each");
+  if (static_cast<std::size_t>(F) * static_cast<std::size_t>(M) * 3 != trial.xyz.size())
+    return fail("trial data size does not match frames x markers x 3");
+  if (!(options.maxDistanceSdMm > 0) || !std::isfinite(options.maxDistanceSdMm))
+    return fail("maxDistanceSdMm must be a positive number");
+  if (!std::isfinite(options.minVisibleFraction)) return fail("minVisibleFraction must be a number");
+  if (std::isnan(options.maxJointResidualMm) || std::isnan(options.maxJointGapMm))
+    return fail("maxJointResidualMm and maxJointGapMm must be numbers");
+  const double minVis = std::min(1.0, std::max(0.0, options.minVisibleFraction));
+
+  // ---- 1. sampled frames, usable markers, pair statistics ----
+  PairStats ps;
+  const std::string bad = pairStatistics(trial, options, minVis, ps);
+  out.sampledFrames = ps.S;
+  out.noiseMm = ps.noiseMm;
+  if (!bad.empty()) return fail(bad);
+  const double thr0 = std::max(options.maxDistanceSdMm, kNoiseFactor * ps.noiseMm);
+  const double thrExt = std::max(thr0, kMaxAdaptiveSdMm);
+  out.thresholdMm = thr0;
+
+  // ---- 2. clusters: label groups, then the linkage of the other markers ----
+  std::vector<std::uint8_t> taken;
+  const std::vector<std::vector<int>> named = labelGroups(trial, ps, taken);
+  const std::vector<std::vector<int>> linked = linkage(ps, taken, thr0, thrExt);
+  const Trial sub = sampledTrial(trial, ps);
   std::vector<Work> work;
-  for (int g = 0; g < C; ++g) {
-    if (!active[g] || members[g].size() < 3) continue;
-    Work w;
-    w.local = members[g];
-    std::sort(w.local.begin(), w.local.end());
-    // Per-marker rigidity (pose/marker_rigidity.h) without a joint angle (none is known yet):
-    // markers far less rigid than their cluster's noise leave it; the chosen pair is tested
-    // again against its joint angle below.
-    if (w.local.size() <= static_cast<std::size_t>(kMaxRigidityMarkers)) {
-      const ClusterRigidity cr = assessMarkerRigidity(sub, w.local, 0, S - 1);
-      if (cr.assessed && !cr.nonRigid.empty()) {
-        if (cr.core.size() < 3) continue;
-        w.local = cr.core;
-        std::sort(w.local.begin(), w.local.end());
+  for (int pass = 0; pass < 2; ++pass)
+    for (const std::vector<int>& g : pass == 0 ? named : linked) {
+      Work w;
+      if (!makeCluster(trial, sub, ps, g, pass == 0, thr0, w)) continue;
+      // A still cluster (markers that do not move in the lab: the upper body of a seated knee
+      // trial, a calibration object) is not a body segment of the joint: its markers are set aside.
+      if (w.cluster.labMotionMm < kStillMm && w.cluster.labRotationDeg < kStillDeg) {
+        out.stillMarkers.insert(out.stillMarkers.end(), w.cluster.markers.begin(), w.cluster.markers.end());
+        continue;
       }
+      work.push_back(std::move(w));
     }
-    // Poses (and the collinearity test) on at most 64 markers: the most visible ones.
-    std::vector<int> poseMarkers = w.local;
-    if (static_cast<int>(poseMarkers.size()) > kMaxPoseMarkers) {
-      std::stable_sort(poseMarkers.begin(), poseMarkers.end(),
-                       [&](int x, int y) { return visCount[cand[x]] > visCount[cand[y]]; });
-      poseMarkers.resize(kMaxPoseMarkers);
-      std::sort(poseMarkers.begin(), poseMarkers.end());
-    }
-    w.poses = estimatePoses(sub, poseMarkers);
-    if (w.poses.status == Status::Collinear) continue;
-    Cluster& cl = w.cluster;
-    for (int c : w.local) cl.markers.push_back(cand[c]);
-    cl.rigidityMm = 0;
-    for (std::size_t x = 0; x < w.local.size(); ++x)
-      for (std::size_t y = x + 1; y < w.local.size(); ++y)
-        cl.rigidityMm = std::max(cl.rigidityMm, D[static_cast<std::size_t>(w.local[x]) * C + w.local[y]]);
-    int framesWith3 = 0;
-    for (int s = 0; s < S; ++s) {
-      int n = 0;
-      for (int c : w.local) n += vis[static_cast<std::size_t>(c) * S + s];
-      framesWith3 += n >= 3;
-    }
-    cl.visibleFraction = static_cast<double>(framesWith3) / S;
-    cl.subject = subj[w.local.front()];
-    cl.labRotationDeg = w.poses.status == Status::Ok ? labRotationRange(w.poses) : 0.0;
-    {
-      double ss = 0;
-      long long n = 0;
-      for (int c : w.local) {
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        int k = 0;
-        const double* pc = &pos[static_cast<std::size_t>(c) * S * 3];
-        for (int s = 0; s < S; ++s)
-          if (vis[static_cast<std::size_t>(c) * S + s]) { mean += Eigen::Vector3d(pc[s], pc[S + s], pc[2 * S + s]); ++k; }
-        if (k == 0) continue;
-        mean /= k;
-        for (int s = 0; s < S; ++s)
-          if (vis[static_cast<std::size_t>(c) * S + s]) {
-            ss += (Eigen::Vector3d(pc[s], pc[S + s], pc[2 * S + s]) - mean).squaredNorm();
-            ++n;
-          }
-      }
-      cl.labMotionMm = n > 0 ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
-    }
-    cl.part = partOfMarkers(trial, cl.markers);
-    cl.side = sideOfMarkers(trial, cl.markers);
-    // A still cluster (markers that do not move in the lab: the upper body of a seated knee
-    // trial, a calibration object) is not a body segment of the joint: its markers are set aside.
-    if (cl.labMotionMm < kStillMm && cl.labRotationDeg < kStillDeg) {
-      out.stillMarkers.insert(out.stillMarkers.end(), cl.markers.begin(), cl.markers.end());
-      continue;
-    }
-    work.push_back(std::move(w));
-  }
   std::sort(out.stillMarkers.begin(), out.stillMarkers.end());
   std::stable_sort(work.begin(), work.end(), [](const Work& x, const Work& y) {
     if (x.cluster.markers.size() != y.cluster.markers.size()) return x.cluster.markers.size() > y.cluster.markers.size();
@@ -425,136 +766,58 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
                                           : "; " + std::to_string(out.stillMarkers.size()) +
                                                 " markers stand still in the lab and are not a body segment") + ")");
 
-  // ---- 3. the pair: a joint, plausible anatomy, the largest relative rotation ----------------
-  // The joint the user or the file name asks for, if any.
-  const JointName wantedJoint = options.joint != JointName::Unknown ? options.joint : jointFromFileName(options.fileName);
-  const Side wantedSide = options.side != Side::Unknown ? options.side : sideFromFileName(options.fileName);
-  // Anatomy of a pair from the clusters' labels: 2 = pelvis -> thigh or thigh -> shank of one side
-  // (and of the wanted joint and side when they are known), 1 = such a pair of another joint or
-  // side than the wanted one, 0 = labels name no such pair. `proximalFirst` orders the pair.
-  auto anatomyOf = [&](const Cluster& x, const Cluster& y, bool& xProximal, JointName& joint) {
-    joint = JointName::Unknown;
-    // A thigh: the labels' majority, or (for a hip) a whole straight leg whose thigh and shank
-    // markers moved as one (>= 2 thigh markers, no pelvis marker).
-    auto is = [&](const Cluster& c, BodyPart p) {
-      if (c.part == p) return true;
-      if (p != BodyPart::Thigh || c.part != BodyPart::Shank) return false;
-      int thigh = 0;
-      for (int m : c.markers) {
-        const BodyPart q = readLabel(trial.labels[static_cast<std::size_t>(m)]).part;
-        if (q == BodyPart::Pelvis) return false;
-        thigh += q == BodyPart::Thigh;
-      }
-      return thigh >= 2 && ((&c == &x && y.part == BodyPart::Pelvis) || (&c == &y && x.part == BodyPart::Pelvis));
-    };
-    if (is(x, BodyPart::Pelvis) && is(y, BodyPart::Thigh)) { xProximal = true; joint = JointName::Hip; }
-    else if (is(y, BodyPart::Pelvis) && is(x, BodyPart::Thigh)) { xProximal = false; joint = JointName::Hip; }
-    else if (is(x, BodyPart::Thigh) && is(y, BodyPart::Shank)) { xProximal = true; joint = JointName::Knee; }
-    else if (is(y, BodyPart::Thigh) && is(x, BodyPart::Shank)) { xProximal = false; joint = JointName::Knee; }
-    else return 0;
-    // One limb: the thigh and the shank of one side (a pelvis carries both sides).
-    const Side limb = joint == JointName::Hip ? (xProximal ? y.side : x.side) : x.side;
-    if (joint == JointName::Knee && x.side != Side::Unknown && y.side != Side::Unknown && x.side != y.side) return 0;
-    if (wantedJoint != JointName::Unknown && joint != wantedJoint) return 1;
-    if (wantedSide != Side::Unknown && limb != Side::Unknown && limb != wantedSide) return 1;
-    return 2;
+  // ---- 3. the pair: adjacent segments, a joint, the largest relative rotation ----
+  const PairChoice pc = choosePair(sub, work, options, minVis);
+  auto refusedNote = [&]() {
+    std::string s;
+    for (std::size_t k = 0; k < pc.refusals.size() && k < 3; ++k) s += (k ? "; " : "") + pc.refusals[k];
+    return s.empty() ? s : " (rotating pairs refused as no joint: " + s + ")";
   };
-  int bestRef = -1, bestMov = -1;
-  double bestRom = -1;
-  std::size_t bestSize = 0;
-  int eligiblePairs = 0;
-  bool bestJointLike = false;
-  int bestAnatomy = -1;
-  JointFit bestFit;
-  JointData jd;
-  for (int a = 0; a < K; ++a) {
-    if (work[a].poses.status != Status::Ok || work[a].cluster.visibleFraction < minVis) continue;
-    for (int b = a + 1; b < K; ++b) {
-      if (work[b].poses.status != Status::Ok || work[b].cluster.visibleFraction < minVis) continue;
-      // Reference: the proximal segment when the labels say which; else the one whose lab
-      // orientation varies less.
-      int r = a, m = b;
-      bool aProximal = false;
-      JointName pairJoint = JointName::Unknown;
-      const int anatomy = anatomyOf(work[a].cluster, work[b].cluster, aProximal, pairJoint);
-      if (anatomy > 0) {
-        if (!aProximal) std::swap(r, m);
-      } else if (work[b].cluster.labRotationDeg < work[a].cluster.labRotationDeg) {
-        std::swap(r, m);
-      }
-      if (!(pairPoses(sub, work[r].poses, work[m].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm)) continue;
-      ++eligiblePairs;
-      double rom = motionRange(jd).primaryDeg;
-      if (!std::isfinite(rom)) rom = 0;
-      const JointFit jf = fitJoint(jd, work[r].poses, work[m].poses);
-      const bool jointLike = rom > kMinRelativeRomDeg && jf.rmsMm <= options.maxJointResidualMm &&
-                             std::max(jf.refGapMm, jf.movGapMm) <= options.maxJointGapMm;
-      const std::size_t size = work[r].cluster.markers.size() + work[m].cluster.markers.size();
-      // The most plausible anatomy first (only for pairs that rotate, > 5 deg), then joint-like
-      // pairs, then the larger range (0.5 deg ties: more markers).
-      const int anat = rom > kMinRelativeRomDeg ? anatomy : 0;
-      bool better = bestRef < 0 || anat > bestAnatomy;
-      if (!better && anat == bestAnatomy) {
-        if (jointLike != bestJointLike) better = jointLike;
-        else better = rom > bestRom + kRomTieDeg || (rom >= bestRom - kRomTieDeg && size > bestSize);
-      }
-      if (better) {
-        bestRef = r;
-        bestMov = m;
-        bestRom = rom;
-        bestSize = size;
-        bestJointLike = jointLike;
-        bestAnatomy = anat;
-        bestFit = jf;
-      }
-    }
-  }
-  if (eligiblePairs == 0)
-    return fail("no two rigid clusters are visible in enough frames within " + fmt(kMaxCentroidDistanceMm, 0) +
-                " mm of each other (" + std::to_string(K) + " clusters found)");
-  if (!(bestRom > kMinRelativeRomDeg))
+  if (pc.eligible == 0)
+    return fail("no two rigid clusters that can form a joint are visible in enough frames within " +
+                fmt(kMaxCentroidDistanceMm, 0) + " mm of each other (" + std::to_string(K) + " clusters found)" +
+                refusedNote());
+  if (!(pc.rom > kMinRelativeRomDeg))
     return fail("no pair of rigid clusters rotates more than " + fmt(kMinRelativeRomDeg, 0) +
-                " deg relative to each other (largest " + fmt(bestRom) + " deg)");
-  // The chosen pair against its own joint angle: markers that slide with it leave their
-  // cluster (when >= 3 markers remain).
-  if (pairPoses(sub, work[bestRef].poses, work[bestMov].poses, kMinCommonFrames, jd) < kMaxCentroidDistanceMm) {
-    const MotionRange mr = motionRange(jd);
-    std::vector<double> angle(static_cast<std::size_t>(S), std::numeric_limits<double>::quiet_NaN());
-    for (std::size_t k = 0; k < mr.angleDeg.size() && k < jd.frames.size(); ++k)
-      angle[static_cast<std::size_t>(jd.frames[k])] = mr.angleDeg[k];
-    for (int w : {bestRef, bestMov}) {
-      if (work[w].local.size() > static_cast<std::size_t>(kMaxRigidityMarkers)) continue;
-      const ClusterRigidity cr = assessMarkerRigidity(sub, work[w].local, 0, S - 1, &angle);
-      if (!cr.assessed || cr.nonRigid.empty() || cr.core.size() < 3) continue;
-      std::vector<int> keep = cr.core;
-      std::sort(keep.begin(), keep.end());
-      work[w].local = keep;
-      Cluster& cl = out.clusters[static_cast<std::size_t>(w)];
-      cl.markers.clear();
-      for (int c : keep) cl.markers.push_back(cand[c]);
-      cl.rigidityMm = 0;
-      for (std::size_t x = 0; x < keep.size(); ++x)
-        for (std::size_t y = x + 1; y < keep.size(); ++y)
-          cl.rigidityMm = std::max(cl.rigidityMm, D[static_cast<std::size_t>(keep[x]) * C + keep[y]]);
-      work[w].cluster = cl;
-    }
-  }
+                " deg relative to each other (largest " + fmt(pc.rom) + " deg)" + refusedNote());
+  const int bestRef = pc.ref, bestMov = pc.mov;
+  out.jointResidualMm = pc.fit.rmsMm;
+  out.explainedResidualMm = pc.explainedMm;
+  out.jointGapMm = std::max(pc.fit.refGapMm, pc.fit.movGapMm);
+  // A residual several times what the clusters' deformation explains: two rigid bodies do not
+  // turn about one joint. Without labels that name the joint this is no suggestion; with them
+  // the pair stands, with a warning.
+  const bool implausible = !(pc.fit.rmsMm <= kResidualFactor * pc.explainedMm + kResidualFloorMm);
+  std::string residualWords = "the joint residual " + fmt(pc.fit.rmsMm) + " mm is " +
+                              fmt(pc.fit.rmsMm / std::max(pc.explainedMm, 1e-9)) +
+                              " times what the two clusters' own deformation explains (" + fmt(pc.explainedMm) + " mm)";
+  if (pc.anatomy <= 0 && !(out.jointGapMm <= options.maxJointGapMm))
+    return fail("no pair of clusters behaves like one joint: for the pair that rotates most (" + fmt(pc.rom) +
+                " deg), the point fixed in both is " + fmt(out.jointGapMm, 0) + " mm from the nearest marker of a "
+                "cluster (a joint lies within " + fmt(options.maxJointGapMm, 0) + " mm), so the clusters are not two "
+                "bones meeting at a joint; choose the segments by hand" + refusedNote());
+  if (implausible && pc.anatomy <= 0)
+    return fail("no pair of clusters behaves like one joint: for the pair that rotates most (" +
+                fmt(pc.rom) + " deg), " + residualWords +
+                ", so the clusters are not two rigid bones meeting at a joint (several bones, or both legs, in one "
+                "cluster); choose the segments by hand" + refusedNote());
+  if (implausible)
+    out.warnings.push_back(residualWords + ": a segment may not be one bone, or a marker may be loose; check the segments");
+  retestAgainstAngle(sub, ps, work, out.clusters, bestRef, bestMov, thr0);
   // Side, joint and the default method of the chosen pair.
   {
     const Cluster& cr = out.clusters[static_cast<std::size_t>(bestRef)];
     const Cluster& cm = out.clusters[static_cast<std::size_t>(bestMov)];
-    bool refProximal = false;
-    JointName pj = JointName::Unknown;
-    out.anatomical = anatomyOf(cr, cm, refProximal, pj) > 0;
+    const PairAnatomy pa = anatomyOf(cr, cm, JointName::Unknown, Side::Unknown);
+    out.anatomical = pa.rank > 0;
     if (options.side != Side::Unknown) { out.side = options.side; out.sideSource = "user"; }
     else if ((out.side = cm.side != Side::Unknown ? cm.side : cr.side) != Side::Unknown) out.sideSource = "labels";
     else if ((out.side = sideFromFileName(options.fileName)) != Side::Unknown) out.sideSource = "file-name";
     if (options.joint != JointName::Unknown) { out.joint = options.joint; out.jointSource = "user"; }
-    else if (out.anatomical) { out.joint = pj; out.jointSource = "labels"; }
+    else if (out.anatomical) { out.joint = pa.joint; out.jointSource = "labels"; }
     else if ((out.joint = jointFromFileName(options.fileName)) != JointName::Unknown) out.jointSource = "file-name";
-    if (out.joint == JointName::Hip) out.defaultMethod = "score";
-    else if (out.joint == JointName::Knee) out.defaultMethod = "sara";
-    else {
+    out.defaultMethod = defaultMethodFor(out.joint);
+    if (out.defaultMethod.empty()) {
       // No joint named: the hinge-or-ball reading of the pair's motion (joint_reading.h).
       const JointData pair = makeJointData(sub, work[bestRef].poses, work[bestMov].poses, false);
       const JointReading reading = readJoint(pair, allFrames(pair));
@@ -566,61 +829,42 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   std::string unconfirmed;
   for (int w : {bestRef, bestMov}) {
     Cluster& cl = out.clusters[static_cast<std::size_t>(w)];
-    // The cluster's markers are gathered a block of frames at a time, so that the pair loops
-    // read them in order rather than two far-apart samples of every frame per pair; each pair's
-    // sums run over the frames in order, as one pass would.
-    constexpr int kBlock = 2048;
-    const std::size_t K = cl.markers.size(), P = K * (K - 1) / 2;
-    std::vector<DistanceSums> sums(P);
-    std::vector<double> xyz(static_cast<std::size_t>(kBlock) * K * 3), d(kBlock);  // per marker: x, y, z apart
-    std::vector<std::uint8_t> vis(static_cast<std::size_t>(kBlock) * K);
-    for (int f0 = 0; f0 < F; f0 += kBlock) {
-      const int nf = std::min(kBlock, F - f0);
-      for (int j = 0; j < nf; ++j)
-        for (std::size_t k = 0; k < K; ++k) {
-          const double* p = &trial.xyz[(static_cast<std::size_t>(f0 + j) * M + cl.markers[k]) * 3];
-          double* q = &xyz[k * 3 * nf];
-          q[j] = p[0]; q[nf + j] = p[1]; q[2 * nf + j] = p[2];
-          vis[k * nf + j] = trial.visible(f0 + j, cl.markers[k]);
-        }
-      std::size_t pr = 0;
-      for (std::size_t x = 0; x < K; ++x)
-        for (std::size_t y = x + 1; y < K; ++y, ++pr) {
-          distances(&xyz[x * 3 * nf], &xyz[y * 3 * nf], nf, d.data());
-          sums[pr].add(d.data(), &vis[x * nf], &vis[y * nf], nf);
-        }
-    }
-    double worst = 0;
-    for (const DistanceSums& ps : sums) {
-      const int n = ps.n;
-      if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (ps.sum2 - ps.sum * ps.sum / n) / (n - 1))));
-    }
-    cl.confirmedRigidityMm = worst;
-    if (worst > 1.5 * thrExt)
+    cl.confirmedRigidityMm = confirmedRigidity(trial, cl.markers);
+    if (cl.confirmedRigidityMm > 1.5 * std::max(thrExt, cl.labelled ? cl.rigidityMm : 0.0))
       unconfirmed += std::string(unconfirmed.empty() ? "" : "; ") + (w == bestRef ? "reference" : "moving") +
-                     " cluster's distances vary by " + fmt(worst) + " mm SD over all frames";
+                     " cluster's distances vary by " + fmt(cl.confirmedRigidityMm) + " mm SD over all frames";
   }
   out.ok = true;
   out.reference = bestRef;
   out.moving = bestMov;
-  out.relativeRomDeg = bestRom;
-  out.jointLike = bestJointLike;
-  out.jointResidualMm = bestFit.rmsMm;
-  out.jointGapMm = std::max(bestFit.refGapMm, bestFit.movGapMm);
+  out.relativeRomDeg = pc.rom;
+  out.jointLike = pc.jointLike;
   out.message = "reference " + std::to_string(work[bestRef].cluster.markers.size()) + " markers, moving " +
                 std::to_string(work[bestMov].cluster.markers.size()) + " markers, relative rotation " +
-                fmt(bestRom) + " deg" +
-                (bestJointLike ? ", joint residual " + fmt(out.jointResidualMm) + " mm"
-                               : "; no pair of clusters behaves like a joint (residual <= " +
-                                     fmt(options.maxJointResidualMm) + " mm, centre within " +
-                                     fmt(options.maxJointGapMm, 0) + " mm of both), so this is only the pair "
-                                     "that rotates most");
+                fmt(pc.rom) + " deg" +
+                (pc.jointLike ? ", joint residual " + fmt(out.jointResidualMm) + " mm"
+                              : "; no pair of clusters behaves like a joint (residual <= " +
+                                    fmt(options.maxJointResidualMm) + " mm, centre within " +
+                                    fmt(options.maxJointGapMm, 0) + " mm of both), so this is only the pair "
+                                    "that rotates most");
   if (out.joint != JointName::Unknown || out.side != Side::Unknown)
     out.message += std::string("; ") + (out.side != Side::Unknown ? sideName(out.side) : "side unknown") + " " +
                    (out.joint != JointName::Unknown ? jointName(out.joint) : "joint");
   out.message += ", default method " + out.defaultMethod;
   if (!unconfirmed.empty()) out.message += "; not confirmed on all frames: " + unconfirmed;
   return out;
+}
+
+std::string defaultMethodFor(JointName joint) {
+  switch (joint) {
+    case JointName::Hip:
+    case JointName::Shoulder:
+    case JointName::Wrist: return "score";  // ball-like joints: a centre
+    case JointName::Knee:
+    case JointName::Ankle:
+    case JointName::Elbow: return "sara";   // hinge-like joints: an axis
+    default: return "";
+  }
 }
 
 }  // namespace jointfit

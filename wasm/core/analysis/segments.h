@@ -9,7 +9,20 @@
 //     flat M x M table, no per-pair allocation: ~15-30 ms for the 73-marker QTM files). A pair
 //     needs >= 10 common frames and a common-visibility fraction >= `minVisibleFraction`, else
 //     its SD is "unknown" (+inf, never rigid).
-//  2. Clusters: agglomerative grouping with complete linkage on the SD matrix: the two groups
+//  2a. Label groups: markers whose labels name one body part (analysis/anatomy.h: pelvis ASI/PSI/
+//     SACR/S1-S3, thigh THI/FEM/..., shank TIB/SHK/LEG/..., foot, trunk, head, upper arm,
+//     forearm, hand) of one side (the pelvis, trunk and head carry both) and one subject are one
+//     segment: the labels decide membership, so a thigh whose skin makes its inter-marker
+//     distances vary by 5-20 mm is still one cluster, and a pelvis uses all its markers. Bony
+//     landmarks (the femoral epicondyles KNE/LFE/MFE/..., the humeral ELB) are left out of a
+//     group that keeps >= 3 other markers: they slide under the skin with the joint angle and
+//     serve as landmarks (proposeLandmarks), not as tracking markers. A group of < 3 markers is
+//     no segment: its markers join the linkage below. A marker leaves a label group only when it
+//     is loose: its median distance SD to the group's other markers is > 2.5 x the median pair
+//     SD among those others and > 3 mm (a sacral marker on the lumbar skin); the worst goes
+//     first, while >= 4 markers remain. The test uses the group's own markers only, so a thigh
+//     cluster is never judged against a shank core.
+//  2b. Clusters of the other markers: agglomerative grouping with complete linkage on the SD matrix: the two groups
 //     whose worst pair SD is smallest are merged while that SD is below the adaptive threshold
 //     thr0 = max(`maxDistanceSdMm`, 3 x noise), noise = the median over markers of their
 //     second-smallest pair SD (the trial's rigid-pair noise); above thr0 and up to 8 mm a merge
@@ -36,11 +49,14 @@
 //     `stillMarkers`, not to `clusters`.
 //  3. The pair: among clusters with visibleFraction >= minVisibleFraction and a pose, every
 //     pair whose centroids (pose translations) stay within 900 mm of each other on average is
-//     considered, on the sampled frames. Anatomy from the labels (analysis/anatomy.h): a pair
-//     is anatomical when one cluster is the pelvis and the other the thigh (or, for a hip, a
-//     straight leg: >= 2 thigh labels and no pelvis label), or the thigh and the shank of one
-//     side; it ranks 2 when it is of the joint and side the user or the file name asks for (or
-//     none is asked), 1 otherwise. Of an anatomical pair the reference is the proximal segment;
+//     considered, on the sampled frames. Anatomy from the labels (analysis/anatomy.h): only
+//     adjacent segments form a joint — pelvis-thigh (hip), thigh-shank (knee), shank-foot
+//     (ankle), trunk-upper arm (shoulder), upper arm-forearm (elbow), forearm-hand (wrist), the
+//     two limb parts of one side; a pair of two named parts that are not adjacent (the trunk and
+//     a forearm, a pelvis and a shank, two thighs) is refused, and the refusals are named in the
+//     message when no pair is left. An anatomical pair ranks 2 when it is of the joint and side
+//     the user or the file name asks for (or none is asked), 1 otherwise; a pair with an
+//     unnamed cluster ranks 0. Of an anatomical pair the reference is the proximal segment;
 //     otherwise the one whose own lab orientation varies less (labRotationDeg: primary rotation
 //     range of its pose rotations about their mean), the moving one is the other. Each pair gets
 //       - its relative rotation range, motionRange(...).primaryDeg of the two segments' poses
@@ -58,11 +74,20 @@
 //     The chosen pair: the highest anatomy rank (among pairs rotating > 5 deg), then joint-like,
 //     then the largest range; ranges within 0.5 deg count as a tie, won by the pair with more
 //     markers. A chosen pair that is not joint-like says so in the message. No pair above
-//     5 deg => ok = false. Then side (user, labels of the moving then the reference cluster,
-//     file name), joint (user, the anatomical pair, file name), the default method (SCoRE for a
-//     hip; SARA for a knee; with no joint named, SCoRE when the hinge-or-ball reading of the
-//     pair (estimators/joint_reading.h) says ball, else SARA) and, for a knee of known side,
-//     the proposed lateral/medial landmarks (proposeLandmarks).
+//     5 deg => ok = false.
+//     Residual against noise: the joint residual is compared with what the two clusters' own
+//     deformation explains, explained = sqrt(sum over both of s^2 (1 + g^2 / rho^2)) with s the
+//     cluster's worst pair SD (its skin artefact and noise), rho its RMS radius and g the lever
+//     from its centroid to the joint point (translation plus rotation error carried to the
+//     point). Above 3 x explained + 5 mm the two are not rigid bones turning about one joint:
+//     without labels that name the joint, ok = false ("no-suggestion", several bones or both
+//     legs in one cluster); with them the pair stands with a warning.
+//     Then side (user, labels of the moving then the reference cluster, file name), joint
+//     (user, the anatomical pair, file name), the default method (defaultMethodFor: SCoRE for a
+//     hip, shoulder or wrist; SARA for a knee, ankle or elbow; with no joint named, SCoRE when
+//     the hinge-or-ball reading of the pair (estimators/joint_reading.h) says ball, else SARA)
+//     and, for a joint other than the hip of known side, the proposed lateral/medial landmarks
+//     (proposeLandmarks).
 //     Confirmation: the statistics ran on the sampled frames; the two suggested clusters' worst
 //     pair SD is computed again over every frame of the trial (confirmedRigidityMm, a few
 //     markers x F frames: cheap), and a pair whose figure exceeds the linkage limit by half says
@@ -91,6 +116,7 @@ struct Cluster {
   BodyPart part = BodyPart::Other; // body part its labels name (analysis/anatomy.h)
   Side side = Side::Unknown;       // side its labels name
   double confirmedRigidityMm = 0;  // the suggested pair only: its worst pair SD over every frame of the trial (mm)
+  bool labelled = false;           // a label group (2a.): its labels name one body part
 };
 
 struct SegmentSuggestion {
@@ -102,6 +128,8 @@ struct SegmentSuggestion {
   int sampledFrames = 0;           // frames the statistics used
   bool jointLike = false;          // the pair passed the joint test (see above)
   double jointResidualMm = 0;      // RMS residual of the point fixed in both segments (mm)
+  double explainedResidualMm = 0;  // what the two clusters' own deformation explains of it (3.)
+  std::vector<std::string> warnings;  // said of the suggested pair (an implausible residual)
   double jointGapMm = 0;           // larger of the distances from that point to each cluster's nearest marker (mm)
   double thresholdMm = 0;          // the adaptive linkage threshold for a pair at zero distance (see 2.)
   double noiseMm = 0;              // the trial's rigid-pair noise level (median second-nearest SD, mm)
@@ -127,6 +155,10 @@ struct SegmentOptions {
 };
 
 SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& options = {});
+
+/// The default method of a named joint: "score" for a ball-like joint (hip, shoulder, wrist),
+/// "sara" for a hinge-like one (knee, ankle, elbow), "" for an unknown joint.
+std::string defaultMethodFor(JointName joint);
 
 /// The subject prefix of a label ("Daphnee:RSHO" -> "Daphnee"), or "".
 std::string labelSubject(const std::string& label);
