@@ -31,7 +31,9 @@ TEST(MethodRegistry, HoldsEveryMethodOnceInEnumOrderWithDistinctIdsAndColours) {
 }
 
 TEST(MethodRegistry, AxisAndCentreListsAndNeedsMarkersFollowTheTable) {
-  EXPECT_EQ(axisMethods().size() + centreMethods().size(), static_cast<std::size_t>(kMethodCount));
+  // Every method is in one of the two lists but the fusion (an axis or a centre by the joint).
+  EXPECT_EQ(axisMethods().size() + centreMethods().size() + 1, static_cast<std::size_t>(kMethodCount));
+  EXPECT_EQ(methodInfo(Method::Fused).family, MethodFamily::Fusion);
   EXPECT_EQ(axisMethods().front(), Method::Sara);
   EXPECT_EQ(axisMethods().back(), Method::AlgebraicAxis);
   EXPECT_EQ(centreMethods().front(), Method::Score);

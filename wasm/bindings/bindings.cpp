@@ -266,6 +266,34 @@ val resultObject(const MethodOutput& out, int atFrame) {
       a.set("noise", n);
       o.set("accuracy", a);
     }
+    if (r.fusion.applied) {
+      // Method::Fused: its two parts, their weights and the agreement test (analysis/fusion.h).
+      const FusionReport& u = r.fusion;
+      auto q = [](const ErrorQuantiles& e) { val v = val::object(); v.set("median", e.median); v.set("p95", e.p95); return v; };
+      val fu = val::object();
+      fu.set("functionalMethod", std::string(methodName(u.functional)));
+      fu.set("prior", u.prior);
+      fu.set("priorSource", u.priorSource);
+      if (r.isAxis) {
+        fu.set("functional", line(u.functionalAxis));
+        fu.set("anatomical", line(u.anatomicalAxis));
+        fu.set("functionalAngleDeg", q(u.functionalAngleDeg));
+        fu.set("anatomicalAngleDeg", q(u.anatomicalAngleDeg));
+        fu.set("differenceDeg", u.differenceDeg);
+      } else {
+        fu.set("functional", vec3(u.functionalCentre));
+        fu.set("anatomical", vec3(u.anatomicalCentre));
+      }
+      fu.set("functionalWeight", u.functionalWeight);
+      fu.set("anatomicalWeight", u.anatomicalWeight);
+      fu.set("functionalErrorMm", q(u.functionalErrorMm));
+      fu.set("anatomicalErrorMm", q(u.anatomicalErrorMm));
+      fu.set("chiSquare", u.chiSquare);
+      fu.set("chiSquare99", u.chiSquare99);
+      fu.set("agree", u.agree);
+      fu.set("differenceMm", u.differenceMm);
+      o.set("fusion", fu);
+    }
   }
   return o;
 }
@@ -336,7 +364,7 @@ val methods() {
   for (const MethodInfo& m : methodRegistry()) {
     val o = val::object();
     o.set("id", std::string(m.id));
-    o.set("kind", std::string(m.axis ? "axis" : "centre"));
+    o.set("kind", std::string(m.family == MethodFamily::Fusion ? "fused" : m.axis ? "axis" : "centre"));
     o.set("family", std::string(methodFamilyName(m.family)));
     o.set("needsMarkers", m.needsMarkers);
     o.set("name", std::string(m.name));
@@ -457,6 +485,12 @@ val analyseOn(const Trial& t, val request, val onProgress) {
       return error("invalid-input", "joint must be knee or hip");
     if (has(request, "landmarks")) q.anatomy.landmarks = indices(request["landmarks"]);
     if (has(request, "fileName")) q.anatomy.fileName = request["fileName"].as<std::string>();
+    // "prior": "none" turns the anatomical prior off (Method::Fused then fails with the reason).
+    if (has(request, "prior")) {
+      const std::string p = request["prior"].as<std::string>();
+      if (p != "none" && p != "anatomical") return error("invalid-input", "prior must be none or anatomical");
+      q.prior.use = p != "none";
+    }
     for (const std::string& name : emscripten::vecFromJSArray<std::string>(request["methods"])) {
       Method m;
       if (!methodFromName(name, m)) return error("invalid-input", "unknown method \"" + name + "\"");

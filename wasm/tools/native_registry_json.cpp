@@ -35,7 +35,7 @@ void methods() {
   for (std::size_t k = 0; k < registry.size(); ++k) {
     const MethodInfo& m = registry[k];
     std::printf("  {\"id\": %s, \"kind\": %s, \"family\": %s, \"needsMarkers\": %s, \"name\": %s, \"short\": %s, \"colour\": %s}%s\n",
-                quoted(m.id).c_str(), m.axis ? "\"axis\"" : "\"centre\"", quoted(methodFamilyName(m.family)).c_str(),
+                quoted(m.id).c_str(), m.family == MethodFamily::Fusion ? "\"fused\"" : m.axis ? "\"axis\"" : "\"centre\"", quoted(methodFamilyName(m.family)).c_str(),
                 m.needsMarkers ? "true" : "false", quoted(m.name).c_str(), quoted(m.shortName).c_str(),
                 quoted(m.colour).c_str(), k + 1 < registry.size() ? "," : "");
   }

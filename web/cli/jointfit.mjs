@@ -4,7 +4,7 @@
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
 //            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
-//            [--landmarks A[,B]] [--json | --csv]
+//            [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
 //   jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method M] --out OUT.c3d [--to c3d|trc]
@@ -36,7 +36,7 @@ const USAGE = `usage:
   jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
-           [--landmarks A[,B]] [--json | --csv]
+           [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
            (without --method: SCoRE for a hip or a ball-like motion, SARA for a knee or a hinge)
   jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
@@ -116,6 +116,7 @@ async function estimateFile(path, opts) {
   const r = await jf.estimate(rec.value.trial, {
     reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'auto',
     side: opts.side, joint: opts.joint, landmarks: opts.landmarks != null ? split(opts.landmarks) : undefined, fileName: basename(path),
+    prior: opts.prior,
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
     bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,

@@ -34,6 +34,7 @@ export const OPTIONS = {
     { name: 'side', kind: 'enum', values: ['left', 'right'] },
     { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
     { name: 'landmarks', kind: 'string' },
+    { name: 'prior', kind: 'enum', values: ['anatomical', 'none'] },
   ],
   segments: [
     { name: 'json', kind: 'flag' },

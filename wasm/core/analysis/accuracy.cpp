@@ -10,6 +10,7 @@
 
 #include "estimators/block_bootstrap.h"
 #include "estimators/geometry.h"
+#include "estimators/line_parameters.h"
 #include "pose/rigid_fit.h"
 #include "simulation/virtual_joint.h"
 #include "util/rng.h"
@@ -489,6 +490,11 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   // The K virtual trials, each re-estimated with the same method and options.
   const Line truth{pRef, r.isAxis ? r.axisRef.direction.normalized() : Eigen::Vector3d::UnitZ()};
   std::vector<double> eq3, angle, centre;
+  // The error vectors for the covariances (centre: estimate - truth; axis: line parameters).
+  const AxisFrame truthFrame = AxisFrame::at(pRef, truth.direction);
+  Eigen::Matrix3d centreM2 = Eigen::Matrix3d::Zero();
+  Eigen::Matrix4d axisM2 = Eigen::Matrix4d::Zero();
+  int scored = 0;
   for (int k = 0; k < out.trials; ++k) {
     if (onTrial) onTrial(k, out.trials);
     const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kAccuracyStream),
@@ -504,10 +510,22 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
       if (!axisDistanceEq3(l, truth, pRef, d)) { ++out.failed; continue; }  // Eq. (3)
       eq3.push_back(d);
       angle.push_back(lineAngleDeg(l.direction, truth.direction));
+      const Eigen::Vector4d p = lineParameters(truthFrame, l);
+      if (p.allFinite()) { axisM2 += p * p.transpose(); ++scored; }
     } else {
-      centre.push_back((v.R * e.centreRef + v.t - pRef).norm());
+      const Eigen::Vector3d err = v.R * e.centreRef + v.t - pRef;
+      centre.push_back(err.norm());
+      centreM2 += err * err.transpose();
+      ++scored;
     }
   }
+  if (scored > 0) {
+    if (r.isAxis) out.axisCovariance = axisM2 / scored;
+    else out.centreCovariance = centreM2 / scored;
+  }
+  out.covarianceTrials = scored;
+  out.axisOrigin = pRef;
+  out.axisDirection = truth.direction;
   out.eq3Mm = quantiles(eq3);
   out.angleDeg = quantiles(angle);
   out.centreMm = quantiles(centre);

@@ -124,6 +124,53 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     const Method m = q.methods[k];
     if (q.progress) q.progress(steps * static_cast<int>(k), totalSteps, methodName(m));
     MethodOutput out;
+    if (m == Method::Fused) {
+      // The functional part (SARA for a knee, SCoRE for a hip) with its expected error, the
+      // anatomical prediction, and the two fused (analysis/fusion.h).
+      Side side = Side::Unknown;
+      JointName joint = JointName::Unknown;
+      jointAndSide(trial, q.reference, q.moving, q.anatomy, side, joint);
+      Result& r = out.result;
+      r.method = Method::Fused;
+      if (!q.prior.use) {
+        r.status = Status::InvalidInput;
+        r.message = "the anatomical prior is off (--prior none)";
+      } else if (joint == JointName::Unknown) {
+        r.status = Status::InvalidInput;
+        r.message = "the joint (hip or knee) is not known: give --joint, or label the segments";
+      } else {
+        const Method fm = joint == JointName::Hip ? Method::Score : Method::Sara;
+        Result fn;
+        bool have = false;
+        for (const MethodOutput& o : a.outputs)
+          if (o.result.method == fm && o.result.ok() && o.result.accuracy.covarianceTrials >= 2) { fn = o.result; have = true; break; }
+        if (!have) {
+          fn = estimate(fm, a.data, described, q.estimate);
+          fn.warnings.insert(fn.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
+          if (fn.ok()) {
+            EstimateOptions eo = q.estimate;
+            if (eo.accuracy <= 0) eo.accuracy = kFusionAccuracyTrials;
+            if (q.progress)
+              q.progress(steps * static_cast<int>(k), totalSteps, std::string("fused: expected error of ") + methodName(fm) + " (" +
+                                                                     std::to_string(eo.accuracy) + " simulated trials)");
+            fn.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, fm, fn, eo, q.pose);
+          }
+        }
+        if (joint == JointName::Hip) {
+          const CentrePrior hp = hipPrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+          r = fusedResult(fn, &hp, nullptr, a.data);
+        } else {
+          const AxisPrior kp = kneePrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+          r = fusedResult(fn, nullptr, &kp, a.data);
+        }
+      }
+      if (r.ok()) {
+        if (r.isAxis) out.labAxis = labAxisAt(r, a.data, i, midpoint);
+        else out.labCentre = labCentreAt(r, a.data, i);
+      }
+      a.outputs.push_back(std::move(out));
+      continue;
+    }
     out.result = estimate(m, a.data, described, q.estimate);
     out.result.warnings.insert(out.result.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
     if (q.estimate.accuracy > 0 && out.result.ok()) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "analysis/anatomy.h"
+#include "analysis/fusion.h"
 #include "estimators/estimators.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
@@ -31,6 +32,8 @@ struct AnalysisRequest {
   MarkerRigidityOptions rigidity;
   /// Side, joint, landmarks: the axis sign convention and the centre on it (analysis/anatomy.h).
   AnatomyRequest anatomy;
+  /// The anatomical prediction that Method::Fused fuses with the functional estimate (analysis/fusion.h).
+  PriorRequest prior;
   /// Called before each step of the methods' loop with (steps done, steps in all, stage): one
   /// step per method (stage = its name), two with the expected error (then "<name>: expected
   /// error (N simulated trials)"). The poses are computed once for all of them. May be empty.

@@ -34,6 +34,17 @@ constexpr MethodInfo kRegistry[] = {
      "sphere (bias-compensated)", "#bcbd22", sphereFitBiasCompensated},
     {Method::SphereGeometric, "sphere-geometric", false, F::Fit, true, "sphere fit (geometric)", "sphere (geometric)",
      "#637939", sphereFitGeometric},
+    // An axis or a centre by the joint (knee: SARA's axis, hip: SCoRE's centre); it reads the trial's
+    // landmarks, so analyse() runs it (analysis/fusion.h), not runMethod.
+    {Method::Fused, "fused", false, F::Fusion, false, "functional fused with anatomical prediction", "fused", "#000000",
+     [](const JointData&, const std::vector<int>&, const EstimateOptions&) {
+       Result r;
+       r.method = Method::Fused;
+       r.isAxis = false;
+       r.status = Status::InvalidInput;
+       r.message = "the fused estimate needs the trial's landmarks: run it through the analysis";
+       return r;
+     }},
 };
 constexpr int kRegistrySize = static_cast<int>(sizeof kRegistry / sizeof kRegistry[0]);
 static_assert(kRegistrySize == kMethodCount, "one registry line per Method");
@@ -48,7 +59,7 @@ static_assert(inEnumOrder(), "registry lines in Method enum order");
 std::vector<Method> methodsOfKind(bool axis) {
   std::vector<Method> v;
   for (const MethodInfo& m : kRegistry)
-    if (m.axis == axis) v.push_back(m.method);
+    if (m.axis == axis && m.family != MethodFamily::Fusion) v.push_back(m.method);
   return v;
 }
 
@@ -60,7 +71,9 @@ const std::vector<MethodInfo>& methodRegistry() {
 }
 const MethodInfo& methodInfo(Method m) { return kRegistry[static_cast<int>(m)]; }
 
-const char* methodFamilyName(MethodFamily f) { return f == MethodFamily::Fit ? "fit" : "transformation"; }
+const char* methodFamilyName(MethodFamily f) {
+  return f == MethodFamily::Fit ? "fit" : f == MethodFamily::Fusion ? "fusion" : "transformation";
+}
 
 const char* methodName(Method m) { return methodInfo(m).id; }
 bool isAxisMethod(Method m) { return methodInfo(m).axis; }

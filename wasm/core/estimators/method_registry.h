@@ -13,8 +13,9 @@ namespace jointfit {
 
 /// The paper's classification (Ehrig et al. 2007 §4): transformation techniques use the
 /// segments' poses; fitting techniques fit the moving markers' paths (circles, cylinders, spheres).
-enum class MethodFamily { Transformation, Fit };
-const char* methodFamilyName(MethodFamily f);  ///< "transformation", "fit"
+/// Fusion: a functional method combined with an anatomical prediction (analysis/fusion.h).
+enum class MethodFamily { Transformation, Fit, Fusion };
+const char* methodFamilyName(MethodFamily f);  ///< "transformation", "fit", "fusion"
 
 using MethodFunction = Result (*)(const JointData& data, const std::vector<int>& sel, const EstimateOptions& o);
 

@@ -14,15 +14,18 @@ enum class Method {
   GeometricAxis, CylinderAxis, AlgebraicAxis,
   // centres of rotation
   Score, SphereAlgebraic, SphereBiasCompensated, SphereGeometric,
+  // the functional estimate fused with the anatomical prediction (analysis/fusion.h): SCoRE with
+  // Harrington 2007 for a hip, SARA with the epicondyle line for a knee; run by analyse() only
+  Fused,
 };
-constexpr int kMethodCount = 14;
+constexpr int kMethodCount = 15;
 
 /// The lookups below read the method registry (method_registry.h).
 const char* methodName(Method m);              ///< "sara", "mha-unweighted", "sphere-geometric", ...
 bool methodFromName(const std::string& name, Method& m);
 bool isAxisMethod(Method m);
 const std::vector<Method>& axisMethods();      ///< the survey's ten, in the paper's order
-const std::vector<Method>& centreMethods();
+const std::vector<Method>& centreMethods();    ///< SCoRE and the sphere fits (not the fusion)
 
 /// A line: a point on it and a unit direction.
 struct Line {
@@ -63,6 +66,16 @@ struct AccuracySummary {
   double collectivePhi = 0;
   double rotationSdDeg = 0;            ///< axes: off-axis rotational artefact, per component
   double rotationPhi = 0;
+  // The error's full spread over the same simulated trials (the fusion with an anatomical
+  // prediction weighs by it, analysis/fusion.h): second moments about zero, so a bias counts.
+  /// Centres: E[e e^T] of e = estimate - truth, reference frame (mm^2).
+  Eigen::Matrix3d centreCovariance = Eigen::Matrix3d::Zero();
+  /// Axes: E[p p^T] of the estimate's line parameters p = (alpha, beta [rad], u, v [mm]) about the
+  /// truth (estimators/line_parameters.h): origin axisOrigin, direction axisDirection, reference
+  /// frame. The tangent basis is AxisFrame::at(axisOrigin, axisDirection)'s.
+  Eigen::Matrix4d axisCovariance = Eigen::Matrix4d::Zero();
+  Eigen::Vector3d axisOrigin = Eigen::Vector3d::Zero(), axisDirection = Eigen::Vector3d::UnitZ();
+  int covarianceTrials = 0;            ///< trials in the second moments (the scored ones)
 };
 
 /// One start of an iterative axis fit (geometric, cylinder): where it started and where it ended.
@@ -88,6 +101,26 @@ struct JointReading {
   std::string words;                ///< the reading in plain words (the page and the warnings use these)
 };
 
+/// What Method::Fused combined (analysis/fusion.h), in the reference frame.
+struct FusionReport {
+  bool applied = false;
+  Method functional = Method::Sara;      ///< the functional part's method (SARA or SCoRE)
+  std::string prior;                     ///< "harrington-2007" or "epicondyles"
+  std::string priorSource;               ///< "trial" (its own landmarks) or "static" (a static trial's)
+  Eigen::Vector3d functionalCentre = Eigen::Vector3d::Zero(), anatomicalCentre = Eigen::Vector3d::Zero();
+  Line functionalAxis, anatomicalAxis;
+  /// Each part's share of the fused answer: tr(C W_part) / dim, C the fused covariance and W the
+  /// part's inverse covariance (they add up to 1).
+  double functionalWeight = 0, anatomicalWeight = 0;
+  /// Each part's expected error from its own covariance (centre distance or Eq. 3, mm; angle, deg).
+  ErrorQuantiles functionalErrorMm, anatomicalErrorMm, functionalAngleDeg, anatomicalAngleDeg;
+  /// The agreement test: chi-square of the difference by the summed covariance, its 99 % level
+  /// (3 degrees of freedom for a centre, 4 for an axis), and the difference in words' units.
+  double chiSquare = 0, chiSquare99 = 0;
+  bool agree = true;
+  double differenceMm = 0, differenceDeg = 0;
+};
+
 struct Result {
   Method method = Method::Sara;
   Status status = Status::Ok;
@@ -109,6 +142,7 @@ struct Result {
   AccuracySummary accuracy;
   std::vector<FitStartRecord> fitStarts;  ///< iterative axis fits: every start tried (empty otherwise)
   JointReading jointReading;              ///< set by estimate() for every method
+  FusionReport fusion;                    ///< Method::Fused: its two parts (else applied = false)
 
   bool ok() const { return status == Status::Ok; }
 };

@@ -229,7 +229,7 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
     if (r.ok) for (const res of r.value.results) res.defaultMethodReason = pick.reason;
     return r;
   }
-  if (methods === 'all') methods = ALL_METHODS;
+  if (methods === 'all') methods = ALL_METHODS.filter((m) => m !== 'fused');  // the survey's and the centres: fused on request
   else if (methods === 'axes') methods = AXIS_METHODS;
   else if (methods === 'centres') methods = CENTRE_METHODS;
   if (!Array.isArray(methods)) methods = [methods];
@@ -257,6 +257,11 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
   if (request.joint != null) anatomy.joint = request.joint;
   if (landmarks) anatomy.landmarks = landmarks;
   if (request.fileName ?? trial.fileName) anatomy.fileName = String(request.fileName ?? trial.fileName);
+  // The anatomical prior of the `fused` method (analysis/fusion.h): 'anatomical' (default) or 'none'.
+  if (request.prior != null) {
+    if (request.prior !== 'none' && request.prior !== 'anatomical') return fail('invalid-input', `prior "${request.prior}" is not one of anatomical, none`);
+    anatomy.prior = request.prior;
+  }
   const options = { ...(request.options ?? {}) };
   if (request.bootstrap != null) options.bootstrap = request.bootstrap;
   if (request.bootstrapMode != null) options.bootstrapMode = request.bootstrapMode;
