@@ -1,5 +1,5 @@
 // Virtual markers (analysis/virtual_markers) and the C3D writer that appends them to the
-// original file (readers/c3d_append): the written file reads back in this project's reader with
+// original file (readers/c3d/append): the written file reads back in this project's reader with
 // the original points bit for bit, analog samples, events and parameters unchanged, and the
 // virtual points where the reference pose carries the result.
 #include <gtest/gtest.h>
@@ -14,7 +14,7 @@
 
 #include "analysis/virtual_markers.h"
 #include "pose/pose.h"
-#include "readers/c3d_append.h"
+#include "readers/c3d/append.h"
 #include "readers/recording.h"
 #include "test_data.h"
 

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-#include "readers/c3d_append.h"
+#include "readers/c3d/append.h"
 #include "readers/recording.h"
 
 namespace jointfit {

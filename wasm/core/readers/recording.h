@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "readers/c3d/writer.h"
 #include "trial/trial.h"
 
 namespace jointfit {
@@ -137,16 +138,6 @@ std::string writeCsv(const Trial& trial);
 /// data; time of row i = i / rate). Values %.4f mm, missing samples as empty cells.
 std::string writeTrc(const Trial& trial);
 
-struct C3dWriteOptions {
-  int processor = 84;           ///< 84 Intel, 85 DEC, 86 MIPS
-  bool floatStorage = true;     ///< false: int16 scaled by intScale
-  double intScale = 0.1;        ///< mm per count for int16 storage
-  int analogChannels = 0;       ///< zero-filled analog channels (to exercise the frame stride)
-  int analogSamplesPerFrame = 1;
-};
-/// A minimal standard C3D (header, POINT/ANALOG/TRIAL groups, data). Frames > 65535 are written
-/// with POINT:FRAMES as float, POINT:LONG_FRAMES and TRIAL:ACTUAL_START/END_FIELD. Used by the
-/// round-trip tests, the fuzz corpus and the benchmark.
-std::vector<std::uint8_t> writeC3d(const Trial& trial, const C3dWriteOptions& options = {});
+// writeC3d and C3dWriteOptions: readers/c3d/writer.h (included above).
 
 }  // namespace jointfit

@@ -1,5 +1,6 @@
 // C3D reader (c3d.org "The C3D File Format User Guide", 2008 edition, plus the quirks other
-// readers' bug trackers record; see ../shared/METHODS.md section 6 and docs/formats.md).
+// readers' bug trackers record; see docs/formats.md). The numbers go through the codec of
+// format.h and the parameter section through the one walk of parameters.h.
 //
 // Layout: a 512-byte header (block 1), a parameter section starting at the block named by header
 // byte 0, and a data section starting at header word 9. Every integer is 16-bit in the byte order
@@ -19,6 +20,8 @@
 // with a kernel specialised per processor and storage, from the file's bytes in memory or, for
 // a ByteSource (the page's buffer outside the wasm heap), from a small window refilled per run of
 // frames, so the whole file is never copied.
+#include "readers/c3d/reader.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -37,70 +40,19 @@ namespace {
 
 using namespace readers_detail;
 
-constexpr std::size_t kBlock = 512;
+using c3d::Decoder;
+using c3d::kBlock;
+using Proc = c3d::Processor;
+using Param = c3d::ParameterRecord;
 
-enum class Proc { Intel = 84, Dec = 85, Mips = 86 };
-
-/// Byte access in the file's byte order. Callers check bounds.
-struct Decoder {
-  const std::uint8_t* p;
-  std::size_t n;
-  Proc proc;
-
-  std::uint16_t u16(std::size_t off) const {
-    return proc == Proc::Mips ? static_cast<std::uint16_t>((p[off] << 8) | p[off + 1])
-                              : static_cast<std::uint16_t>(p[off] | (p[off + 1] << 8));
-  }
-  std::int16_t i16(std::size_t off) const { return static_cast<std::int16_t>(u16(off)); }
-  double f32(std::size_t off) const { return decodeFloat(p + off, proc); }
-
-  static double decodeFloat(const std::uint8_t* b, Proc proc) {
-    std::uint32_t bits;
-    if (proc == Proc::Mips) {
-      bits = (std::uint32_t(b[0]) << 24) | (std::uint32_t(b[1]) << 16) | (std::uint32_t(b[2]) << 8) | b[3];
-    } else if (proc == Proc::Intel) {
-      bits = std::uint32_t(b[0]) | (std::uint32_t(b[1]) << 8) | (std::uint32_t(b[2]) << 16) |
-             (std::uint32_t(b[3]) << 24);
-    } else {
-      // VAX F-float: the 16-bit words are swapped relative to IEEE little-endian, and the
-      // exponent bias is 2 higher (value = IEEE interpretation / 4). Exponent 0 is zero.
-      bits = std::uint32_t(b[2]) | (std::uint32_t(b[3]) << 8) | (std::uint32_t(b[0]) << 16) |
-             (std::uint32_t(b[1]) << 24);
-      std::uint32_t exponent = (bits >> 23) & 0xff;
-      if (exponent == 0) return 0.0;
-      if (exponent == 0xff) {  // finite in VAX: 1.m x 2^(255-129)
-        double m = 1.0 + static_cast<double>(bits & 0x7fffff) / 8388608.0;
-        double v = std::ldexp(m, 126);
-        return (bits >> 31) ? -v : v;
-      }
-      float f;
-      std::memcpy(&f, &bits, 4);
-      return static_cast<double>(f) / 4.0;
-    }
-    float f;
-    std::memcpy(&f, &bits, 4);
-    return static_cast<double>(f);
-  }
-};
-
-struct Param {
-  int groupId = 0;
-  std::string group;  // resolved after the walk
-  std::string name;
-  int type = 0;  // -1 char, 1 byte, 2 int16, 4 float
-  int ndims = 0;
-  int dims[7] = {0, 0, 0, 0, 0, 0, 0};  // at most 7 dimensions (checked)
-  std::size_t dataOff = 0;
-  std::size_t count = 0;  // number of elements (product of dims)
-};
-
+/// The parameters of the walk's records, looked up by group and name (the first that matches).
 class Params {
  public:
-  std::vector<Param> list;
+  std::vector<Param> list;  ///< every record of the walk, groups and malformed parameters too
 
   const Param* find(std::string_view group, std::string_view name) const {
     for (const auto& p : list)
-      if (p.group == group && p.name == name) return &p;
+      if (p.isParameter() && p.wellFormed && p.group == group && p.name == name) return &p;
     return nullptr;
   }
   bool has(std::string_view group, std::string_view name) const { return find(group, name) != nullptr; }
@@ -150,6 +102,8 @@ class C3dReader {
       : b_(nullptr), n_(source.size()), progress_(progress), options_(options), source_(&source) {}
 
   ReadOutcome read();
+  /// After a successful read(): what the steps decided about the file's sections.
+  void layout(c3d::Layout& out);
 
  private:
   const std::uint8_t* b_;  ///< the file, or (with a source) its first head_.size() bytes
@@ -201,8 +155,6 @@ class C3dReader {
   void decodeFrames(const std::uint8_t* fp, std::size_t f0, std::size_t count, Recording& rec);
   void readAnalog(Recording& rec);
   void readEvents(Recording& rec);
-
-  void walkParameters(std::size_t start, std::size_t end);
 
   // Typed accessors (first element). Return false when absent or of no usable type.
   bool getNumber(const Param* p, std::size_t index, double& v) const {
@@ -270,84 +222,6 @@ class C3dReader {
 };
 
 
-void C3dReader::walkParameters(std::size_t start, std::size_t end) {
-  // Records: int8 name length (negative = locked; 0 ends the section), int8 group id (negative
-  // = a group, positive = a parameter of that group), name, int16 offset to the next record
-  // (counted from the offset word itself), then for a parameter: int8 type, uint8 number of
-  // dimensions, the dimensions (uint8 each), the data, and a description.
-  std::map<int, std::string> groups;
-  std::size_t pos = start + 4;
-  std::size_t records = 0;
-  const std::size_t maxRecords = (end - start) / 4 + 1;  // each record takes >= 5 bytes
-  while (pos + 2 <= end && records++ < maxRecords) {
-    int nameLen = static_cast<std::int8_t>(b_[pos]);
-    int id = static_cast<std::int8_t>(b_[pos + 1]);
-    if (nameLen == 0) break;  // normal end of the parameter section
-    std::size_t len = static_cast<std::size_t>(nameLen < 0 ? -nameLen : nameLen);
-    if (pos + 2 + len + 2 > end) {
-      notes_.push_back(format("parameter record at byte %zu runs past the parameter section; "
-                              "stopped reading parameters there",
-                              pos));
-      break;
-    }
-    std::string name = cleanText(std::string_view(reinterpret_cast<const char*>(b_ + pos + 2), len), 64);
-    for (auto& c : name) c = static_cast<char>(c >= 'a' && c <= 'z' ? c - 'a' + 'A' : c);
-    std::size_t offPos = pos + 2 + len;
-    int next = d_.i16(offPos);
-    std::size_t recordEnd = next > 0 ? std::min(end, offPos + static_cast<std::size_t>(next)) : end;
-    if (id < 0) {
-      groups[-id] = name;
-    } else if (id > 0) {
-      std::size_t q = offPos + 2;
-      bool ok = q + 2 <= recordEnd;
-      Param prm;
-      prm.groupId = id;
-      prm.name = name;
-      if (ok) {
-        prm.type = static_cast<std::int8_t>(b_[q]);
-        std::size_t ndims = b_[q + 1];
-        ok = (prm.type == -1 || prm.type == 1 || prm.type == 2 || prm.type == 4) && ndims <= 7 &&
-             q + 2 + ndims <= recordEnd;
-        if (ok) {
-          std::size_t count = 1;
-          for (std::size_t k = 0; k < ndims; ++k) {
-            int dim = b_[q + 2 + k];
-            prm.dims[k] = dim;
-            prm.ndims = static_cast<int>(k + 1);
-            count *= static_cast<std::size_t>(dim);  // <= 255^7, no overflow in 64 bits
-          }
-          std::size_t bytes = count * static_cast<std::size_t>(prm.type < 0 ? 1 : prm.type);
-          prm.dataOff = q + 2 + ndims;
-          prm.count = count;
-          ok = bytes <= recordEnd - prm.dataOff;
-        }
-      }
-      if (ok) {
-        params_.list.push_back(std::move(prm));
-      } else {
-        notes_.push_back(format("parameter %s at byte %zu is malformed (type or size past its "
-                                "record); ignored",
-                                name.c_str(), pos));
-      }
-    }
-    if (next <= 0) {
-      if (next < 0)
-        notes_.push_back(format("parameter record '%s' at byte %zu has next-offset %d; stopped "
-                                "reading parameters there (the ones before it are used)",
-                                name.c_str(), pos, next));
-      break;
-    }
-    std::size_t nextPos = offPos + static_cast<std::size_t>(next);
-    if (nextPos >= end) break;
-    pos = nextPos;
-  }
-  for (auto& p : params_.list) {
-    auto it = groups.find(p.groupId);
-    p.group = it != groups.end() ? it->second : format("GROUP%d", p.groupId);
-  }
-}
-
-
 void C3dReader::ensureHead(std::size_t upTo) {
   if (!source_) return;
   upTo = std::min(upTo, n_);
@@ -413,7 +287,7 @@ void C3dReader::readParameters() {
   pend_ = std::min(pend_, n_);
   if (pend_ < pstart_ + 4) pend_ = std::min(n_, pstart_ + kBlock);
   ensureHead(pend_);
-  walkParameters(pstart_, pend_);
+  params_.list = c3d::walkParameters(b_, pstart_, pend_, d_.proc, notes_);
 }
 
 // ---- step: storage (scale, int16 or float, data start) ------------------------------------
@@ -752,21 +626,18 @@ void C3dReader::decodeFrames(const std::uint8_t* fp, std::size_t f0, std::size_t
       int r;
       if (Float) {
         const std::uint8_t* q = fp + i * 16;
-        x = Decoder::decodeFloat(q, P);
-        y = Decoder::decodeFloat(q + 4, P);
-        z = Decoder::decodeFloat(q + 8, P);
-        double rw = Decoder::decodeFloat(q + 12, P);
+        x = c3d::readFloat(q, P);
+        y = c3d::readFloat(q + 4, P);
+        z = c3d::readFloat(q + 8, P);
+        double rw = c3d::readFloat(q + 12, P);
         // the residual word of float storage is an integer stored as a float: cast first
         r = !(rw == rw) ? -1 : rw >= 2147483647.0 ? 2147483647 : rw <= -2147483647.0 ? -1 : static_cast<int>(rw);
       } else {
         const std::uint8_t* q = fp + i * 8;
-        auto i16 = [](const std::uint8_t* b) {
-          return static_cast<std::int16_t>(P == Proc::Mips ? (b[0] << 8) | b[1] : b[0] | (b[1] << 8));
-        };
-        x = i16(q) * absScale;
-        y = i16(q + 2) * absScale;
-        z = i16(q + 4) * absScale;
-        r = i16(q + 6);
+        x = c3d::readI16(q, P) * absScale;
+        y = c3d::readI16(q + 2, P) * absScale;
+        z = c3d::readI16(q + 4, P) * absScale;
+        r = c3d::readI16(q + 6, P);
       }
       const std::int64_t dst = dest[i];
       bool valid = r >= 0;
@@ -966,7 +837,36 @@ ReadOutcome C3dReader::read() {
   return out;
 }
 
+void C3dReader::layout(c3d::Layout& out) {
+  out.proc = d_.proc;
+  out.paramBlock = hdr_.paramBlock;
+  out.paramStart = pstart_;
+  out.paramEnd = pend_;
+  out.records = std::move(params_.list);
+  out.headerPoints = hdr_.points;
+  out.analogPerFrame = hdr_.analogPerFrame;
+  out.points = points_;
+  out.frames = frames_;
+  out.isFloat = st_.isFloat;
+  out.absScale = st_.absScale;
+  out.word = st_.word;
+  out.dataOff = st_.dataOff;
+  out.stride = stride_;
+}
+
 }  // namespace
+
+ReadOutcome c3d::readWithLayout(const std::uint8_t* bytes, std::size_t size, c3d::Layout& layout) {
+  return readers_detail::guardedRead("the C3D file", [&]() -> ReadOutcome {
+    if (!bytes && size) return fail("invalid-input", "null byte pointer", 0);
+    const ProgressFn noProgress;
+    const ReadOptions options;
+    C3dReader reader(bytes, size, noProgress, options);
+    ReadOutcome out = reader.read();
+    if (out.ok) reader.layout(layout);
+    return out;
+  });
+}
 
 ReadOutcome readC3d(const std::uint8_t* bytes, std::size_t size, const ProgressFn& progress) {
   return readC3d(bytes, size, progress, ReadOptions{});

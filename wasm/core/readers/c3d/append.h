@@ -1,6 +1,9 @@
 // Appending points to an existing C3D file: the original bytes come back unchanged (header
 // words, every parameter, every point and analog sample, events) with extra points after the
 // file's own, so a lab pipeline reads the same trial plus, e.g., virtual joint-centre markers.
+// The file is read by the C3D reader; the parameter records its walk found are the ones
+// rewritten, with the storage it decided (readers/c3d/reader.h), and numbers go through the
+// codec of format.h.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -34,8 +37,5 @@ struct C3dAppendOutcome {
 /// points are stored like the file's own (int16 x POINT:SCALE, or float; the file's processor
 /// and POINT:UNITS), residual 0 (a computed point) or -1 (missing).
 C3dAppendOutcome appendC3dPoints(const std::uint8_t* bytes, std::size_t size, const AddedPoints& added);
-
-/// A float in a C3D file's encoding (processor 84 Intel, 85 DEC/VAX, 86 MIPS), 4 bytes to dst.
-void encodeC3dFloat(std::uint8_t* dst, double value, int processor);
 
 }  // namespace jointfit
