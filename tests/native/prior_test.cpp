@@ -171,3 +171,50 @@ TEST(PelvisLandmarks, FrameAtUsesThePsisElseTheSacrum) {
   EXPECT_EIGEN_NEAR(f1.R, P.R0, 1e-12);
   EXPECT_FALSE(pelvisFrameAt(t, l, 2).ok);
 }
+
+// Two hip centres against each other and the regression in a static trial's pelvis frame: placed
+// exactly at Harrington's prediction they are mirror images (0 mm) and 0 mm from it, in any pose;
+// moving the left one by a known vector moves both figures by its length.
+TEST(HipCentreCheck, MirrorAndRegressionDistancesOfPlacedCentres) {
+  const PosedPelvis P = somePose();
+  const double w = 240.0, d = 150.0;
+  const Vector3d rasi(0, 0, w / 2), lasi(0, 0, -w / 2), rpsi(-d, 0, 40), lpsi(-d, 0, -40);
+  const PelvisFrame local = pelvisFrame(rasi, lasi, rpsi, lpsi);
+  ASSERT_TRUE(local.ok);
+  const Vector3d hr = harringtonHipCentre(local, Side::Right), hl = harringtonHipCentre(local, Side::Left);
+  auto makeTrial = [&](const Vector3d& shiftLeft) {
+    Trial t;
+    t.frames = 5;
+    t.labels = {"RASI", "LASI", "RPSI", "LPSI", "RHJC", "LHJC"};
+    t.markers = 6;
+    const std::vector<Vector3d> pts{rasi, lasi, rpsi, lpsi, hr, hl + shiftLeft};
+    for (int f = 0; f < t.frames; ++f) {
+      PosedPelvis Q = P;
+      Q.o += Vector3d(3.0 * f, -2.0 * f, 1.0 * f);  // a little sway: the frame follows it
+      for (const Vector3d& x : pts) {
+        const Vector3d y = Q.lab(x);
+        t.xyz.insert(t.xyz.end(), {y.x(), y.y(), y.z()});
+      }
+    }
+    return t;
+  };
+  const HipCentreCheck exact = checkHipCentres(makeTrial(Vector3d::Zero()), 4, 5);
+  ASSERT_TRUE(exact.ok) << exact.message;
+  EXPECT_EQ(exact.frames, 5);
+  EXPECT_NEAR(exact.mirrorMm, 0.0, 1e-9);
+  EXPECT_NEAR(exact.rightFromPredictionMm, 0.0, 1e-9);
+  EXPECT_NEAR(exact.leftFromPredictionMm, 0.0, 1e-9);
+  EXPECT_NEAR(exact.right.z(), 0.33 * w + 7.3, 1e-9);
+  const HipCentreCheck moved = checkHipCentres(makeTrial(Vector3d(3, 4, 12)), 4, 5);
+  ASSERT_TRUE(moved.ok);
+  EXPECT_NEAR(moved.mirrorMm, 13.0, 1e-9);  // |(3, 4, -12)|
+  EXPECT_NEAR(moved.leftFromPredictionMm, 13.0, 1e-9);
+  EXPECT_NEAR(moved.rightFromPredictionMm, 0.0, 1e-9);
+  // Missing pieces are said, not guessed.
+  EXPECT_FALSE(checkHipCentres(makeTrial(Vector3d::Zero()), 4, -1).ok);
+  Trial noPelvis = makeTrial(Vector3d::Zero());
+  noPelvis.labels = {"A", "B", "C", "D", "RHJC", "LHJC"};
+  const HipCentreCheck none = checkHipCentres(noPelvis, 4, 5);
+  EXPECT_FALSE(none.ok);
+  EXPECT_NE(none.message.find("pelvis landmarks"), std::string::npos);
+}

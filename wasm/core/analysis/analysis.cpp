@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "analysis/accuracy.h"
+#include "analysis/plausibility.h"
 #include "estimators/joint_reading.h"
 
 namespace jointfit {
@@ -195,6 +196,7 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     a.outputs.push_back(std::move(out));
   }
   a.anatomy = applyAnatomy(trial, q.reference, q.moving, q.anatomy, a);
+  addPlausibilityFindings(trial, q, a);
   return a;
 }
 

@@ -65,4 +65,43 @@ PelvisFrame pelvisFrameAt(const Trial& trial, const PelvisLandmarks& l, int f) {
   return {};
 }
 
+HipCentreCheck checkHipCentres(const Trial& trial, int rightCentre, int leftCentre) {
+  HipCentreCheck c;
+  if (rightCentre < 0 || leftCentre < 0 || rightCentre >= trial.markers || leftCentre >= trial.markers) {
+    c.message = "both hip centres are needed";
+    return c;
+  }
+  const PelvisLandmarks l = findPelvisLandmarks(trial);
+  if (!l.ok()) {
+    c.message = "no pelvis landmarks (RASI, LASI and RPSI/LPSI or SACR) found by label";
+    return c;
+  }
+  Eigen::Vector3d sr = Eigen::Vector3d::Zero(), sl = Eigen::Vector3d::Zero(), pr = Eigen::Vector3d::Zero(),
+                  pl = Eigen::Vector3d::Zero();
+  for (int f = 0; f < trial.frames; ++f) {
+    if (!trial.visible(f, rightCentre) || !trial.visible(f, leftCentre)) continue;
+    const PelvisFrame p = pelvisFrameAt(trial, l, f);
+    if (!p.ok) continue;
+    sr += p.toLocal(trial.at(f, rightCentre));
+    sl += p.toLocal(trial.at(f, leftCentre));
+    pr += harringtonHipCentre(p, Side::Right);
+    pl += harringtonHipCentre(p, Side::Left);
+    ++c.frames;
+  }
+  if (c.frames == 0) {
+    c.message = "the pelvis landmarks and both hip centres are never visible together";
+    return c;
+  }
+  c.right = sr / c.frames;
+  c.left = sl / c.frames;
+  c.predictedRight = pr / c.frames;
+  c.predictedLeft = pl / c.frames;
+  const Eigen::Vector3d mirrored(c.left.x(), c.left.y(), -c.left.z());
+  c.mirrorMm = (c.right - mirrored).norm();
+  c.rightFromPredictionMm = (c.right - c.predictedRight).norm();
+  c.leftFromPredictionMm = (c.left - c.predictedLeft).norm();
+  c.ok = true;
+  return c;
+}
+
 }  // namespace jointfit

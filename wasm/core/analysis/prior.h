@@ -16,6 +16,7 @@
 // that the project checked, e.g. biomechZoo's hipJointCentreHarrington.)
 #pragma once
 #include <Eigen/Core>
+#include <string>
 
 #include "analysis/anatomy.h"
 #include "trial/trial.h"
@@ -57,5 +58,20 @@ PelvisLandmarks findPelvisLandmarks(const Trial& trial);
 /// The pelvis frame at trial frame f (not ok when a landmark is missing there; both PSIS are
 /// preferred, the sacrum is used when either PSIS is missing).
 PelvisFrame pelvisFrameAt(const Trial& trial, const PelvisLandmarks& landmarks, int f);
+
+/// Two hip centres (e.g. a session's RHJC and LHJC written into its static trial) against each
+/// other and the regression, in the trial's pelvis frame (mean over the frames where the pelvis
+/// and both centres are visible): the left one mirrored (Z negated) against the right one, and
+/// each against Harrington's prediction of its side.
+struct HipCentreCheck {
+  bool ok = false;
+  std::string message;                       ///< why not, when !ok
+  int frames = 0;                            ///< frames used
+  Eigen::Vector3d right = Eigen::Vector3d::Zero(), left = Eigen::Vector3d::Zero();  ///< pelvis frame (mm)
+  Eigen::Vector3d predictedRight = Eigen::Vector3d::Zero(), predictedLeft = Eigen::Vector3d::Zero();
+  double mirrorMm = 0;                       ///< |right - mirror(left)|
+  double rightFromPredictionMm = 0, leftFromPredictionMm = 0;
+};
+HipCentreCheck checkHipCentres(const Trial& trial, int rightCentre, int leftCentre);
 
 }  // namespace jointfit

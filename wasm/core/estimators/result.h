@@ -138,6 +138,10 @@ struct Result {
   int iterations = 0;              ///< iterative fits
   double romDeg = 0, secondaryRomDeg = 0;
   std::vector<std::string> warnings;
+  /// Findings that the result is implausible (analysis/plausibility.h: a residual far beyond the
+  /// segments' own marker motion, a hip centre far from the pelvis, a knee axis far from the
+  /// epicondyles); each is also in `warnings`.
+  std::vector<std::string> plausibility;
   BootstrapSummary bootstrap;
   AccuracySummary accuracy;
   std::vector<FitStartRecord> fitStarts;  ///< iterative axis fits: every start tried (empty otherwise)

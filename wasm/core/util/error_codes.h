@@ -45,6 +45,7 @@ constexpr ErrorCodeInfo kErrorCodes[] = {
     {"no-trial", ErrorSource::Binding, "a kept-trial handle that is not open (released, or the worker restarted): load the file again"},
     {"unsupported", ErrorSource::Reader, "a C3D file this project can read but cannot rewrite safely with virtual markers added"},
     {"no-suggestion", ErrorSource::Binding, "no two rigid clusters that move as a joint were found (the error lists the clusters found)"},
+    {"no-hip-check", ErrorSource::Binding, "two hip centres cannot be compared: a centre or the pelvis landmarks are missing"},
     {"unexpected-error", ErrorSource::Binding, "the core caught an exception it did not expect (a bug); the module is still usable"},
     {"internal", ErrorSource::JavaScript, "a trap or an exception that escaped the core: the worker is replaced (reserved for this)"},
     // JavaScript.
