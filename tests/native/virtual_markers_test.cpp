@@ -247,7 +247,14 @@ TEST(VirtualMarkers, UnknownSideHasNoPrefixAndCentresAreOnePoint) {
   std::string msg;
   auto m = virtualMarkers(g, {}, msg);
   ASSERT_EQ(m.size(), 3u);
-  EXPECT_EQ(m[0].label, "KJC");
+  // A joint of unknown kind: a neutral name, never a knee's (KJC) or a hip's (HJC).
+  EXPECT_EQ(m[0].label, "JC1");
+  EXPECT_EQ(m[1].label, "JC1_AX_LAT");
+  EXPECT_EQ(m[2].label, "JC1_AX_MED");
+  EXPECT_NE(m[0].description.find("unnamed joint"), std::string::npos) << m[0].description;
+  EXPECT_EQ(defaultVirtualLabels(true, "left", "ankle"), (std::vector<std::string>{"LAJC", "LAAX_LAT", "LAAX_MED"}));
+  EXPECT_EQ(defaultVirtualLabels(false, "right", "shoulder"), (std::vector<std::string>{"RSJC"}));
+  EXPECT_EQ(defaultVirtualLabels(false, "right", ""), (std::vector<std::string>{"RJC1"}));
   g.isAxis = false;
   g.side = "right";
   g.joint = "hip";
@@ -350,7 +357,7 @@ TEST(C3dAppend, IntegerFilesInDecAndMipsStoreTheAddedPointsAtTheFilesScale) {
     ASSERT_TRUE(r.ok) << r.error.message;
     EXPECT_EQ(r.recording.notes, a.rec.notes);
     ASSERT_EQ(r.recording.trial.markers, t.markers + 1);
-    EXPECT_EQ(r.recording.trial.labels.back(), "HJC");
+    EXPECT_EQ(r.recording.trial.labels.back(), "JC1");
     // int16 counts of the file's scale: within half a count (scale from the header, mm after units)
     double maxErr = 0;
     for (int f = 0; f < t.frames; ++f) {

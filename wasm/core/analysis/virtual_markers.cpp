@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <limits>
 
 #include "readers/c3d/append.h"
@@ -69,13 +70,24 @@ RigidTrack fitShapeTrack(const Trial& trial, const std::vector<int>& markers, co
   return track;
 }
 
+std::vector<std::string> defaultVirtualLabels(bool isAxis, const std::string& side, const std::string& joint) {
+  const std::string sideLetter = side == "right" ? "R" : side == "left" ? "L" : "";
+  // A named joint by its letter; an unknown one by a neutral name, never a knee's or a hip's.
+  const std::pair<const char*, const char*> letters[] = {{"knee", "K"},     {"hip", "H"},   {"ankle", "A"},
+                                                         {"shoulder", "S"}, {"elbow", "E"}, {"wrist", "W"}};
+  std::string letter;
+  for (const auto& l : letters)
+    if (joint == l.first) letter = l.second;
+  if (letter.empty())
+    return isAxis ? std::vector<std::string>{sideLetter + "JC1", sideLetter + "JC1_AX_LAT", sideLetter + "JC1_AX_MED"}
+                  : std::vector<std::string>{sideLetter + "JC1"};
+  const std::string stem = sideLetter + letter;
+  return isAxis ? std::vector<std::string>{stem + "JC", stem + "AX_LAT", stem + "AX_MED"} : std::vector<std::string>{stem + "JC"};
+}
+
 std::vector<VirtualMarker> virtualMarkers(const JointGeometry& g, const VirtualMarkerOptions& o, std::string& message) {
   message.clear();
-  const std::string sideLetter = g.side == "right" ? "R" : g.side == "left" ? "L" : "";
-  const std::string jointLetter = g.joint == "knee" ? "K" : g.joint == "hip" ? "H" : (g.isAxis ? "K" : "H");
-  const std::string stem = sideLetter + jointLetter;
-  std::vector<std::string> names = g.isAxis ? std::vector<std::string>{stem + "JC", stem + "AX_LAT", stem + "AX_MED"}
-                                            : std::vector<std::string>{stem + "JC"};
+  std::vector<std::string> names = defaultVirtualLabels(g.isAxis, g.side, g.joint);
   if (!o.labels.empty()) {
     if (o.labels.size() != names.size()) {
       message = g.isAxis ? "an axis needs 3 labels (centre, lateral, medial)" : "a centre needs 1 label";
@@ -87,7 +99,9 @@ std::vector<VirtualMarker> virtualMarkers(const JointGeometry& g, const VirtualM
     message = "the axis half-length must be a positive number of mm";
     return {};
   }
-  const std::string jointWord = g.joint.empty() ? (g.isAxis ? "joint axis" : "joint centre") : g.joint + (g.isAxis ? " axis" : " centre");
+  const std::string jointWord = g.joint.empty() ? (g.isAxis ? "axis of an unnamed joint (name it with --joint or --labels)"
+                                                            : "centre of an unnamed joint (name it with --joint or --labels)")
+                                                 : g.joint + (g.isAxis ? " axis" : " centre");
   // +direction is lateral on a right joint, medial on a left one (axis pointing to the right).
   const double lateralSign = g.side == "left" ? -1.0 : 1.0;
   std::vector<VirtualMarker> out;

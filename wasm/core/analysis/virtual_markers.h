@@ -41,7 +41,7 @@ struct JointGeometry {
   Eigen::Vector3d pointMoving = Eigen::Vector3d::Zero();
   Eigen::Vector3d directionMoving = Eigen::Vector3d::UnitZ();
   std::string side;   ///< "left", "right" or "" (unknown)
-  std::string joint;  ///< "knee", "hip" or "" (unknown: K for an axis, H for a centre)
+  std::string joint;  ///< "knee", "hip", "ankle", ... or "" (unknown: the neutral JC1 labels)
 };
 
 struct VirtualMarkerOptions {
@@ -59,8 +59,13 @@ struct VirtualMarker {
   bool onMoving = false;  ///< carried by the moving segment (else the reference)
 };
 
-/// The markers of one result. Default labels follow lab practice: side letter (R/L, none when
-/// unknown) + joint letter (K/H) + JC / AX_LAT / AX_MED, e.g. RKJC, RKAX_LAT, RKAX_MED, RHJC.
+/// The default labels of one result (lab practice): side letter (R/L, none when unknown) + joint
+/// letter (K knee, H hip, A ankle, S shoulder, E elbow, W wrist) + JC / AX_LAT / AX_MED, e.g.
+/// RKJC, RKAX_LAT, RKAX_MED, RHJC. A joint of unknown kind gets the neutral JC1 (RJC1, RJC1_AX_LAT,
+/// RJC1_AX_MED), so that a pipeline reading KJC or HJC never takes it for a knee or a hip.
+std::vector<std::string> defaultVirtualLabels(bool isAxis, const std::string& side, const std::string& joint);
+
+/// The markers of one result, labelled as defaultVirtualLabels (or o.labels).
 /// AX_LAT = centre + halfLength x direction for a right joint, centre - halfLength x direction
 /// for a left one: the lateral end when the axis points to the subject's right (the knee
 /// flexion axis convention of Grood & Suntay / ISB). With no side, AX_LAT is the + end.
