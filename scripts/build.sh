@@ -18,7 +18,7 @@ fi
 # The core's registries for JavaScript (web/src/generated/: the methods, the error codes and limits;
 # committed, so that vite and the tests work from a checkout). Rewritten only when they changed.
 mkdir -p web/src/generated
-for what in methods error-codes limits; do
+for what in methods error-codes limits enums; do
   build-native/jointfit_native_registry_json "$what" > "build-native/$what.json"
   cmp -s "build-native/$what.json" "web/src/generated/$what.json" || cp "build-native/$what.json" "web/src/generated/$what.json"
 done

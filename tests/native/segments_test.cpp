@@ -634,7 +634,9 @@ void checkFunctional(const Expected& e, std::size_t minReference = 3) {
   EXPECT_TRUE(s.warnings.empty()) << e.file << ": " << (s.warnings.empty() ? "" : s.warnings[0]);
   EXPECT_EQ(s.side, e.side) << e.file;
   EXPECT_EQ(s.joint, e.joint) << e.file;
-  EXPECT_EQ(s.defaultMethod, e.method) << e.file;
+  EXPECT_EQ(s.functionalMethod, e.method) << e.file;
+  // Each of these hips has its pelvis landmarks and each knee its epicondyles: fused by default.
+  EXPECT_EQ(s.defaultMethod, "fused") << e.file;
   // Confirmed on every frame of the trial: within the linkage limit.
   EXPECT_GT(s.clusters[s.reference].confirmedRigidityMm, 0.0);
   EXPECT_LT(s.clusters[s.reference].confirmedRigidityMm, 8.0) << e.file;
@@ -760,7 +762,8 @@ TEST(Segments, HipWithThighSkinArtefactGivesPelvisAndThigh) {
         for (int m : mov) EXPECT_TRUE(m >= 4 && m <= 7) << m;
       }
       EXPECT_EQ(s.joint, JointName::Hip);
-      EXPECT_EQ(s.defaultMethod, "score");
+      EXPECT_EQ(s.functionalMethod, "score");
+      EXPECT_EQ(s.defaultMethod, labelled ? "fused" : "score");  // the pelvis landmarks by label
     }
 }
 

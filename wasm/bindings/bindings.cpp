@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "analysis/analysis.h"
+#include "analysis/prior.h"
 #include "analysis/virtual_markers.h"
 #include "estimators/block_bootstrap.h"
 #include "estimators/method_registry.h"
@@ -194,6 +195,7 @@ val resultObject(const MethodOutput& out, int atFrame) {
   o.set("romDeg", r.romDeg);
   o.set("secondaryRomDeg", r.secondaryRomDeg);
   o.set("warnings", strings(r.warnings));
+  o.set("plausibility", strings(r.plausibility));
   if (r.jointReading.valid) {
     val j = val::object();
     j.set("kind", std::string(jointKindName(r.jointReading.kind)));
@@ -482,14 +484,14 @@ val analyseOn(const Trial& t, val request, val onProgress) {
     if (has(request, "side") && !sideFromName(request["side"].as<std::string>(), q.anatomy.side))
       return error("invalid-input", "side must be left or right");
     if (has(request, "joint") && !jointFromName(request["joint"].as<std::string>(), q.anatomy.joint))
-      return error("invalid-input", "joint must be knee or hip");
+      return error("invalid-input", "joint must be knee, hip, ankle, shoulder, elbow or wrist");
     if (has(request, "landmarks")) q.anatomy.landmarks = indices(request["landmarks"]);
     if (has(request, "fileName")) q.anatomy.fileName = request["fileName"].as<std::string>();
     // "prior": "none" turns the anatomical prior off (Method::Fused then fails with the reason).
     if (has(request, "prior")) {
       const std::string p = request["prior"].as<std::string>();
-      if (p != "none" && p != "anatomical") return error("invalid-input", "prior must be none or anatomical");
-      q.prior.use = p != "none";
+      if (p != kPriorNames[0] && p != kPriorNames[1]) return error("invalid-input", "prior must be anatomical or none");
+      q.prior.use = p == kPriorNames[0];
     }
     for (const std::string& name : emscripten::vecFromJSArray<std::string>(request["methods"])) {
       Method m;
@@ -712,7 +714,7 @@ val segmentsOf(const Trial& t, val options) {
       if (has(options, "side") && !sideFromName(options["side"].as<std::string>(), so.side))
         return error("invalid-input", "side must be left or right");
       if (has(options, "joint") && !jointFromName(options["joint"].as<std::string>(), so.joint))
-        return error("invalid-input", "joint must be knee or hip");
+        return error("invalid-input", "joint must be knee, hip, ankle, shoulder, elbow or wrist");
     }
     const SegmentSuggestion s = suggestSegments(t, so);
     val cs = val::array();
@@ -722,6 +724,9 @@ val segmentsOf(const Trial& t, val options) {
       co.set("rigidityMm", c.rigidityMm);
       co.set("visibleFraction", c.visibleFraction);
       co.set("subject", c.subject);
+      co.set("part", std::string(bodyPartName(c.part)));
+      co.set("side", c.side == Side::Unknown ? val::null() : val(std::string(sideName(c.side))));
+      co.set("labelled", c.labelled);
       cs.call<void>("push", co);
     }
     if (!s.ok) {  // an error, with the clusters that were found (the page offers them as segments)
@@ -742,11 +747,15 @@ val segmentsOf(const Trial& t, val options) {
     o.set("joint", orNull(jointName(s.joint)));
     o.set("jointSource", orNull(s.jointSource));
     o.set("defaultMethod", orNull(s.defaultMethod));
+    o.set("functionalMethod", orNull(s.functionalMethod));
     o.set("landmarks", i32(s.landmarks));
     o.set("stillMarkers", i32(s.stillMarkers));
     o.set("anatomical", s.anatomical);
     o.set("jointLike", s.jointLike);
     o.set("thresholdMm", s.thresholdMm);
+    o.set("jointResidualMm", s.jointResidualMm);
+    o.set("explainedResidualMm", s.explainedResidualMm);
+    o.set("warnings", strings(s.warnings));
     return okValue(o);
 }
 
@@ -885,6 +894,30 @@ val limits() {
   return o;
 }
 
+// analysis/prior.h checkHipCentres on a file (a session's static trial with its virtual markers):
+// { frames, right, left, predictedRight, predictedLeft (pelvis frame, mm), mirrorMm,
+//   rightFromPredictionMm, leftFromPredictionMm }.
+val hipCentreCheck(val bytes, std::string fileName, std::string rightLabel, std::string leftLabel) {
+  return guarded([&] {
+    const ReadOutcome r = readPulled(bytes, fileName);
+    if (!r.ok) return error(r.error.code, r.error.message);
+    const Trial& t = r.recording.trial;
+    const HipCentreCheck c = checkHipCentres(t, t.find(rightLabel), t.find(leftLabel));
+    if (!c.ok) return error("no-hip-check", c.message);
+    const auto v3 = [](const Eigen::Vector3d& x) { return vec3(x); };
+    val o = val::object();
+    o.set("frames", c.frames);
+    o.set("right", v3(c.right));
+    o.set("left", v3(c.left));
+    o.set("predictedRight", v3(c.predictedRight));
+    o.set("predictedLeft", v3(c.predictedLeft));
+    o.set("mirrorMm", c.mirrorMm);
+    o.set("rightFromPredictionMm", c.rightFromPredictionMm);
+    o.set("leftFromPredictionMm", c.leftFromPredictionMm);
+    return okValue(o);
+  });
+}
+
 // Bytes of the wasm heap in use by malloc (for the leak test and the memory benchmarks).
 double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
 
@@ -910,4 +943,5 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("analyseKept", &analyseKept);
   emscripten::function("suggestSegmentsKept", &suggestSegmentsKept);
   emscripten::function("writeTextKept", &writeTextKept);
+  emscripten::function("checkHipCentres", &hipCentreCheck);
 }

@@ -46,6 +46,9 @@ constexpr double kTransepicondylarAngleSdDeg = 3.0;     ///< per tangent directi
 constexpr int kFusionAccuracyTrials = 60;               ///< the functional part's trials when none were asked for
 constexpr double kChiSquare99[5] = {0, 6.635, 9.210, 11.345, 13.277};  ///< 99 % level by degrees of freedom
 
+/// The prior's names as the JS API and the CLI give them ("anatomical" is the default).
+constexpr const char* kPriorNames[] = {"anatomical", "none"};
+
 /// What the analysis is asked about the prior (AnalysisRequest::prior).
 struct PriorRequest {
   bool use = true;                      ///< false (--prior none): no anatomical prediction; `fused` fails

@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <limits>
 
+#include "analysis/plausibility.h"
+#include "analysis/prior.h"
 #include "estimators/estimators.h"
 #include "estimators/joint_data.h"
 #include "estimators/joint_reading.h"
@@ -44,11 +46,8 @@ constexpr double kStillDeg = 5.0;
 // 1996; the ordinary per-marker rule, made for the noise of rigid clusters, would split it).
 constexpr double kLooseMinMm = 3.0;
 constexpr double kLooseFactor = 2.5;
-// The joint residual against what the two clusters' own deformation explains (explainedResidual):
-// a pair whose residual is more than kResidualFactor times that (and kResidualFloorMm above it)
-// is not one joint of two rigid bodies.
-constexpr double kResidualFactor = 3.0;
-constexpr double kResidualFloorMm = 5.0;
+// The joint residual against what the two clusters' own deformation explains: the limits of
+// analysis/plausibility.h (kResidualFactor, kResidualFloorMm).
 
 std::string fmt(double v, int decimals = 1) {
   if (!std::isfinite(v)) return "n/a";
@@ -500,19 +499,11 @@ bool makeCluster(const Trial& trial, const Trial& sub, const PairStats& ps, std:
 }
 
 // ---- 3. the pair -------------------------------------------------------------------------------
-// What the clusters' own deformation explains of a joint residual (mm): each cluster's worst
-// pair SD s moves a point at lever g from its centroid by about s (translation) and s g / rho
-// (rotation, rho the cluster's RMS radius); the two clusters' parts add in quadrature.
+// What the clusters' own deformation explains of a joint residual (analysis/plausibility.h).
 double explainedResidual(const Cluster& a, const SegmentPoses& pa, const Eigen::Vector3d& pointA, const Cluster& b,
                          const SegmentPoses& pb, const Eigen::Vector3d& pointB) {
-  auto part = [](const Cluster& c, const SegmentPoses& p, const Eigen::Vector3d& x) {
-    const Eigen::Vector3d centroid = p.shapeLocal.rowwise().mean();
-    const double rho = std::sqrt((p.shapeLocal.colwise() - centroid).colwise().squaredNorm().mean());
-    const double lever = (x - centroid).norm();
-    const double s = std::max(c.rigidityMm, p.noiseMm);
-    return s * s * (1 + (rho > 1e-9 ? lever * lever / (rho * rho) : 0.0));
-  };
-  return std::sqrt(part(a, pa, pointA) + part(b, pb, pointB));
+  return std::sqrt(explainedResidualTerm(pa.shapeLocal, std::max(a.rigidityMm, pa.noiseMm), pointA) +
+                   explainedResidualTerm(pb.shapeLocal, std::max(b.rigidityMm, pb.noiseMm), pointB));
 }
 
 // Anatomy of a pair from the clusters' labels. Named parts: adjacent parts of one limb form
@@ -824,6 +815,12 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       out.defaultMethod = reading.valid && reading.kind == JointKind::Ball ? "score" : "sara";
     }
     if (out.joint != JointName::Hip && out.side != Side::Unknown) out.landmarks = proposeLandmarks(trial, out.side);
+    // A hip with its pelvis landmarks, or a knee with its epicondyles: the functional estimate
+    // fused with the anatomical prediction (analysis/fusion.h) is the default.
+    out.functionalMethod = out.defaultMethod;
+    if ((out.joint == JointName::Hip && out.side != Side::Unknown && findPelvisLandmarks(trial).ok()) ||
+        (out.joint == JointName::Knee && out.landmarks.size() == 2))
+      out.defaultMethod = "fused";
   }
   // Confirmation on every frame (the clustering used the sampled ones).
   std::string unconfirmed;

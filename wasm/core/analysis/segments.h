@@ -87,7 +87,9 @@
 //     hip, shoulder or wrist; SARA for a knee, ankle or elbow; with no joint named, SCoRE when
 //     the hinge-or-ball reading of the pair (estimators/joint_reading.h) says ball, else SARA)
 //     and, for a joint other than the hip of known side, the proposed lateral/medial landmarks
-//     (proposeLandmarks).
+//     (proposeLandmarks). That is the functional method; the default is "fused" (the functional
+//     estimate with the anatomical prediction, analysis/fusion.h) for a hip of known side whose
+//     pelvis landmarks are found (analysis/prior.h) and for a knee with proposed epicondyles.
 //     Confirmation: the statistics ran on the sampled frames; the two suggested clusters' worst
 //     pair SD is computed again over every frame of the trial (confirmedRigidityMm, a few
 //     markers x F frames: cheap), and a pair whose figure exceeds the linkage limit by half says
@@ -139,7 +141,8 @@ struct SegmentSuggestion {
   std::string sideSource;          // "labels", "file-name", ""
   JointName joint = JointName::Unknown;  // from the pair's labels, else the file name
   std::string jointSource;         // "labels", "file-name", ""
-  std::string defaultMethod;       // "score" (hip or ball-like motion) or "sara" (knee, hinge or unclear)
+  std::string defaultMethod;       // "fused" (a hip or knee whose landmarks are found), else functionalMethod
+  std::string functionalMethod;    // "score" (hip, shoulder, wrist or ball-like motion) or "sara" (knee, ankle, elbow, hinge or unclear)
   std::vector<int> landmarks;      // proposed lateral/medial landmarks of a knee (proposeLandmarks), or empty
 };
 
