@@ -1,7 +1,8 @@
 // analysis/plausibility.h on the real functional hips: the hip computed from the shank across a
-// bending knee (what the segment suggestion used to propose on Test_func_lhip) is flagged by both
-// the residual test and the Harrington distance; the pelvis -> thigh-cluster hip is not. And the
-// explained residual on known geometry.
+// bending knee (what the segment suggestion used to propose on Test_func_lhip) is flagged by the
+// residual test (its centre stays within 30 mm of the Harrington prediction, so that test is
+// silent); the pelvis -> thigh-cluster hip is not flagged at all. A hip centre moved far from the
+// pelvis is. And the explained residual on known geometry.
 #include "analysis/plausibility.h"
 
 #include <gtest/gtest.h>
@@ -59,8 +60,31 @@ TEST(Plausibility, HipFromTheShankIsFlaggedAndFromTheThighIsNot) {
   for (const auto& p : r.plausibility) all += p + "\n";
   std::printf("shank hip: residual %.1f mm; %s", r.residualRmsMm, all.c_str());
   EXPECT_NE(all.find("not be one bone"), std::string::npos) << all;
-  EXPECT_NE(all.find("Harrington"), std::string::npos) << all;
   // Each finding is a warning too.
   for (const auto& p : r.plausibility)
     EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(), p), r.warnings.end());
+}
+
+TEST(Plausibility, PelvisMarkersThatDeformTogetherAreNotCalledNonRigid) {
+  // Test_func_rhip: S3 and LPSI follow the hip angle by 5-6 mm against a three-marker core, as the
+  // whole pelvis's skin does; their distances to the core vary less than the core's own.
+  const Trial t = jointfit_test::readDataTrial("c3d/Test_func_rhip.c3d");
+  ASSERT_GT(t.markers, 0);
+  AnalysisRequest q;
+  q.reference = indices(t, {"S3", "LASI", "RASI", "LPSI", "RPSI"});
+  q.moving = indices(t, {"RTHI", "RTHIB", "RTHID"});
+  q.methods = {Method::Score};
+  const Analysis a = analyse(t, q);
+  ASSERT_EQ(a.status, Status::Ok) << a.message;
+  EXPECT_TRUE(a.referenceRigidity.nonRigid.empty());
+  EXPECT_TRUE(a.nonRigidMarkers.empty());
+  // Knee epicondyles on the thigh slide against it: still named (Test_func_rknee).
+  const Trial k = jointfit_test::readDataTrial("c3d/Test_func_rknee.c3d");
+  AnalysisRequest kq;
+  kq.reference = indices(k, {"RTHI", "RTHIB", "RTHID", "RKNE", "RKNEM"});
+  kq.moving = indices(k, {"RTIB", "RTIBF", "RTIBD"});
+  kq.methods = {Method::Sara};
+  const Analysis b = analyse(k, kq);
+  ASSERT_EQ(b.status, Status::Ok) << b.message;
+  EXPECT_EQ(b.referenceRigidity.nonRigid.size(), 2u);
 }

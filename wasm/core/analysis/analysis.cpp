@@ -57,6 +57,11 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     ro.pose = q.pose;
     a.referenceRigidity = assessMarkerRigidity(trial, q.reference, first, last, &angle, ro);
     a.movingRigidity = assessMarkerRigidity(trial, q.moving, first, last, &angle, ro);
+    // A segment's skin deforms as a whole (a pelvis, a thigh): a marker whose distances to the
+    // others vary no more than theirs do among themselves moves with the segment, even where the
+    // per-marker test's noise (from a three-marker core) is too small for that deformation.
+    for (ClusterRigidity* cr : {&a.referenceRigidity, &a.movingRigidity})
+      keepMarkersThatDeformWithTheSegment(trial, first, last, *cr);
     for (int s = 0; s < 2; ++s) {
       const ClusterRigidity& cr = s ? a.movingRigidity : a.referenceRigidity;
       for (const MarkerMotion& m : cr.markers)

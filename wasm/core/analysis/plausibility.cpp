@@ -35,28 +35,57 @@ double explainedResidualTerm(const Eigen::Matrix3Xd& shapeLocal, double deformat
   return deformationMm * deformationMm * (1 + (rho2 > 1e-18 ? g2 / rho2 : 0.0));
 }
 
-double worstDistanceSd(const Trial& trial, const std::vector<int>& markers, int first, int last) {
+double distanceSd(const Trial& trial, int a, int b, int first, int last) {
   first = std::max(first, 0);
   last = std::min(last < 0 ? trial.frames - 1 : last, trial.frames - 1);
+  if (a < 0 || b < 0 || a >= trial.markers || b >= trial.markers) return 0;
+  // Shifted sums (by the first distance) for accuracy.
+  double shift = 0, sum = 0, sum2 = 0;
+  int n = 0;
+  for (int f = first; f <= last; ++f) {
+    if (!trial.visible(f, a) || !trial.visible(f, b)) continue;
+    const double d = (trial.at(f, a) - trial.at(f, b)).norm();
+    if (n == 0) shift = d;
+    sum += d - shift;
+    sum2 += (d - shift) * (d - shift);
+    ++n;
+  }
+  return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0.0;
+}
+
+double worstDistanceSd(const Trial& trial, const std::vector<int>& markers, int first, int last) {
   double worst = 0;
   for (std::size_t x = 0; x < markers.size(); ++x)
-    for (std::size_t y = x + 1; y < markers.size(); ++y) {
-      const int a = markers[x], b = markers[y];
-      if (a < 0 || b < 0 || a >= trial.markers || b >= trial.markers) continue;
-      // Shifted sums (by the first distance) for accuracy.
-      double shift = 0, sum = 0, sum2 = 0;
-      int n = 0;
-      for (int f = first; f <= last; ++f) {
-        if (!trial.visible(f, a) || !trial.visible(f, b)) continue;
-        const double d = (trial.at(f, a) - trial.at(f, b)).norm();
-        if (n == 0) shift = d;
-        sum += d - shift;
-        sum2 += (d - shift) * (d - shift);
-        ++n;
-      }
-      if (n > 1) worst = std::max(worst, std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))));
-    }
+    for (std::size_t y = x + 1; y < markers.size(); ++y)
+      worst = std::max(worst, distanceSd(trial, markers[x], markers[y], first, last));
   return worst;
+}
+
+void keepMarkersThatDeformWithTheSegment(const Trial& trial, int first, int last, ClusterRigidity& cr) {
+  if (!cr.assessed || cr.nonRigid.empty() || cr.markers.size() < 4 || cr.core.size() < 3) return;
+  // Against the rigid core (two markers that slide together would make each other look alike).
+  const std::vector<int> core = cr.core;
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  std::vector<double> among;
+  for (std::size_t x = 0; x < core.size(); ++x)
+    for (std::size_t y = x + 1; y < core.size(); ++y) among.push_back(distanceSd(trial, core[x], core[y], first, last));
+  const double others = median(among);
+  std::vector<int> still;
+  for (MarkerMotion& m : cr.markers) {
+    if (m.rigid) continue;
+    std::vector<double> own;
+    for (int c : core) own.push_back(distanceSd(trial, m.marker, c, first, last));
+    if (median(own) <= kLooseFactor * others) m.rigid = true;
+    else still.push_back(m.marker);
+  }
+  if (still.size() == cr.nonRigid.size()) return;
+  cr.nonRigid = still;
+  cr.core.clear();
+  for (const MarkerMotion& m : cr.markers)
+    if (m.rigid) cr.core.push_back(m.marker);
 }
 
 void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analysis& a) {

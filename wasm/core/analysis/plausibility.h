@@ -43,6 +43,18 @@ double explainedResidualTerm(const Eigen::Matrix3Xd& shapeLocal, double deformat
 /// The worst SD over frames [first, last] of the distance between two of these markers (mm).
 double worstDistanceSd(const Trial& trial, const std::vector<int>& markers, int first, int last);
 
+/// SD over frames [first, last] of the distance between markers a and b (mm; 0 with < 2 frames).
+double distanceSd(const Trial& trial, int a, int b, int first, int last);
+
+/// A marker the per-marker test names non-rigid (pose/marker_rigidity.h) in a segment of >= 4
+/// markers is rigid with it after all when its median distance SD to the rigid core's markers is
+/// at most kLooseFactor times the median pair SD within that core (the rule of the segment
+/// suggestion's label groups, analysis/segments.h): the segment's skin deforms as a
+/// whole (the Test_func pelvis: S3 and LPSI against LASI, RASI, RPSI), and the marker moves with
+/// it. A sliding marker (an epicondyle on the thigh: 11 mm against 0.6 mm) stays non-rigid.
+constexpr double kLooseFactor = 2.5;
+void keepMarkersThatDeformWithTheSegment(const Trial& trial, int first, int last, ClusterRigidity& rigidity);
+
 /// Adds the findings above to every successful output of `a` (Result::plausibility and its
 /// warnings). Called by analyse() after the anatomy is applied.
 void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analysis& a);

@@ -44,8 +44,7 @@ constexpr double kStillDeg = 5.0;
 // leaves it only when it is loose (withoutLooseMarkers): it moves against the group far more than
 // the group's markers move against each other (a thigh's skin moves 5-20 mm, Cappozzo et al.
 // 1996; the ordinary per-marker rule, made for the noise of rigid clusters, would split it).
-constexpr double kLooseMinMm = 3.0;
-constexpr double kLooseFactor = 2.5;
+constexpr double kLooseMinMm = 3.0;  // and kLooseFactor, analysis/plausibility.h
 // The joint residual against what the two clusters' own deformation explains: the limits of
 // analysis/plausibility.h (kResidualFactor, kResidualFloorMm).
 
