@@ -21,7 +21,8 @@ const REPORTS = resolve('build-native/reports');
 mkdirSync(REPORTS, { recursive: true });
 
 // The suggested segments of right_knee.c3d (asserted below, then used for the CLI run).
-const SUGGESTED = { reference: 'RLFE,RMFE,RTHI2', moving: 'RLM,RSPH,RATT,RLEG1,RLEG2,RLEG3' };  // issue 11: adaptive clusters, still markers set aside
+// The thigh by its labels without the epicondyles (they are the landmarks); still markers set aside.
+const SUGGESTED = { reference: 'RGT,RTHI1,RTHI2,RTHI3', moving: 'RLM,RSPH,RATT,RLEG1,RLEG2,RLEG3' };
 const cli = (...args) => spawnSync('node', ['web/cli/jointfit.mjs', ...args], { encoding: 'utf8' }).stdout;
 const cliJson = (method) => cli('estimate', KNEE, '--reference', SUGGESTED.reference, '--moving', SUGGESTED.moving, '--method', method, '--json')
   .trim().split('\n').map((l) => JSON.parse(l));
@@ -94,6 +95,16 @@ function suite(name, target) {
       await waitStatus(/^Done/);
       expect(await page.inputValue('#reference')).toBe(SUGGESTED.reference);
       expect(await page.inputValue('#moving')).toBe(SUGGESTED.moving);
+      // A knee with its epicondyles: the fused answer by default, its two parts and weights shown,
+      // and the landmarks filled in.
+      expect(await page.inputValue('#method')).toBe('fused');
+      expect(await page.inputValue('#landmarks')).toBe('RLFE,RMFE');
+      expect(await page.textContent('#results-table tr[data-fusion-of="fused"]')).toMatch(/functional \(sara\) \d+ %, anatomical \(epicondyles/);
+      await shot('knee-fused');
+      // SARA alone, as the CLI gives it.
+      await page.selectOption('#method', 'sara');
+      await page.click('#run');
+      await waitStatus(/^Done/);
       const [sara] = cliJson('sara');
       const row = '#results-table tr[data-method="sara"]';
       expect(await page.textContent('#results-frame')).toBe(String(sara.axis.lab.frame));
@@ -113,7 +124,7 @@ function suite(name, target) {
     });
 
     it('shows the expected error beside the bootstrap, with its wording, equal to `jointfit estimate --accuracy 100`', async () => {
-      // The load above estimated SARA with the page's defaults: 200 bootstrap resamples, 100 simulated trials.
+      // The run above estimated SARA with the page's defaults: 200 bootstrap resamples, 100 simulated trials.
       expect(await page.textContent('#results-table thead')).toContain('expected error');
       const cell = await page.textContent('#results-table tr[data-method="sara"] .expected-error');
       const [cliSara] = cli('estimate', KNEE, '--reference', SUGGESTED.reference, '--moving', SUGGESTED.moving, '--method', 'sara',
@@ -359,9 +370,14 @@ function suite(name, target) {
       await waitStatus(/^Test_func_lknee\.c3d from the session/);
       expect(await page.evaluate(() => window.jointfit.store.recording.fileName)).toBe('Test_func_lknee.c3d');
       expect(await page.inputValue('#reference')).toBe(pageRows[1].reference.join(','));
-      expect(await page.$('#results-table tr[data-method="sara"]')).not.toBeNull();
-      // After the merge with the segment-suggestion branch: the hips' parent segment is the pelvis.
-      for (const r of pageRows.filter((x) => x.joint === 'hip')) expect(r.reference.join(','), r.file).toMatch(/ASI|PSI|SACR/);
+      expect(await page.$('#results-table tr[data-method="fused"]')).not.toBeNull();
+      // The hips' parent segment is the pelvis, their moving one the thigh cluster.
+      for (const r of pageRows.filter((x) => x.joint === 'hip')) {
+        expect(r.reference.join(','), r.file).toMatch(/ASI|PSI|SACR/);
+        expect(r.moving.join(','), r.file).toMatch(/^[LR]THI/);
+      }
+      // The hips' symmetry and regression check is shown under the table.
+      expect(await page.textContent('#session-hips')).toMatch(/RHJC and LHJC [\d.]+ mm from mirror images/);
     }, 240000);
 
     it('draws a long trial\'s answer first, its bootstrap and expected error marked as computing, then completes them', async () => {

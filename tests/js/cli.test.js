@@ -117,12 +117,43 @@ describe('jointfit CLI', () => {
     expect(r.stderr).toMatch(/RTHX/);
   });
 
-  it('segments suggests the right thigh and shank', () => {
+  it('segments suggests the right thigh (its cluster, not the epicondyles) and shank', () => {
     const r = run('segments', KNEE, '--json');
     expect(r.status, r.stderr).toBe(0);
     const s = JSON.parse(r.stdout);
     expect(s.reference.some((l) => l.startsWith('RTHI'))).toBe(true);
+    expect(s.reference).not.toContain('RLFE');
+    expect(s.reference).not.toContain('RMFE');
     expect(s.moving.some((l) => l.startsWith('RLEG'))).toBe(true);
+    expect(s.landmarks).toEqual(['RLFE', 'RMFE']);
+  });
+
+  it('estimate without --reference/--moving uses the suggested segments, as the page does', () => {
+    const r = run('estimate', bundledFile('c3d/Test_func_lhip.c3d'), '--json');
+    expect(r.status, r.stderr).toBe(0);
+    const x = JSON.parse(r.stdout.trim().split('\n')[0]);
+    // A hip with its pelvis landmarks: SCoRE fused with the Harrington prediction.
+    expect(x.method).toBe('fused');
+    expect(x.status).toBe('ok');
+    expect(x.fusion.functionalMethod).toBe('score');
+    expect(x.plausibility).toEqual([]);
+    const plain = JSON.parse(run('estimate', bundledFile('c3d/Test_func_lhip.c3d'), '--json', '--prior', 'none').stdout.trim().split('\n')[0]);
+    expect(plain.method).toBe('score');
+    expect(r.stderr).toMatch(/suggested segments --reference \S*LASI\S* --moving (?=.*LTHI)(?!.*LTIB)/);
+    expect(x.joint).toBe('hip');
+    // One of the two alone is a usage error; a file with no joint in it says so.
+    expect(run('estimate', KNEE, '--reference', 'RTHI1,RTHI2,RTHI3').status).toBe(2);
+    const none = run('estimate', bundledFile('c3d/kyowadengyo.c3d'));
+    expect(none.status).toBe(1);
+    expect(none.stderr).toMatch(/no segments suggested/);
+  });
+
+  it('segments refuses a pair of bones that form no joint, with the reason', () => {
+    const r = run('segments', bundledFile('c3d/kyowadengyo.c3d'), '--json');
+    expect(r.status).toBe(1);
+    const s = JSON.parse(r.stdout);
+    expect(s.ok).toBe(false);
+    expect(s.message).toMatch(/joint/);
   });
 
   it('convert writes CSV that reads back as the same trial', () => {

@@ -41,6 +41,9 @@ describe('session identity (file-name fallback)', () => {
     expect(defaultMethodFor('hip')).toBe('auto');
     expect(defaultMethodFor('knee', { defaultMethod: 'score' })).toBe('score');
     expect(defaultMethodFor('knee', { defaultMethod: 'att' })).toBe('att');
+    // --prior none: the functional method instead of the fused default.
+    expect(defaultMethodFor('hip', { defaultMethod: 'fused', functionalMethod: 'score' })).toBe('fused');
+    expect(defaultMethodFor('hip', { defaultMethod: 'fused', functionalMethod: 'score' }, 'none')).toBe('score');
   });
   it('writes a session row as one CSV line with the header\'s columns', () => {
     const line = sessionCsvRow({ side: 'right', joint: 'knee', file: 'a,b.c3d', method: 'sara', kind: 'axis', status: 'ok', point: [1, 2, 3], direction: [0, 1, 0],
@@ -161,23 +164,60 @@ describe('jointfit session', () => {
     const seconds = (performance.now() - t0) / 1000;
     process.stderr.write(`jointfit session of 5 files: ${seconds.toFixed(1)} s\n`);
     const json = JSON.parse(readFileSync(join(dir, 'session.json'), 'utf8'));
+    // Each joint has its landmarks (epicondyles, pelvis): the fused answer by default.
     expect(json.rows.map((x) => [x.side, x.joint, x.method])).toEqual([
-      ['right', 'knee', 'sara'], ['left', 'knee', 'sara'], ['right', 'hip', 'score'], ['left', 'hip', 'score']]);
+      ['right', 'knee', 'fused'], ['left', 'knee', 'fused'], ['right', 'hip', 'fused'], ['left', 'hip', 'fused']]);
     for (const row of json.rows.filter((x) => x.joint === 'knee')) expect(row.status, row.message).toBe('ok');
     const csv = readFileSync(join(dir, 'session.csv'), 'utf8').trim().split('\n');
     expect(csv[0]).toBe(SESSION_CSV_HEADER);
     expect(csv).toHaveLength(5);
-    expect(readFileSync(join(dir, 'report.txt'), 'utf8')).toMatch(/right knee \(Test_func_rknee\.c3d\): sara/);
+    expect(readFileSync(join(dir, 'report.txt'), 'utf8')).toMatch(/right knee \(Test_func_rknee\.c3d\): fused/);
     expect(existsSync(join(dir, 'anatomical_posture-virtual.c3d'))).toBe(true);
     const st = await read(join(dir, 'anatomical_posture-virtual.c3d'));
     const added = st.trial.labels.slice(-json.static.labels.length);
     expect(added).toEqual(json.static.labels);
     for (const l of ['RKJC', 'RKAX_LAT', 'RKAX_MED', 'LKJC', 'LKAX_LAT', 'LKAX_MED']) expect(added).toContain(l);
-    if (json.rows.every((x) => x.status === 'ok')) {
-      expect(added).toContain('RHJC');
-      expect(added).toContain('LHJC');
-      expect(r.status, r.stderr).toBe(0);
+    // Every joint estimated, the hips on the pelvis -> thigh cluster (not the shank), and the two
+    // hip centres mirror images of each other and near the Harrington prediction in the static
+    // trial's pelvis frame.
+    for (const row of json.rows) expect(row.status, row.message).toBe('ok');
+    expect(added).toContain('RHJC');
+    expect(added).toContain('LHJC');
+    expect(r.status, r.stderr).toBe(0);
+    for (const [row, s] of [[json.rows[2], 'R'], [json.rows[3], 'L']]) {
+      expect(row.moving.sort()).toEqual([`${s}THI`, `${s}THIB`, `${s}THID`].sort());
+      expect(row.reference.length).toBeGreaterThanOrEqual(4);
     }
+    const hips = json.static.hips;
+    process.stderr.write(`session hips: mirror ${hips.mirrorMm.toFixed(1)} mm, from Harrington ${hips.rightFromPredictionMm.toFixed(1)} / ${hips.leftFromPredictionMm.toFixed(1)} mm\n`);
+    expect(hips.mirrorMm).toBeLessThan(10);
+    expect(hips.rightFromPredictionMm).toBeLessThan(15);
+    expect(hips.leftFromPredictionMm).toBeLessThan(15);
+    expect(hips.warnings).toEqual([]);
+    expect(readFileSync(join(dir, 'report.txt'), 'utf8')).toMatch(/RHJC and LHJC [\d.]+ mm from mirror images/);
+  }, 300000);
+
+  it('takes per-trial segments and landmarks (--segments FILE:REF=..:MOV=.., --landmarks FILE:A,B)', () => {
+    const dir = join(tmp, 'session-own');
+    // The left hip on the shank, as a wrong choice a user might correct (or make): the session
+    // uses it, and its checks say so.
+    const r = run('session', FUNC[1], FUNC[3], '--static', STATIC, '--out', dir,
+      '--segments', 'Test_func_lhip.c3d:REF=LASI,RASI,LPSI,RPSI:MOV=LTIB,LTIBF,LTIBD,LANK,LANKM',
+      '--landmarks', 'Test_func_lknee.c3d:LKNE,LKNEM');
+    const json = JSON.parse(readFileSync(join(dir, 'session.json'), 'utf8'));
+    const hip = json.rows.find((x) => x.file === 'Test_func_lhip.c3d');
+    expect(hip.reference).toEqual(['LASI', 'RASI', 'LPSI', 'RPSI']);
+    expect(hip.moving).toEqual(['LTIB', 'LTIBF', 'LTIBD', 'LANK', 'LANKM']);
+    expect(hip.status).toBe('ok');
+    // A hip computed from the shank across a bending knee is flagged.
+    expect(hip.warnings.join(' ')).toMatch(/not be one bone|not be the thigh/);
+    expect(r.stdout).toMatch(/warning: /);
+    let bad = run('session', FUNC[3], '--out', dir, '--segments', 'Test_func_lhip.c3d:REF=A,B:MOV=C,D,E');
+    expect(bad.status).toBe(2);
+    expect(bad.stderr).toMatch(/FILE:REF=A,B,C:MOV=D,E,F/);
+    bad = run('session', FUNC[3], '--out', dir, '--landmarks', 'other.c3d:LKNE');
+    expect(bad.status).toBe(2);
+    expect(bad.stderr).toMatch(/not one of the FILES/);
   }, 300000);
 
   it('names a missing --out', () => {

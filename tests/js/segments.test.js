@@ -43,7 +43,9 @@ async function checkSuggestion(path, [, ref, mov, side, joint, method]) {
   expect(allIn(v.movingLabels, mov), `moving ${v.movingLabels}`).toBe(true);
   expect(v.referenceLabels.length).toBeGreaterThanOrEqual(3);
   expect(v.movingLabels.length).toBeGreaterThanOrEqual(3);
-  expect([v.side, v.joint, v.defaultMethod]).toEqual([side, joint, method]);
+  expect([v.side, v.joint, v.functionalMethod]).toEqual([side, joint, method]);
+  // Every one of these has its pelvis landmarks (hips) or epicondyles (knees): fused by default.
+  expect(v.defaultMethod).toBe('fused');
   for (const c of v.clusters) for (const l of c.labels) expect(v.stillLabels).not.toContain(l);
   return { trial, v };
 }
@@ -54,7 +56,9 @@ describe('segment suggestion on the functional trials', () => {
 
   it('right_knee.c3d: the still upper body is not a cluster, and the epicondyles are proposed', async () => {
     const { v } = await checkSuggestion(bundledFile(CASES[4][0]), CASES[4]);
-    for (const l of ['C7', 'SUP', 'STR', 'RFARM3']) expect(v.stillLabels).toContain(l);
+    for (const l of ['C7', 'SUP', 'STR']) expect(v.stillLabels).toContain(l);
+    // The epicondyles are landmarks, not thigh markers.
+    for (const l of ['RLFE', 'RMFE']) expect(v.referenceLabels).not.toContain(l);
     expect(v.landmarkLabels).toEqual(['RLFE', 'RMFE']);
   }, 30000);
 });
@@ -86,7 +90,7 @@ describe('side, joint, sign and landmark centre in the result', () => {
     expect(r.ok).toBe(true);
     expect(r.value.results[0]).toMatchObject({ side: null, joint: null, directionConvention: 'largest-component', centreLandmarks: [] });
     expect(r.value.results[0].directionNote).toMatch(/no side known/);
-    const bad = [[{ side: 'up' }, /side "up"/], [{ joint: 'elbow' }, /joint "elbow"/], [{ landmarks: ['RKNE', 'RKNEM', 'RTHI'] }, /one or two landmarks/],
+    const bad = [[{ side: 'up' }, /side "up"/], [{ joint: 'neck' }, /joint must be knee, hip, ankle, shoulder, elbow or wrist/], [{ landmarks: ['RKNE', 'RKNEM', 'RTHI'] }, /one or two landmarks/],
       [{ landmarks: ['NOPE'] }, /landmark "NOPE" is not in the file/]];
     for (const [extra, msg] of bad) {
       const e = await jf.estimate(trial, { reference: ['RTHI', 'RTHIB', 'RTHID'], moving: shank('R'), method: 'sara', ...extra });
@@ -131,8 +135,8 @@ describe('CLI: the default method follows the joint; --side, --joint, --landmark
   it('segments prints side, joint and default method', () => {
     const r = run('segments', RHIP);
     expect(r.status, r.stderr).toBe(0);
-    expect(r.stdout).toMatch(/side right \(labels\), joint hip \(labels\), default method score/);
+    expect(r.stdout).toMatch(/side right \(labels\), joint hip \(labels\), default method fused \(score with the anatomical prior\)/);
     const j = JSON.parse(run('segments', RHIP, '--json').stdout);
-    expect(j).toMatchObject({ side: 'right', joint: 'hip', defaultMethod: 'score' });
+    expect(j).toMatchObject({ side: 'right', joint: 'hip', defaultMethod: 'fused', functionalMethod: 'score' });
   }, 60000);
 });

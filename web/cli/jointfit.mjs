@@ -3,16 +3,15 @@
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-//            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
+//            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint JOINT]
 //            [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
-//   jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
+//   jointfit segments FILE [--side left|right] [--joint JOINT] [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method M] --out OUT.c3d [--to c3d|trc]
-//            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint knee|hip] [--moving-copy]
+//            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint JOINT] [--moving-copy]
 //   jointfit session FILES... [--static FILE] --out DIR [--method M] [--accuracy K] [--moving-copy] [--json]
-//   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
-//            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
-//            [--layout opposite|angled] [--angle-law symmetric|one-sided] [--planes-mm MM]
+//   jointfit reproduce --trials N --seed S --out results.csv [--fit-start START]
+//            [--schwartz-origin ORIGIN] [--layout LAYOUT] [--angle-law LAW] [--planes-mm MM]
 //            [--global-rotation DEG] [--global-translation MM] [--sensitivity]
 import { readFile, writeFile, mkdir } from 'node:fs/promises';
 import { basename, join } from 'node:path';
@@ -20,7 +19,8 @@ import { cpus } from 'node:os';
 import { Worker, isMainThread, parentPort, workerData } from 'node:worker_threads';
 import { fileURLToPath } from 'node:url';
 import { existsSync, openSync, fstatSync, readSync, closeSync } from 'node:fs';
-import { OPTIONS, UsageError, parseOptions } from './options.mjs';
+import { OPTIONS, UsageError, parseOptions, parseTrialOverrides, JOINTS } from './options.mjs';
+import ENUMS from '../src/generated/enums.json' with { type: 'json' };
 
 // The WebAssembly module is a build product (`npm run build`); nothing is built or installed here.
 if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
@@ -33,26 +33,29 @@ const session = await import('../src/lib/session.js');
 
 const USAGE = `usage:
   jointfit info FILE... [--json]
-  jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
+  jointfit estimate FILE... [--reference A,B,C[,..] --moving D,E,F[,..]] [--method NAME|all]
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-           [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
+           [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint JOINT]
            [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
-           (without --method: SCoRE for a hip or a ball-like motion, SARA for a knee or a hinge)
-  jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
+           (without --reference/--moving: the suggested segments; without --method: SCoRE for a hip
+           or a ball-like motion, SARA for a knee or a hinge)
+  jointfit segments FILE [--side left|right] [--joint JOINT] [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method NAME] --out OUT.c3d [--to c3d|trc]
-           [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint knee|hip] [--moving-copy]
+           [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint JOINT] [--landmarks A[,B]] [--prior anatomical|none] [--moving-copy]
   jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--moving-copy] [--json]
-  jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
-           [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
-           [--layout opposite|angled] [--angle-law symmetric|one-sided] [--planes-mm MM]
+           [--prior anatomical|none] [--segments FILE:REF=A,B,C:MOV=D,E,F]... [--landmarks FILE:A,B]...
+  jointfit reproduce --trials N --seed S --out results.csv [--fit-start ${ENUMS.fitStart.join('|')}]
+           [--schwartz-origin ${ENUMS.schwartzOrigin.join('|')}]
+           [--layout ${ENUMS.layout.join('|')}] [--angle-law ${ENUMS.angleLaw.join('|')}] [--planes-mm MM]
            [--global-rotation DEG] [--global-translation MM] [--sensitivity]
-           defaults: --trials 1000 --seed 1 --fit-start best --schwartz-origin joint --layout opposite
-           --angle-law symmetric --planes-mm 10 --global-rotation 0 --global-translation 100;
+           defaults: --trials 1000 --seed 1 --fit-start ${ENUMS.fitStart[0]} --schwartz-origin ${ENUMS.schwartzOrigin[0]}
+           --layout ${ENUMS.layout[0]} --angle-law ${ENUMS.angleLaw[0]} --planes-mm 10 --global-rotation 0 --global-translation 100;
            --sensitivity varies layout x angle law x fit start x planes (10, 80 mm), except those
            given, and writes the table of the paper's statements (markdown) to --out
   (estimate also takes --fit-start and --schwartz-origin)
-methods: ${jf.ALL_METHODS.join(', ')}`;
+methods: ${jf.ALL_METHODS.join(', ')}
+joints: ${JOINTS.join(', ')}`;
 
 // --fit-start and --schwartz-origin (checked by the option table) as the core's option names.
 function coreOptions(opts) {
@@ -113,8 +116,17 @@ async function estimateFile(path, opts) {
   const rec = await load(path);
   if (!rec.ok) return { ok: false, message: `${path}: ${rec.error.message} [${rec.error.code}]` };
   const split = (s) => String(s).split(',').map((x) => x.trim()).filter(Boolean);
+  // Without segments, the suggestion the page uses (analysis/segments.h).
+  let reference = opts.reference ? split(opts.reference) : null, moving = opts.moving ? split(opts.moving) : null;
+  let suggested = null;
+  if (!reference) {
+    const s = await jf.detectSegments(rec.value.trial, { fileName: basename(path), side: opts.side, joint: opts.joint });
+    if (!s.ok) return { ok: false, message: `${path}: no segments suggested (${s.error.message}); give --reference and --moving` };
+    suggested = s.value;
+    ({ referenceLabels: reference, movingLabels: moving } = s.value);
+  }
   const r = await jf.estimate(rec.value.trial, {
-    reference: split(opts.reference), moving: split(opts.moving), method: opts.method ?? 'auto',
+    reference, moving, method: opts.method ?? (opts.prior === 'none' ? suggested?.functionalMethod : suggested?.defaultMethod) ?? 'auto',
     side: opts.side, joint: opts.joint, landmarks: opts.landmarks != null ? split(opts.landmarks) : undefined, fileName: basename(path),
     prior: opts.prior,
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
@@ -133,6 +145,9 @@ async function estimateFile(path, opts) {
   const names = (list) => list.map((m) => `${m.label} (${m.segment})`).join(', ');
   if (r.value.droppedMarkers.length && opts['drop-non-rigid']) notes.push(`${path}: dropped ${names(r.value.droppedMarkers)}, not rigid with their segment; estimated without them`);
   if (r.value.nonRigidMarkers.length && !opts['drop-non-rigid']) notes.push(`${path}: ${names(r.value.nonRigidMarkers)} not rigid with their segment; --drop-non-rigid re-estimates without them`);
+  if (suggested) notes.push(`${path}: suggested segments --reference ${reference.join(',')} --moving ${moving.join(',')}` +
+    `${suggested.joint ? ` (${[suggested.side, suggested.joint].filter(Boolean).join(' ')})` : ''}`);
+  for (const w of suggested?.warnings ?? []) notes.push(`${path}: ${w}`);
   const failed = results.filter((x) => x.status !== 'ok');
   return { ok: failed.length === 0, results, notes, message: failed.map((x) => `${path}: ${x.method}: ${x.message} [${x.status}]`).join('\n') };
 }
@@ -198,7 +213,7 @@ async function main(argv) {
       return code;
     }
     case 'estimate': {
-      if (!opts.reference || !opts.moving) throw new UsageError('estimate needs --reference and --moving marker lists');
+      if (Boolean(opts.reference) !== Boolean(opts.moving)) throw new UsageError('estimate needs both --reference and --moving, or neither (then the suggested segments)');
       const all = await runFiles(files, opts);
       let code = 0;
       if (opts.csv) process.stdout.write(CSV_HEADER + '\n');
@@ -237,13 +252,17 @@ async function main(argv) {
       if (opts.json) {
         process.stdout.write(JSON.stringify({ file: files[0], ok: v.ok, message: v.message, reference: v.referenceLabels, moving: v.movingLabels,
           relativeRomDeg: v.relativeRomDeg, side: v.side, sideSource: v.sideSource, joint: v.joint, jointSource: v.jointSource,
-          defaultMethod: v.defaultMethod, landmarks: v.landmarkLabels, stillMarkers: v.stillLabels, clusters: v.clusters.map((c) => ({ labels: c.labels, rigidityMm: c.rigidityMm, visibleFraction: c.visibleFraction, subject: c.subject })) }) + '\n');
+          defaultMethod: v.defaultMethod, functionalMethod: v.functionalMethod ?? null, landmarks: v.landmarkLabels, stillMarkers: v.stillLabels, jointResidualMm: v.jointResidualMm ?? null,
+          explainedResidualMm: v.explainedResidualMm ?? null, warnings: v.warnings ?? [],
+          clusters: v.clusters.map((c) => ({ labels: c.labels, part: c.part, side: c.side, labelled: c.labelled, rigidityMm: c.rigidityMm, visibleFraction: c.visibleFraction, subject: c.subject })) }) + '\n');
       } else {
-        v.clusters.forEach((c, i) => process.stdout.write(`cluster ${i + 1}: ${c.labels.join(',')}  (distances vary ${fmt(c.rigidityMm, 1)} mm, visible ${fmt(100 * c.visibleFraction, 0)}%)${i === v.reference ? '  <- reference' : ''}${i === v.moving ? '  <- moving' : ''}\n`));
+        v.clusters.forEach((c, i) => process.stdout.write(`cluster ${i + 1}: ${c.labels.join(',')}  (${c.part && c.part !== 'other' ? `${[c.side, c.part].filter(Boolean).join(' ')}${c.labelled ? ' by its labels' : ''}, ` : ''}distances vary ${fmt(c.rigidityMm, 1)} mm, visible ${fmt(100 * c.visibleFraction, 0)}%)${i === v.reference ? '  <- reference' : ''}${i === v.moving ? '  <- moving' : ''}\n`));
         if (v.stillLabels.length) process.stdout.write(`still (not a body segment): ${v.stillLabels.join(',')}\n`);
         if (v.ok) process.stdout.write(`suggested: --reference ${v.referenceLabels.join(',')} --moving ${v.movingLabels.join(',')}  (relative RoM ${fmt(v.relativeRomDeg, 0)} deg)\n` +
           `  side ${v.side ?? 'unknown'}${v.sideSource ? ` (${v.sideSource})` : ''}, joint ${v.joint ?? 'unknown'}${v.jointSource ? ` (${v.jointSource})` : ''}, default method ${v.defaultMethod}` +
-          (v.landmarkLabels.length ? `, landmarks ${v.landmarkLabels.join(',')} (--landmarks)` : '') + '\n');
+          (v.defaultMethod === 'fused' ? ` (${v.functionalMethod} with the anatomical prior)` : '') +
+          (v.landmarkLabels.length ? `, landmarks ${v.landmarkLabels.join(',')} (--landmarks)` : '') + '\n' +
+          (v.warnings ?? []).map((w) => `  warning: ${w}\n`).join(''));
         else process.stdout.write(`no suggestion: ${v.message}\n`);
       }
       return v.ok ? 0 : 1;
@@ -275,8 +294,10 @@ async function main(argv) {
       }
       const reference = opts.reference ? split(opts.reference) : sug.referenceLabels, moving = opts.moving ? split(opts.moving) : sug.movingLabels;
       const guess = session.trialIdentity(file, null, sug);
-      const method = opts.method ?? session.defaultMethodFor(opts.joint ?? guess.joint, sug);
-      const r = await jf.estimate(trial, { reference, moving, method, frames: opts.frames, perFrame: true, fileName: basename(file), side: opts.side, joint: opts.joint, dropNonRigid: Boolean(opts['drop-non-rigid']) });
+      const method = opts.method ?? session.defaultMethodFor(opts.joint ?? guess.joint, sug, opts.prior);
+      const landmarks = opts.landmarks != null ? split(opts.landmarks) : undefined;
+      const r = await jf.estimate(trial, { reference, moving, method, frames: opts.frames, perFrame: true, fileName: basename(file), side: opts.side, joint: opts.joint, landmarks,
+        prior: opts.prior, dropNonRigid: Boolean(opts['drop-non-rigid']) });
       if (!r.ok) { process.stderr.write(`${file}: ${r.error.message} [${r.error.code}]\n`); return 1; }
       const x = r.value.results[0];
       if (x.status !== 'ok') { process.stderr.write(`${file}: ${x.method}: ${x.message} [${x.status}]\n`); return 1; }
@@ -311,14 +332,18 @@ async function main(argv) {
         inputs.push({ name: basename(p), bytes: b.value });
       }
       if (new Set(inputs.map((f) => f.name)).size !== inputs.length) throw new UsageError('session: two FILES have the same name');
-      const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers };
+      for (const name of Object.keys(parseTrialOverrides(opts.segments, opts.landmarks)))
+        if (!inputs.some((f) => f.name === name)) throw new UsageError(`session: --segments/--landmarks name ${name}, which is not one of the FILES`);
+      const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers,
+        checkHipCentres: jf.checkHipCentres };
       const result = await session.runSession(api, inputs, {
         static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, movingCopy: Boolean(opts['moving-copy']),
+        overrides: parseTrialOverrides(opts.segments, opts.landmarks), prior: opts.prior,
         onProgress: (done, total, text) => process.stderr.write(`[${done}/${total}] ${text}\n`),
       });
       await mkdir(opts.out, { recursive: true });
       const st = result.static;
-      const json = { rows: result.rows, static: st ? { file: st.file, labels: st.labels ?? [], missingSamples: st.missing ?? null, error: st.error ?? null } : null };
+      const json = { rows: result.rows, static: st ? { file: st.file, labels: st.labels ?? [], missingSamples: st.missing ?? null, error: st.error ?? null, hips: st.hips ?? null } : null };
       await writeFile(join(opts.out, 'session.json'), JSON.stringify(json, null, 1) + '\n');
       await writeFile(join(opts.out, 'session.csv'), [session.SESSION_CSV_HEADER, ...result.rows.map(session.sessionCsvRow)].join('\n') + '\n');
       const report = session.sessionReport(result);
@@ -331,7 +356,7 @@ async function main(argv) {
       }
       process.stdout.write(opts.json ? JSON.stringify(json) + '\n' : report);
       process.stderr.write(`wrote ${written.map((n) => join(opts.out, n)).join(', ')} in ${((performance.now() - t0) / 1000).toFixed(1)} s\n`);
-      return result.rows.every((r) => r.status === 'ok') && !st?.error ? 0 : 1;
+      return result.rows.every((r) => r.status === 'ok') && !st?.error ? 0 : 1;  // warnings (hips, plausibility) are in the report
     }
     case 'reproduce': {
       const trials = opts.trials ?? 1000, seed = opts.seed ?? 1;

@@ -5,13 +5,19 @@
 //   { name: 'accuracy', kind: 'int', min: 1 }
 //   { name: 'fit-start', kind: 'enum', values: ['algebraic', 'sara', 'best'] }
 // Kinds: flag (no value), int, number (finite decimal), string, enum (one of `values`).
+// `repeat: true`: the option may be given several times; its value is then an array.
 // `--name value` and `--name=value` are both accepted. Anything the table does not list, a
 // missing value, a malformed number or a value outside an enum is a UsageError: one line that
 // names the option (with the nearest valid option for a misspelt name, else the command's
 // options); the CLI exits 2.
 import { ALL_METHODS } from '../src/lib/results.js';
+// Every option value the core takes as a string, written by the core (scripts/build.sh runs
+// jointfit_native_registry_json enums): no list of them is kept here.
+import ENUMS from '../src/generated/enums.json' with { type: 'json' };
 
 const COMMON = [{ name: 'help', kind: 'flag' }];
+/** The joints the core names (analysis/anatomy.h jointName). */
+export const JOINTS = ENUMS.joint;
 
 export const OPTIONS = {
   info: [
@@ -24,22 +30,22 @@ export const OPTIONS = {
     { name: 'frames', kind: 'string' },
     { name: 'at-frame', kind: 'int' },
     { name: 'bootstrap', kind: 'int', min: 0 },
-    { name: 'bootstrap-mode', kind: 'enum', values: ['block', 'frames'] },
+    { name: 'bootstrap-mode', kind: 'enum', values: ENUMS.bootstrapMode },
     { name: 'accuracy', kind: 'int', min: 0 },
     { name: 'drop-non-rigid', kind: 'flag' },
-    { name: 'fit-start', kind: 'enum', values: ['best', 'algebraic', 'sara'] },
-    { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
+    { name: 'fit-start', kind: 'enum', values: ENUMS.fitStart },
+    { name: 'schwartz-origin', kind: 'enum', values: ENUMS.schwartzOrigin },
     { name: 'json', kind: 'flag' },
     { name: 'csv', kind: 'flag' },
-    { name: 'side', kind: 'enum', values: ['left', 'right'] },
-    { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
+    { name: 'side', kind: 'enum', values: ENUMS.side },
+    { name: 'joint', kind: 'enum', values: JOINTS },
     { name: 'landmarks', kind: 'string' },
-    { name: 'prior', kind: 'enum', values: ['anatomical', 'none'] },
+    { name: 'prior', kind: 'enum', values: ENUMS.prior },
   ],
   segments: [
     { name: 'json', kind: 'flag' },
-    { name: 'side', kind: 'enum', values: ['left', 'right'] },
-    { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
+    { name: 'side', kind: 'enum', values: ENUMS.side },
+    { name: 'joint', kind: 'enum', values: JOINTS },
   ],
   convert: [
     { name: 'to', kind: 'enum', values: ['csv', 'trc'] },
@@ -54,8 +60,10 @@ export const OPTIONS = {
     { name: 'to', kind: 'enum', values: ['c3d', 'trc'] },
     { name: 'onto', kind: 'string' },
     { name: 'labels', kind: 'string' },
-    { name: 'side', kind: 'enum', values: ['left', 'right'] },
-    { name: 'joint', kind: 'enum', values: ['knee', 'hip'] },
+    { name: 'side', kind: 'enum', values: ENUMS.side },
+    { name: 'joint', kind: 'enum', values: JOINTS },
+    { name: 'landmarks', kind: 'string' },
+    { name: 'prior', kind: 'enum', values: ENUMS.prior },
     { name: 'moving-copy', kind: 'flag' },
     { name: 'drop-non-rigid', kind: 'flag' },
   ],
@@ -66,15 +74,19 @@ export const OPTIONS = {
     { name: 'accuracy', kind: 'int', min: 0 },
     { name: 'moving-copy', kind: 'flag' },
     { name: 'json', kind: 'flag' },
+    { name: 'prior', kind: 'enum', values: ENUMS.prior },
+    // Per-trial corrections, each repeatable: FILE:REF=A,B,C:MOV=D,E,F and FILE:A,B.
+    { name: 'segments', kind: 'string', repeat: true },
+    { name: 'landmarks', kind: 'string', repeat: true },
   ],
   reproduce: [
     { name: 'trials', kind: 'int', min: 1 },
     { name: 'seed', kind: 'int' },
     { name: 'out', kind: 'string' },
-    { name: 'fit-start', kind: 'enum', values: ['best', 'algebraic', 'sara'] },
-    { name: 'schwartz-origin', kind: 'enum', values: ['joint', 'midpoint', 'reference-centroid', 'moving-centroid'] },
-    { name: 'layout', kind: 'enum', values: ['opposite', 'angled'] },
-    { name: 'angle-law', kind: 'enum', values: ['symmetric', 'one-sided'] },
+    { name: 'fit-start', kind: 'enum', values: ENUMS.fitStart },
+    { name: 'schwartz-origin', kind: 'enum', values: ENUMS.schwartzOrigin },
+    { name: 'layout', kind: 'enum', values: ENUMS.layout },
+    { name: 'angle-law', kind: 'enum', values: ENUMS.angleLaw },
     { name: 'planes-mm', kind: 'number', min: 0.001 },
     { name: 'global-rotation', kind: 'number', min: 0 },
     { name: 'global-translation', kind: 'number', min: 0 },
@@ -172,7 +184,9 @@ export function parseOptions(command, argv) {
     if (eq > 0) value = a.slice(eq + 1);
     else if (i + 1 < argv.length && !looksLikeOption(argv[i + 1])) value = argv[++i];
     else throw new UsageError(`${command} --${name} needs ${KIND_TEXT[spec.kind]}${spec.kind === 'enum' ? ` (${spec.values.join('|')})` : ''}`);
-    opts[name] = checkValue(command, spec, value);
+    const v = checkValue(command, spec, value);
+    if (spec.repeat) (opts[name] ??= []).push(v);
+    else opts[name] = v;
   }
   const [lo, hi] = POSITIONAL[command];
   if (!opts.help) {
@@ -181,4 +195,27 @@ export function parseOptions(command, argv) {
     if (files.length < lo) throw new UsageError(`${command} needs ${lo === 1 && hi === 1 ? 'one FILE' : 'at least one FILE'}`);
   }
   return { files, opts };
+}
+
+/**
+ * session's per-trial corrections: --segments FILE:REF=A,B,C:MOV=D,E,F and --landmarks FILE:A,B
+ * (each repeatable) as { [file name]: { reference, moving, landmarks } }. FILE is matched by its
+ * base name. Throws UsageError on a malformed value.
+ */
+export function parseTrialOverrides(segments = [], landmarks = []) {
+  const out = {};
+  const list = (x) => x.split(',').map((v) => v.trim()).filter(Boolean);
+  const base = (f) => f.replace(/^.*[\\/]/, '');
+  for (const s of segments) {
+    const m = /^(.+?):REF=([^:]+):MOV=([^:]+)$/i.exec(s);
+    if (!m || list(m[2]).length < 3 || list(m[3]).length < 3)
+      throw new UsageError(`session --segments needs FILE:REF=A,B,C:MOV=D,E,F (>= 3 markers each), got "${s}"`);
+    Object.assign((out[base(m[1])] ??= {}), { reference: list(m[2]), moving: list(m[3]) });
+  }
+  for (const s of landmarks) {
+    const m = /^(.+):([^:]+)$/.exec(s);
+    if (!m || list(m[2]).length < 1 || list(m[2]).length > 2) throw new UsageError(`session --landmarks needs FILE:A[,B], got "${s}"`);
+    (out[base(m[1])] ??= {}).landmarks = list(m[2]);
+  }
+  return out;
 }

@@ -11,12 +11,13 @@ import { writeFile } from 'node:fs/promises';
 import { cpus } from 'node:os';
 import { PANEL_NOTES, HEADLINE, indexRows } from '../src/teach/annotations.js';
 import { reproductionCsv } from '../src/lib/results.js';
+import ENUMS from '../src/generated/enums.json' with { type: 'json' };
 
 /** The open choices varied, in table order, with the values tried and how each is spelled. */
 export const DIMENSIONS = [
-  { key: 'layout', option: 'layout', core: 'layout', values: ['opposite', 'angled'] },
-  { key: 'angle-law', option: 'angle-law', core: 'angleLaw', values: ['symmetric', 'one-sided'] },
-  { key: 'fit-start', option: 'fit-start', core: 'fitStart', values: ['best', 'algebraic', 'sara'] },
+  { key: 'layout', option: 'layout', core: 'layout', values: ENUMS.layout },
+  { key: 'angle-law', option: 'angle-law', core: 'angleLaw', values: ENUMS.angleLaw },
+  { key: 'fit-start', option: 'fit-start', core: 'fitStart', values: ENUMS.fitStart },
   { key: 'planes-mm', option: 'planes-mm', core: 'planeOffsetMm', values: [10, 80] },
 ];
 /** The defaults of `jointfit reproduce` for the varied choices (the first value of each). */

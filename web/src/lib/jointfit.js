@@ -186,8 +186,8 @@ function parseFrames(trial, frames) {
  * { method: 'score' | 'sara', reason } (the same rule as the core's segment suggestion).
  */
 export function defaultMethodFor(joint, readingKind) {
-  if (joint === 'hip') return { method: 'score', reason: 'hip' };
-  if (joint === 'knee') return { method: 'sara', reason: 'knee' };
+  if (joint === 'hip' || joint === 'shoulder' || joint === 'wrist') return { method: 'score', reason: joint };
+  if (joint === 'knee' || joint === 'ankle' || joint === 'elbow') return { method: 'sara', reason: joint };
   if (readingKind === 'ball') return { method: 'score', reason: 'ball-like motion' };
   return { method: 'sara', reason: readingKind === 'hinge' ? 'hinge-like motion' : 'no joint named and the motion is not ball-like' };
 }
@@ -251,7 +251,7 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
     landmarks = lm.indices;
   }
   if (request.side != null && request.side !== 'left' && request.side !== 'right') return fail('invalid-input', `side "${request.side}" is not one of left, right`);
-  if (request.joint != null && request.joint !== 'knee' && request.joint !== 'hip') return fail('invalid-input', `joint "${request.joint}" is not one of knee, hip`);
+  // The joint's name is checked by the core (analysis/anatomy.h jointFromName).
   const anatomy = {};
   if (request.side != null) anatomy.side = request.side;
   if (request.joint != null) anatomy.joint = request.joint;
@@ -407,3 +407,16 @@ export async function writeVirtualMarkers(bytes, fileName, joints, format = 'c3d
   if (!Array.isArray(joints) || joints.length === 0) return fail('invalid-input', 'writeVirtualMarkers needs at least one joint');
   return call((M) => M.writeVirtualMarkers(bytes, String(fileName), joints, format));
 }
+
+/**
+ * Two hip centres written into a file (a session's static trial with RHJC and LHJC) compared in
+ * its pelvis frame (core: analysis/prior.h checkHipCentres): { frames, right, left,
+ * predictedRight, predictedLeft (mm), mirrorMm (right against the mirrored left),
+ * rightFromPredictionMm, leftFromPredictionMm (against Harrington et al. 2007) }.
+ */
+export async function checkHipCentres(bytes, fileName, rightLabel, leftLabel) {
+  if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
+  if (!(bytes instanceof Uint8Array)) return fail('invalid-input', 'checkHipCentres expects the file bytes as a Uint8Array or ArrayBuffer');
+  return call((M) => M.checkHipCentres(bytes, String(fileName), String(rightLabel), String(leftLabel)));
+}
+

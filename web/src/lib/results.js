@@ -22,7 +22,7 @@ const vec = (a) => Array.from(a);
 
 /** One method's result with exactly the fields `jointfit estimate --json` prints (one JSON line). */
 export function jsonResult(file, r) {
-  const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: vec(r.warnings) };
+  const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: vec(r.warnings), plausibility: vec(r.plausibility ?? []) };
   if (r.jointReading) o.jointReading = { ...r.jointReading };
   if (r.defaultMethodReason) o.defaultMethodReason = r.defaultMethodReason;
   // Side, joint, the axis sign convention and the landmarks of the centre (core: analysis/anatomy.h).
@@ -46,7 +46,25 @@ export function jsonResult(file, r) {
   if (r.bootstrap) o.bootstrap = { ...r.bootstrap };
   if (r.accuracy) o.accuracy = accuracyJson(r.accuracy);
   if (r.fitStarts) o.fitStarts = r.fitStarts.map((f) => ({ ...f }));
+  if (r.fusion) o.fusion = fusionJson(r.fusion);
   return o;
+}
+
+/** The fused method's parts (core: analysis/fusion.h) as plain JSON. */
+export function fusionJson(u) {
+  const q = (e) => (e ? { median: e.median, p95: e.p95 } : null);
+  const v = (a) => (a && a.point ? { point: vec(a.point), direction: vec(a.direction) } : a ? vec(a) : null);
+  return { functionalMethod: u.functionalMethod, prior: u.prior, priorSource: u.priorSource, functional: v(u.functional), anatomical: v(u.anatomical),
+    functionalWeight: u.functionalWeight, anatomicalWeight: u.anatomicalWeight, functionalErrorMm: q(u.functionalErrorMm), anatomicalErrorMm: q(u.anatomicalErrorMm),
+    ...(u.functionalAngleDeg ? { functionalAngleDeg: q(u.functionalAngleDeg), anatomicalAngleDeg: q(u.anatomicalAngleDeg), differenceDeg: u.differenceDeg } : {}),
+    chiSquare: u.chiSquare, chiSquare99: u.chiSquare99, agree: u.agree, differenceMm: u.differenceMm };
+}
+
+/** "functional (score) 61 %, anatomical (harrington-2007) 39 %; they differ by 8.1 mm (agree)". */
+export function describeFusion(u) {
+  const pc = (w) => `${Math.round(100 * w)} %`;
+  return `functional (${u.functionalMethod}) ${pc(u.functionalWeight)}, anatomical (${u.prior}, from the ${u.priorSource} trial) ${pc(u.anatomicalWeight)}; ` +
+    `they differ by ${u.differenceMm.toFixed(1)} mm${u.differenceDeg != null ? ` and ${u.differenceDeg.toFixed(1)} deg` : ''} (${u.agree ? 'agree' : 'disagree'} at the 99 % level)`;
 }
 
 /** The simulated accuracy as plain JSON (typed arrays -> arrays). */

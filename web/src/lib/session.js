@@ -37,12 +37,13 @@ export function trialIdentity(fileName, result, suggestion) {
 }
 
 /**
- * The method for a trial when none is asked for: the core's suggestion names it (SCoRE for a hip
- * or ball-like motion, SARA for a knee); without a suggestion, 'auto' lets the library's estimate
+ * The method for a trial when none is asked for: the core's suggestion names it ('fused' for a hip
+ * or knee whose landmarks are found, else SCoRE for a hip or ball-like motion, SARA for a knee;
+ * with prior 'none' the functional one); without a suggestion, 'auto' lets the library's estimate
  * apply the same rule after one cheap SARA pass. `joint` is unused and kept for the callers.
  */
-export function defaultMethodFor(joint, suggestion) {
-  return suggestion?.defaultMethod ?? 'auto';
+export function defaultMethodFor(joint, suggestion, prior = 'anatomical') {
+  return (prior === 'none' ? suggestion?.functionalMethod : suggestion?.defaultMethod) ?? 'auto';
 }
 
 /**
@@ -100,6 +101,12 @@ export function sessionReport(session) {
       (row.expectedError ? `; ${row.expectedError}` : '') + (row.virtualMarkers.length ? `; virtual markers ${row.virtualMarkers.join(', ')}` : ''));
     for (const w of row.warnings) lines.push(`  warning: ${w}`);
   }
+  const hips = session.static?.hips;
+  if (hips && !hips.error) {
+    lines.push('', `hip centres in the static trial's pelvis frame: ${hips.rightLabel} and ${hips.leftLabel} ${hips.mirrorMm.toFixed(1)} mm from mirror images; ` +
+      `${hips.rightFromPredictionMm.toFixed(1)} and ${hips.leftFromPredictionMm.toFixed(1)} mm from the Harrington et al. 2007 prediction`);
+    for (const w of hips.warnings) lines.push(`  warning: ${w}`);
+  } else if (hips?.error) lines.push('', `hip centres not compared: ${hips.error}`);
   if (session.static?.error) lines.push('', `static trial: ${session.static.error}`);
   else if (session.static?.labels) lines.push('', `static trial ${session.static.file}: ${session.static.labels.length} virtual markers written` +
     (session.static.missing ? ` (${session.static.missing} of ${session.static.labels.length * session.static.frames} samples without a pose, written missing)` : ''));
@@ -110,7 +117,9 @@ export function sessionReport(session) {
  * Runs a session. files: [{ name, bytes (Uint8Array, kept intact) }]; options: { static (name of
  * the static trial; default: the one whose name says static/anatomical/posture), method (all
  * trials), bootstrap, accuracy, labels (per "side joint" key, e.g. { 'right knee': [...] }),
- * movingCopy, onProgress(done, total, text) }. Returns { trials, rows, static }.
+ * movingCopy, prior ('anatomical' (default) | 'none': no fused default), overrides ({ [file name]: { reference, moving, landmarks } }: the user's segments
+ * and landmarks of a trial, instead of the suggested ones), onProgress(done, total, text) }.
+ * Returns { trials, rows, static }.
  */
 export async function runSession(api, files, options = {}) {
   const progress = options.onProgress ?? (() => {});
@@ -128,13 +137,16 @@ export async function runSession(api, files, options = {}) {
     t.recording = rec.value;
     progress(i, total, `${f.name}: finding the segments`);
     const s = await api.detectSegments(rec.value.trial, { fileName: f.name });
-    t.suggestion = s.ok ? s.value : null;
     const sug = s.ok ? s.value : null;
+    const own = options.overrides?.[f.name] ?? {};  // the user's corrections of this trial
+    t.suggestion = sug;
     t.identity = trialIdentity(f.name, null, sug);
-    if (!sug) { t.error = s.error.code === 'no-suggestion' ? `no segments suggested: ${s.error.message}` : `${s.error.message} [${s.error.code}]`; continue; }
-    t.method = options.method ?? defaultMethodFor(t.identity.joint, sug);
-    t.request = { reference: sug.referenceLabels, moving: sug.movingLabels, method: t.method, fileName: f.name, perFrame: true,
-      bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0 };
+    if (!sug && !own.reference) { t.error = s.error.code === 'no-suggestion' ? `no segments suggested: ${s.error.message}` : `${s.error.message} [${s.error.code}]`; continue; }
+    t.method = options.method ?? (own.reference ? 'auto' : defaultMethodFor(t.identity.joint, sug, options.prior));
+    t.request = { reference: own.reference ?? sug.referenceLabels, moving: own.moving ?? sug.movingLabels, method: t.method, fileName: f.name, perFrame: true,
+      bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0, ...(own.landmarks ? { landmarks: own.landmarks } : {}),
+      ...(options.prior ? { prior: options.prior } : {}) };
+    t.corrected = Boolean(own.reference || own.landmarks);
     progress(i, total, `${f.name}: estimating (${t.method})`);
     const r = await api.estimate(rec.value.trial, t.request);
     if (!r.ok) { t.error = `${r.error.message} [${r.error.code}]`; continue; }
@@ -170,15 +182,49 @@ export async function runSession(api, files, options = {}) {
       else Object.assign(stat, { bytes: w.value.bytes, labels: Array.from(w.value.labels), frames: w.value.frames,
         missing: Array.from(w.value.missingFrames).reduce((a, b) => a + b, 0), format: /\.c3d$/i.test(staticName) ? 'c3d' : 'trc' });
     }
+    // Both hips: their centres in the static trial's pelvis frame, mirrored against each other and
+    // against the Harrington et al. 2007 prediction (analysis/prior.h).
+    const hipLabel = (side) => trials.find((t) => t.result?.status === 'ok' && !t.result.axis && t.identity.side === side && t.identity.joint === 'hip')?.virtualLabels?.[0];
+    const [rh, lh] = [hipLabel('right'), hipLabel('left')];
+    if (stat.bytes && rh && lh && api.checkHipCentres) {
+      const c = await api.checkHipCentres(stat.bytes.slice(0), staticName, rh, lh);
+      if (c.ok) {
+        stat.hips = { rightLabel: rh, leftLabel: lh, ...c.value, right: Array.from(c.value.right), left: Array.from(c.value.left),
+          predictedRight: Array.from(c.value.predictedRight), predictedLeft: Array.from(c.value.predictedLeft) };
+        stat.hips.warnings = hipWarnings(c.value, rh, lh);
+      } else stat.hips = { error: c.error.message, warnings: [] };
+    }
   }
   progress(total, total, 'done');
   return { trials, rows, static: stat };
 }
 
-/** The labels the core gives by default (analysis/virtual_markers.h), for the table before writing. */
+/** Limits of the session's hip check: mirror images within 10 mm, each hip within 15 mm of the
+ *  regression (its 3-D error against imaging is about 10-15 mm RMS in adults). */
+export const HIP_MIRROR_LIMIT_MM = 10;
+export const HIP_PREDICTION_LIMIT_MM = 15;
+
+/** The session's warnings on its two hip centres (checkHipCentres' value). */
+export function hipWarnings(c, rightLabel = 'RHJC', leftLabel = 'LHJC') {
+  const w = [];
+  if (c.mirrorMm > HIP_MIRROR_LIMIT_MM)
+    w.push(`${rightLabel} and ${leftLabel} are ${c.mirrorMm.toFixed(1)} mm from mirror images of each other in the pelvis frame (more than ${HIP_MIRROR_LIMIT_MM} mm): check the segments of the hip trials`);
+  for (const [label, d] of [[rightLabel, c.rightFromPredictionMm], [leftLabel, c.leftFromPredictionMm]])
+    if (d > HIP_PREDICTION_LIMIT_MM)
+      w.push(`${label} is ${d.toFixed(1)} mm from the Harrington et al. 2007 prediction (more than ${HIP_PREDICTION_LIMIT_MM} mm): check that trial's segments and the pelvis markers`);
+  return w;
+}
+
+/**
+ * The labels the core gives by default (analysis/virtual_markers.h defaultVirtualLabels), for the
+ * table before writing: side letter + joint letter (K, H, A, S, E, W) + JC / AX_LAT / AX_MED; a
+ * joint of unknown kind gets the neutral JC1, never a knee's or a hip's name.
+ */
 export function defaultLabels(kind, identity, given, movingCopy) {
-  const stem = (identity.side === 'right' ? 'R' : identity.side === 'left' ? 'L' : '') +
-    (identity.joint === 'knee' ? 'K' : identity.joint === 'hip' ? 'H' : kind === 'axis' ? 'K' : 'H');
-  const base = given?.length ? given : kind === 'axis' ? [`${stem}JC`, `${stem}AX_LAT`, `${stem}AX_MED`] : [`${stem}JC`];
+  const side = identity.side === 'right' ? 'R' : identity.side === 'left' ? 'L' : '';
+  const letter = { knee: 'K', hip: 'H', ankle: 'A', shoulder: 'S', elbow: 'E', wrist: 'W' }[identity.joint];
+  const stem = letter ? `${side}${letter}` : `${side}JC1`;
+  const base = given?.length ? given : !letter ? (kind === 'axis' ? [stem, `${stem}_AX_LAT`, `${stem}_AX_MED`] : [stem])
+    : kind === 'axis' ? [`${stem}JC`, `${stem}AX_LAT`, `${stem}AX_MED`] : [`${stem}JC`];
   return movingCopy ? [...base, ...base.map((l) => `${l}_MOV`)] : base;
 }

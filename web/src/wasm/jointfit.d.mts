@@ -39,7 +39,7 @@ export interface AnalyseRequest {
   /** re-run without the markers that are not rigid with their segment (where >= 3 remain) */
   dropNonRigid?: boolean;
   /** analysis/anatomy.h: side and joint (else from the labels / fileName), 1-2 landmark marker indices */
-  side?: 'left' | 'right'; joint?: 'knee' | 'hip'; landmarks?: number[]; fileName?: string;
+  side?: 'left' | 'right'; joint?: JointNameData; landmarks?: number[]; fileName?: string;
 }
 export interface Line { point: Float64Array; direction: Float64Array }
 export interface SegmentPosesData {
@@ -56,10 +56,12 @@ export interface SegmentPosesData {
 export interface MethodResult {
   method: string; kind: 'axis' | 'centre'; status: string; message: string;
   framesUsed: number; romDeg: number; secondaryRomDeg: number; warnings: string[];
+  /** findings that the result is implausible (analysis/plausibility.h); each is also a warning */
+  plausibility: string[];
   /** The hinge-or-ball reading (core joint_reading.h), the same on every result of one estimate. */
   jointReading?: { kind: 'hinge' | 'ball' | 'unclear'; ratio: number; expectedHingeRatio: number; hingeUpperRatio: number; noiseDeg: number; words: string };
   side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
-  joint: 'knee' | 'hip' | null; jointSource: 'user' | 'labels' | 'file-name' | null;
+  joint: JointNameData | null; jointSource: 'user' | 'labels' | 'file-name' | null;
   /** axes: 'subject-right' or 'largest-component' (the old rule; directionNote says why); null for centres */
   directionConvention: 'subject-right' | 'largest-component' | null;
   subjectRightFrom: 'epicondyles' | 'bilateral-markers' | 'midline' | null; directionNote: string | null;
@@ -115,15 +117,23 @@ export interface GridCell { scenario: 'A' | 'B'; noise: string; romDeg: number }
 export interface CellRow { scenario: string; noise: string; romDeg: number; method: string; rmsCm: number;
   /** Eq. 4 over all trials, failures as infinite distances (Infinity if any failed) */ rmsAllCm: number;
   /** median over all trials, failures as infinite distances */ medianCm: number; trials: number; failures: number }
-export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string }
+export type JointNameData = 'knee' | 'hip' | 'ankle' | 'shoulder' | 'elbow' | 'wrist';
+export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string;
+  /** the body part its labels name (analysis/anatomy.h), its side, and whether it is a label group */
+  part: 'pelvis' | 'thigh' | 'shank' | 'foot' | 'trunk' | 'head' | 'upper-arm' | 'forearm' | 'hand' | 'other';
+  side: 'left' | 'right' | null; labelled: boolean }
 export interface SegmentSuggestionData {
   message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
   side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
-  joint: 'knee' | 'hip' | null; jointSource: 'user' | 'labels' | 'file-name' | null;
+  joint: JointNameData | null; jointSource: 'user' | 'labels' | 'file-name' | null;
   /** 'score' for a hip or a ball-like motion, 'sara' for a knee, a hinge or an unclear motion */
   defaultMethod: 'score' | 'sara' | null;
   /** proposed lateral, medial landmark of a knee (marker indices), or empty */
   landmarks: Int32Array; stillMarkers: Int32Array; anatomical: boolean; jointLike: boolean; thresholdMm: number;
+  /** the pair's joint residual, and what the two clusters' own deformation explains of it (mm) */
+  jointResidualMm: number; explainedResidualMm: number;
+  /** said of the pair (a residual far beyond what the clusters explain) */
+  warnings: string[];
 }
 /** suggestSegments found no pair: code 'no-suggestion', with the clusters it found. */
 export type NoSuggestion = { ok: false; error: JointfitError & { code: 'no-suggestion'; clusters: Cluster[] } };
@@ -135,7 +145,7 @@ export interface MethodInfo {
   id: string; kind: 'axis' | 'centre'; family: 'transformation' | 'fit'; needsMarkers: boolean;
   name: string; short: string; colour: string;
 }
-export interface SegmentOptions { fileName?: string; side?: 'left' | 'right'; joint?: 'knee' | 'hip' }
+export interface SegmentOptions { fileName?: string; side?: 'left' | 'right'; joint?: JointNameData }
 
 export interface JointfitModule {
   methods(): MethodInfo[];
@@ -156,6 +166,8 @@ export interface JointfitModule {
   /** the file with virtual markers added (analysis/virtual_markers.h); format 'c3d' | 'trc' | 'csv' */
   writeVirtualMarkers(bytes: Uint8Array, fileName: string, joints: object[], format: string):
     Outcome<{ bytes: Uint8Array; labels: string[]; missingFrames: Int32Array; frames: number }>;
+  /** two hip centres of a file compared in its pelvis frame (analysis/prior.h checkHipCentres) */
+  checkHipCentres(bytes: Uint8Array, fileName: string, rightLabel: string, leftLabel: string): Outcome<HipCentreCheckData>;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
   /** readFile, keeping the decoded trial in the module under `handle` (until releaseTrial) */
@@ -171,3 +183,9 @@ export interface JointfitModule {
 export default function createJointfit(options?: object): Promise<JointfitModule>;
 
 export interface Quantiles { median: number; p95: number }
+
+export interface HipCentreCheckData {
+  frames: number;
+  right: Float64Array; left: Float64Array; predictedRight: Float64Array; predictedLeft: Float64Array;
+  mirrorMm: number; rightFromPredictionMm: number; leftFromPredictionMm: number;
+}

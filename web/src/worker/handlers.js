@@ -99,6 +99,7 @@ const simple = {
   summariseCell: ({ cell, distances, trials }) => jf.summariseCell(cell, distances, trials),
   convert: ({ trial, format }) => jf.convert(trial, format),
   writeVirtualMarkers: ({ bytes, fileName, joints, format }) => jf.writeVirtualMarkers(new Uint8Array(bytes), fileName, joints, format),
+  checkHipCentres: ({ bytes, fileName, right, left }) => jf.checkHipCentres(new Uint8Array(bytes), fileName, right, left),
   // Teaching mode (web/src/worker/live-trial.js): one virtual-joint trial, every axis method, each
   // scored by Eq. 3 in the design frame, in one round trip.
   liveTrial: ({ options }) => liveTrial(jf, options),

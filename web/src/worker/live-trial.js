@@ -6,13 +6,12 @@
 // The library (jointfit.js, which holds the WebAssembly module) is passed in, so this file never
 // pulls the module into the page bundle.
 import { AXIS_METHODS } from '../lib/results.js';
+import ENUMS from '../generated/enums.json' with { type: 'json' };
 import { applyRigid, angleToExactDeg } from '../lib/design-frame.js';
 
 export const LIVE_LIMITS = { romDeg: [0.5, 180], frames: [10, 20000], noiseSdMm: [0, 20] };
 /** The open choices of the experiment (README §"The paper's experiment"), as the core spells them. */
-export const LIVE_CHOICES = {
-  layout: ['opposite', 'angled'], angleLaw: ['symmetric', 'one-sided'], fitStart: ['best', 'algebraic', 'sara'],
-};
+export const LIVE_CHOICES = { layout: ENUMS.layout, angleLaw: ENUMS.angleLaw, fitStart: ENUMS.fitStart };
 export const PLANES_LIMITS_MM = [1, 200];
 /** Further trials (seeds seed+1 …) whose SARA axes give the mean shift drawn as the bias. */
 export const BIAS_TRIALS_MAX = 50;

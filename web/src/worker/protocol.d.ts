@@ -38,6 +38,10 @@ export type Requests = {
   /** the file with virtual markers added (joints: see virtualJoint in lib/session.js) */
   writeVirtualMarkers: { data: { bytes: ArrayBuffer | Uint8Array; fileName: string; joints: object[]; format: 'c3d' | 'trc' | 'csv' };
     value: { bytes: Uint8Array; labels: string[]; missingFrames: Int32Array; frames: number } };
+  /** two hip centres of a file compared in its pelvis frame (lib/jointfit.js checkHipCentres) */
+  checkHipCentres: { data: { bytes: ArrayBuffer | Uint8Array; fileName: string; right: string; left: string };
+    value: { frames: number; right: Float64Array; left: Float64Array; predictedRight: Float64Array; predictedLeft: Float64Array;
+      mirrorMm: number; rightFromPredictionMm: number; leftFromPredictionMm: number } };
   /** teaching mode: web/src/worker/live-trial.js */
   liveTrial: {
     data: { options: SimulationOptions & { fitStart?: 'best' | 'algebraic' | 'sara'; planeOffsetMm?: number; biasTrials?: number } };

@@ -29,9 +29,17 @@ export function mountEstimate(app) {
     if (!rec) return status('Load a trial first (or try the example).', 'error');
     const reference = split($('reference').value), moving = split($('moving').value);
     const frames = $('frames').value.trim() || undefined;
-    const method = $('method').value;
+    // Without the anatomical prior, the fused default gives way to its functional method.
+    const prior = $('prior').checked ? undefined : 'none';
+    const method = prior && $('method').value === 'fused' ? (store.suggestion?.functionalMethod ?? 'auto') : $('method').value;
     const request = { reference, moving, method, frames, fileName: rec.fileName, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
       accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
+    // The user's side, joint and landmarks (panel 2), else the core reads them from the labels.
+    if (prior) request.prior = prior;
+    if ($('side-choice').value) request.side = $('side-choice').value;
+    if ($('joint-choice').value) request.joint = $('joint-choice').value;
+    const landmarks = split($('landmarks').value);
+    if (landmarks.length) request.landmarks = landmarks;
     const token = ++state.token;
     $('run').disabled = true;
     progress($('estimate-progress'), 0, 0);

@@ -63,6 +63,9 @@ export function mountLoad(app) {
     store.setRecording(rec, s.ok ? s.value : none ? { clusters: s.error.clusters, stillLabels: s.error.stillLabels ?? [] } : null);
     const sug = s.ok ? s.value : null;
     store.setSegments(sug ? sug.referenceLabels : [], sug ? sug.movingLabels : []);
+    // The suggestion's landmarks and what it says of the pair; side and joint stay automatic.
+    $('landmarks').value = sug?.landmarkLabels?.join(',') ?? '';
+    $('segment-warnings').textContent = (sug?.warnings ?? []).join(' ');
     // The default method follows the joint (SCoRE for a hip or ball-like motion, SARA for a knee), unless the user chose one.
     if (sug?.defaultMethod && !app.methodChosen) $('method').value = sug.defaultMethod;
     if (sug) {

@@ -4,7 +4,7 @@
 import { $, esc, fx, v3 } from '../dom.js';
 import { status } from '../status.js';
 import { labAt } from '../../lib/placement.js';
-import { METHOD_NAMES, METHOD_COLOURS, axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading } from '../../lib/results.js';
+import { METHOD_NAMES, METHOD_COLOURS, axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading, describeFusion } from '../../lib/results.js';
 
 export const ACCURACY_WORDING = "simulated from this trial's own motion and noise; skin artefact that follows the joint angle exactly cannot be seen in the data and is not included";
 
@@ -53,8 +53,10 @@ export function mountResults(app) {
       const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : pending(store.asked?.bootstrap);
       const acc = x.accuracy ? accuracyCell(x) : pending(store.asked?.accuracy);
       const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="11">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
+      // The fused method: its functional and anatomical parts and their weights.
+      const parts = x.fusion ? `<tr class="fusion-row" data-fusion-of="${x.method}"><td></td><td colspan="11">${esc(describeFusion(x.fusion))}</td></tr>` : '';
       return `<tr data-method="${x.method}" class="${x.method === store.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
-        `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}${acc}</tr>${warnings}`;
+        `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}${acc}</tr>${parts}${warnings}`;
     });
     // Markers not rigid with their segment (core: pose/marker_rigidity.h): named, with a button
     // that drops them and re-estimates when each segment keeps >= 3 markers.
