@@ -44,9 +44,9 @@ describe('session identity (file-name fallback)', () => {
   });
   it('writes a session row as one CSV line with the header\'s columns', () => {
     const line = sessionCsvRow({ side: 'right', joint: 'knee', file: 'a,b.c3d', method: 'sara', kind: 'axis', status: 'ok', point: [1, 2, 3], direction: [0, 1, 0],
-      romDeg: 90, residualRmsMm: 0.5, expectedError: null, virtualMarkers: ['RKJC'], warnings: ['w'] });
+      romDeg: 90, residualRmsMm: 0.5, expectedError: null, quality: { verdict: 'fair', reasons: ['r1', 'r2, more'] }, virtualMarkers: ['RKJC'], warnings: ['w'] });
     expect(line.split(/,(?=(?:[^"]*"[^"]*")*[^"]*$)/)).toHaveLength(SESSION_CSV_HEADER.split(',').length);
-    expect(line.startsWith('right,knee,"a,b.c3d",sara,axis,ok,1,2,3,0,1,0,90,0.5,,RKJC,w')).toBe(true);
+    expect(line.startsWith('right,knee,"a,b.c3d",sara,axis,ok,1,2,3,0,1,0,90,0.5,,fair,"r1; r2, more",RKJC,w')).toBe(true);
   });
 });
 

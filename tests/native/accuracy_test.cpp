@@ -132,6 +132,10 @@ TEST(Accuracy, ReportedP95CoversAndIsCalibratedOnKneesWithSmoothArtefact) {
           ko.artefactSeed = mixSeed(31337, config, h);
           EstimateOptions withAccuracy;
           withAccuracy.accuracy = K;
+          // The observed part's calibration: this model has no angle-locked artefact, so the
+          // literature prior (which widens the angle most) is left out here;
+          // artefact_calibration_test.cpp calibrates the whole figure with it.
+          withAccuracy.artefactPrior = ArtefactPrior::None;
           withAccuracy.accuracySeed = mixSeed(5, config, h);
           const KneeScore s = scoreKnee(makeKnee(ko), method, withAccuracy);
           ASSERT_TRUE(s.ok) << "rom " << rom << " artefact " << art;
@@ -244,4 +248,67 @@ TEST(Accuracy, ReportsTheSimulatedTrialsAsTheyRunOnALongTrial) {
     }
     EXPECT_EQ(a.outputs[0].result.accuracy.trials, 40);
   }
+}
+
+// The literature prior (issue 33): its own part of the expected error, combined into the p95 in
+// quadrature; none leaves the observed figure alone; high adds more than typical; seeded.
+TEST(Accuracy, AddsTheAngleLockedPriorAsItsOwnPart) {
+  KneeOptions ko;
+  ko.romDeg = 30;
+  ko.artefactMm = 2;
+  const Knee k = makeKnee(ko);
+  EstimateOptions o;
+  o.accuracy = 20;
+  o.artefactPrior = ArtefactPrior::None;
+  const KneeScore none = scoreKnee(k, Method::Sara, o);
+  o.artefactPrior = ArtefactPrior::Typical;
+  const KneeScore typical = scoreKnee(k, Method::Sara, o);
+  o.artefactPrior = ArtefactPrior::High;
+  const KneeScore high = scoreKnee(k, Method::Sara, o);
+  ASSERT_TRUE(none.ok && typical.ok && high.ok);
+  const AccuracySummary &n = none.result.accuracy, &t = typical.result.accuracy, &h = high.result.accuracy;
+  EXPECT_EQ(n.artefactPrior, "none");
+  EXPECT_EQ(t.artefactPrior, "typical");
+  EXPECT_EQ(n.priorEq3Mm.p95, 0.0);
+  EXPECT_EQ(n.eq3Mm.p95, n.observedEq3Mm.p95);
+  // The observed part does not depend on the prior (its trials are the same).
+  EXPECT_EQ(t.observedEq3Mm.p95, n.observedEq3Mm.p95);
+  EXPECT_GT(t.priorEq3Mm.p95, 0.0);
+  EXPECT_GT(t.priorAngleDeg.p95, 0.0);
+  EXPECT_NEAR(t.eq3Mm.p95, std::hypot(t.observedEq3Mm.p95, t.priorEq3Mm.p95), 1e-9);
+  EXPECT_GT(h.priorEq3Mm.p95, t.priorEq3Mm.p95);
+  EXPECT_GT(t.priorMm[0], 0.0);
+  EXPECT_NE(t.collectiveSplit, "equal");  // the worse of the extreme splits
+  std::printf("observed p95 %.2f mm, prior typical %.2f mm (%.2f / %.2f mm), high %.2f mm; split %s, bias %.2f mm\n",
+              t.observedEq3Mm.p95, t.priorEq3Mm.p95, t.priorMm[0], t.priorMm[1], h.priorEq3Mm.p95, t.collectiveSplit.c_str(),
+              t.biasCorrectionMm);
+  // The verdict names the prior's part.
+  ASSERT_FALSE(typical.result.quality.reasons.empty());
+  EXPECT_NE(typical.result.quality.reasons[0].find("from artefact the data cannot show (literature prior, typical)"), std::string::npos);
+}
+
+// The verdict: from the expected error when it is computed, and says so when it is not.
+TEST(Accuracy, VerdictFollowsTheExpectedErrorOrSaysItWasNotComputed) {
+  KneeOptions ko;
+  ko.romDeg = 60;
+  ko.artefactMm = 0.5;
+  ko.noiseMm = 0.2;
+  const Knee k = makeKnee(ko);
+  EstimateOptions o;
+  const KneeScore plain = scoreKnee(k, Method::Sara, o);
+  ASSERT_TRUE(plain.ok);
+  EXPECT_EQ(plain.result.quality.verdict, "fair");
+  ASSERT_FALSE(plain.result.quality.reasons.empty());
+  EXPECT_NE(plain.result.quality.reasons[0].find("expected error was not computed"), std::string::npos);
+  o.accuracy = 20;
+  const KneeScore clean = scoreKnee(k, Method::Sara, o);
+  ASSERT_TRUE(clean.ok);
+  EXPECT_EQ(clean.result.quality.verdict, "good") << clean.result.quality.reasons[0];
+  // A small RoM with much artefact: poor.
+  ko.romDeg = 8;
+  ko.artefactMm = 6;
+  const KneeScore bad = scoreKnee(makeKnee(ko), Method::Sara, o);
+  ASSERT_TRUE(bad.ok);
+  EXPECT_EQ(bad.result.quality.verdict, "poor") << bad.result.quality.reasons[0];
+  EXPECT_FALSE(bad.result.quality.advice.empty());
 }

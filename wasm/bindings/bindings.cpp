@@ -139,6 +139,8 @@ EstimateOptions estimateOptions(const val& o) {
   e.bootstrapBlockLength = static_cast<int>(num(o, "bootstrapBlockLength", e.bootstrapBlockLength));
   e.accuracy = static_cast<int>(num(o, "accuracy", e.accuracy));
   e.accuracySeed = static_cast<std::uint64_t>(num(o, "accuracySeed", static_cast<double>(e.accuracySeed)));
+  if (has(o, "artefactPrior") && !artefactPriorFromName(o["artefactPrior"].as<std::string>(), e.artefactPrior))
+    throw std::invalid_argument("artefactPrior must be none, typical or high");
   if (has(o, "fitStart") && !fitStartFromName(o["fitStart"].as<std::string>(), e.fitStart))
     throw std::invalid_argument("fitStart must be best, algebraic or sara");
   if (has(o, "schwartzOrigin") && !schwartzOriginFromName(o["schwartzOrigin"].as<std::string>(), e.schwartzOrigin))
@@ -194,6 +196,13 @@ val resultObject(const MethodOutput& out, int atFrame) {
   o.set("romDeg", r.romDeg);
   o.set("secondaryRomDeg", r.secondaryRomDeg);
   o.set("warnings", strings(r.warnings));
+  if (!r.quality.verdict.empty()) {
+    val qv = val::object();
+    qv.set("verdict", r.quality.verdict);
+    qv.set("reasons", strings(r.quality.reasons));
+    qv.set("advice", r.quality.advice);
+    o.set("quality", qv);
+  }
   if (r.jointReading.valid) {
     val j = val::object();
     j.set("kind", std::string(jointKindName(r.jointReading.kind)));
@@ -257,6 +266,19 @@ val resultObject(const MethodOutput& out, int atFrame) {
       a.set("failed", s.failed);
       if (r.isAxis) { a.set("eq3Mm", q(s.eq3Mm)); a.set("angleDeg", q(s.angleDeg)); }
       else a.set("centreMm", q(s.centreMm));
+      // Its two parts: what the trial's measured noise gives, and the literature prior.
+      a.set("artefactPrior", s.artefactPrior);
+      if (r.isAxis) {
+        a.set("observedEq3Mm", q(s.observedEq3Mm)); a.set("observedAngleDeg", q(s.observedAngleDeg));
+        a.set("priorEq3Mm", q(s.priorEq3Mm)); a.set("priorAngleDeg", q(s.priorAngleDeg));
+      } else {
+        a.set("observedCentreMm", q(s.observedCentreMm)); a.set("priorCentreMm", q(s.priorCentreMm));
+      }
+      a.set("priorMm", f64(s.priorMm, 2));
+      a.set("priorDeg", f64(s.priorDeg, 2));
+      a.set("slidingMm", s.slidingMm);
+      a.set("collectiveSplit", s.collectiveSplit);
+      a.set("biasCorrectionMm", s.biasCorrectionMm);
       val n = val::object();
       n.set("independentSdMm", f64(s.independentSdMm, 2));
       n.set("independentPhi", f64(s.independentPhi, 2));

@@ -3,13 +3,13 @@
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-//            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
+//            [--accuracy K] [--artefact-prior none|typical|high] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
 //            [--landmarks A[,B]] [--json | --csv]
 //   jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method M] --out OUT.c3d [--to c3d|trc]
 //            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint knee|hip] [--moving-copy]
-//   jointfit session FILES... [--static FILE] --out DIR [--method M] [--accuracy K] [--moving-copy] [--json]
+//   jointfit session FILES... [--static FILE] --out DIR [--method M] [--accuracy K] [--artefact-prior P] [--moving-copy] [--json]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
 //            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
 //            [--layout opposite|angled] [--angle-law symmetric|one-sided] [--planes-mm MM]
@@ -28,21 +28,21 @@ if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
   process.exit(2);
 }
 const jf = await import('../src/lib/jointfit.js');
-const { jsonResult, csvRow, CSV_HEADER, describeAccuracy } = await import('../src/lib/results.js');
+const { jsonResult, csvRow, CSV_HEADER, describeAccuracy, describeQuality } = await import('../src/lib/results.js');
 const session = await import('../src/lib/session.js');
 
 const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... --reference A,B,C[,..] --moving D,E,F[,..] [--method NAME|all]
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-           [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
+           [--accuracy K] [--artefact-prior none|typical|high] [--drop-non-rigid] [--side left|right] [--joint knee|hip]
            [--landmarks A[,B]] [--json | --csv]
            (without --method: SCoRE for a hip or a ball-like motion, SARA for a knee or a hinge)
   jointfit segments FILE [--side left|right] [--joint knee|hip] [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method NAME] --out OUT.c3d [--to c3d|trc]
            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint knee|hip] [--moving-copy]
-  jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--moving-copy] [--json]
+  jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--artefact-prior P] [--moving-copy] [--json]
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start best|algebraic|sara]
            [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
            [--layout opposite|angled] [--angle-law symmetric|one-sided] [--planes-mm MM]
@@ -119,6 +119,7 @@ async function estimateFile(path, opts) {
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
     bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,
+    artefactPrior: opts['artefact-prior'],
     options: coreOptions(opts),
     dropNonRigid: Boolean(opts['drop-non-rigid']),
   });
@@ -219,6 +220,7 @@ async function main(argv) {
             const anat = [x.side, x.joint].filter(Boolean).join(' ') + (x.directionConvention === 'subject-right' ? ", axis to the subject's right"
               : x.directionConvention ? ', axis by its largest component' : '') + (x.centreLandmarks?.length ? `, centre by ${x.centreLandmarks.join(',')}` : '');
             process.stdout.write(`${x.file}  ${x.method}${x.defaultMethodReason ? ` (default for ${x.defaultMethodReason})` : ''}: ${where}${anat ? ` [${anat.replace(/^, /, '')}]` : ''}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}${blocks}${acc}\n` +
+              (x.quality ? `  quality: ${describeQuality(x.quality)}\n` : '') +
               x.warnings.map((w) => `  warning: ${w}\n`).join(''));
           }
         }
@@ -312,7 +314,7 @@ async function main(argv) {
       if (new Set(inputs.map((f) => f.name)).size !== inputs.length) throw new UsageError('session: two FILES have the same name');
       const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers };
       const result = await session.runSession(api, inputs, {
-        static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, movingCopy: Boolean(opts['moving-copy']),
+        static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, artefactPrior: opts['artefact-prior'], movingCopy: Boolean(opts['moving-copy']),
         onProgress: (done, total, text) => process.stderr.write(`[${done}/${total}] ${text}\n`),
       });
       await mkdir(opts.out, { recursive: true });

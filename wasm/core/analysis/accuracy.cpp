@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "estimators/block_bootstrap.h"
+#include "analysis/anatomy.h"
 #include "estimators/geometry.h"
 #include "pose/rigid_fit.h"
 #include "simulation/virtual_joint.h"
@@ -22,6 +24,7 @@ constexpr int kPilotTrials = 4;                   ///< independent-noise-only tr
 constexpr std::uint64_t kAccuracyStream = 0x616363ULL;  ///< "acc"
 constexpr std::uint64_t kPilotStream = 0x70696cULL;     ///< "pil"
 constexpr std::uint64_t kCalibrationStream = 0x63616cULL;  ///< "cal"
+constexpr std::uint64_t kSplitStream = 0x73706cULL;        ///< "spl"
 constexpr double kMaxCalibrationGain = 10.0;  ///< most a spectrum bin is scaled up by the calibration
 
 /// A stationary AR(1) series of SD sd: x_0 ~ N(0, sd^2), x_i = phi x_{i-1} + sd sqrt(1 - phi^2) eps_i.
@@ -252,6 +255,143 @@ void spectrumSummary(const std::vector<double>& S, double& sd, double& lag1) {
 
 }  // namespace
 
+namespace {
+
+/// Per frame, the relative rotation vector about the mean rotation (the chordal mean of Q_i),
+/// centred and scaled to RMS norm 1: the joint angle(s) the locked artefact follows.
+std::vector<Eigen::Vector3d> angleSeries(const std::vector<Eigen::Matrix3d>& Q) {
+  const int n = static_cast<int>(Q.size());
+  std::vector<Eigen::Vector3d> w(static_cast<std::size_t>(n), Eigen::Vector3d::Zero());
+  if (n == 0) return w;
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const auto& q : Q) sum += q;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d U = svd.matrixU();
+  if ((U * svd.matrixV().transpose()).determinant() < 0) U.col(2) = -U.col(2);
+  const Eigen::Matrix3d mean = U * svd.matrixV().transpose();
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    w[i] = rotationVector(Eigen::Quaterniond(Q[i] * mean.transpose()));
+    m += w[i] / n;
+  }
+  double ms = 0;
+  for (auto& x : w) { x -= m; ms += x.squaredNorm() / n; }
+  if (ms > 0) for (auto& x : w) x /= std::sqrt(ms);
+  return w;
+}
+
+/// One virtual trial estimated and scored against the truth (p, a): the error (Eq. 3 for axes,
+/// the distance for centres), the shift of the estimate's point (perpendicular to a for axes)
+/// and, for axes, the angle.
+bool scoreVirtual(const VirtualJoint& joint, const MarkerNoise& noise, std::uint64_t seed, bool withMarkers,
+                  const PoseOptions& pose, Method method, const EstimateOptions& inner, bool isAxis,
+                  const Eigen::Vector3d& p, const Eigen::Vector3d& a, double& err, Eigen::Vector3d& shift,
+                  double* angleDeg = nullptr) {
+  const VirtualRun v = runVirtual(joint, noise, seed, withMarkers, pose);
+  if (!v.ok) return false;
+  const Result e = runMethod(method, v.data, allFrames(v.data), inner);
+  if (!e.ok()) return false;
+  if (isAxis) {
+    const Line truth{p, a.normalized()};
+    Line l;
+    l.point = v.R * e.axisRef.point + v.t;
+    l.direction = (v.R * e.axisRef.direction).normalized();
+    if (!axisDistanceEq3(l, truth, p, err)) return false;
+    const Eigen::Vector3d nearest = l.point + l.direction * l.direction.dot(p - l.point);
+    shift = nearest - p;
+    shift -= truth.direction * truth.direction.dot(shift);
+    if (angleDeg) *angleDeg = lineAngleDeg(l.direction, truth.direction);
+  } else {
+    shift = v.R * e.centreRef + v.t - p;
+    err = shift.norm();
+  }
+  return true;
+}
+
+/// The angle-locked rigid cluster motion relative to the artefact the trial shows on that cluster
+/// (its per-marker and collective SD), per segment: kLockedScale x lockedRatio(part) is lockedMm
+/// (MarkerNoise) over that SD, at the typical level; kHighFactor times it at the high level.
+/// From the bone-pin and fluoroscopy literature, the order and rough proportions of the segments:
+/// the thigh's artefact is the largest and mostly a rigid motion following the knee and hip
+/// angles (Cappozzo et al. 1996: thigh markers 10-30 mm against the pins, rising with flexion;
+/// Benoit et al. 2006; Barre et al. 2017: the rigid modes carry the largest share), the shank's is
+/// smaller and the pelvis's the smallest (Leardini et al. 2005, review); segments whose labels name
+/// no part take the middle value. A subject whose skin visibly moves much is assumed to move with
+/// the angle in the same proportion. These ratios are a stated prior, not measured here.
+double lockedRatio(BodyPart part) {
+  switch (part) {
+    case BodyPart::Thigh: return 1.0;
+    case BodyPart::Shank: return 0.6;
+    case BodyPart::Pelvis: return 0.4;
+    default: return 0.7;
+  }
+}
+/// The overall scale: calibrated on the seven artefact families of
+/// tests/native/artefact_calibration_test.cpp (none of them made by this file), where it gives
+/// 85 % coverage overall with a median ratio reported/true p95 of 1.5 (docs/accuracy.md). The
+/// random 3x3 coefficients move each cluster in every direction, so the 3D motion is sqrt(3)
+/// times lockedMm.
+constexpr double kLockedScale = 0.39;
+constexpr double kHighFactor = 2.0;
+/// The locked rotation (rad) is the locked translation (mm) over this lever: 1 deg per 4.4 mm, the
+/// order of the bone-pin studies' rotational against translational artefact (Benoit et al. 2006),
+/// calibrated with kLockedScale (a shorter lever widens the angle far beyond the true error on
+/// every family without angle-locked rotation). The same for every cluster size.
+constexpr double kLockedLeverMm = 250.0;
+constexpr std::uint64_t kPriorStream = 0x7072696fULL;  ///< "prio"
+
+/// The literature prior (header): trials carrying only the angle-locked motion, their error
+/// quantiles in out.prior*, combined with the observed ones (out.eq3Mm ... become the combination).
+void lockedPrior(AccuracySummary& out, const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
+                 const VirtualJoint& joint, const MarkerNoise& noise, const std::vector<Eigen::Vector3d>& angles,
+                 const EstimateOptions& o, bool withMarkers, const PoseOptions& pose, Method method,
+                 const EstimateOptions& inner, const Result& r, const Eigen::Vector3d& pRef) {
+  out.observedEq3Mm = out.eq3Mm;
+  out.observedAngleDeg = out.angleDeg;
+  out.observedCentreMm = out.centreMm;
+  out.artefactPrior = artefactPriorName(o.artefactPrior);
+  if (o.artefactPrior == ArtefactPrior::None) return;
+  const double level = kLockedScale * (o.artefactPrior == ArtefactPrior::High ? kHighFactor : 1.0);
+  MarkerNoise lock;  // no noise of its own: the prior's part alone
+  lock.angleSeries = angles;
+  for (int s = 0; s < 2; ++s) {
+    const SegmentPoses& p = s ? moving : reference;
+    const Eigen::Matrix3Xd& shape = s ? joint.shapeMov : joint.shapeRef;
+    const double radius = std::sqrt((shape.colwise() - shape.rowwise().mean()).colwise().squaredNorm().mean());
+    // What the trial shows on this cluster: its markers' own SD and its share of the collective
+    // offsets and of the rotational artefact (at the cluster's radius), per coordinate.
+    const double shown = std::sqrt(noise.independentSdMm[s] * noise.independentSdMm[s] +
+                                   out.collectiveSdMm * out.collectiveSdMm +
+                                   0.5 * std::pow(noise.rotationSdRad * radius, 2));
+    lock.lockedMm[s] = level * lockedRatio(partOfMarkers(trial, p.markers)) * shown;
+    lock.lockedRad[s] = lock.lockedMm[s] / kLockedLeverMm;
+    out.priorMm[s] = lock.lockedMm[s];
+    out.priorDeg[s] = deg(lock.lockedRad[s]);
+  }
+  const int K = std::max(10, out.trials / 2);
+  std::vector<double> eq3, angle, centre;
+  for (int k = 0; k < K; ++k) {
+    double e = 0, a = 0;
+    Eigen::Vector3d d;
+    if (!scoreVirtual(joint, lock, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kPriorStream), withMarkers, pose,
+                      method, inner, r.isAxis, pRef, r.axisRef.direction, e, d, &a))
+      continue;
+    (r.isAxis ? eq3 : centre).push_back(e);
+    if (r.isAxis) angle.push_back(a);
+  }
+  out.priorEq3Mm = quantiles(eq3);
+  out.priorAngleDeg = quantiles(angle);
+  out.priorCentreMm = quantiles(centre);
+  auto combine = [](const ErrorQuantiles& x, const ErrorQuantiles& y) {
+    return ErrorQuantiles{std::hypot(x.median, y.median), std::hypot(x.p95, y.p95)};
+  };
+  out.eq3Mm = combine(out.observedEq3Mm, out.priorEq3Mm);
+  out.angleDeg = combine(out.observedAngleDeg, out.priorAngleDeg);
+  out.centreMm = combine(out.observedCentreMm, out.priorCentreMm);
+}
+
+}  // namespace
+
 std::vector<double> periodogram(const std::vector<double>& xs) {
   const std::size_t n = xs.size();
   if (n == 0) return {};
@@ -315,6 +455,23 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
   if (!noise.rotationSpectrum.empty())
     for (auto& v : spectralRotation) v = spectralSeries(noise.rotationSpectrum, F, rng.next());
   const bool rotates = noise.rotationSdRad > 0 || !noise.rotationSpectrum.empty();
+  // Angle-locked motion: its coefficients from a stream of their own (the draws above stay the
+  // same with or without it).
+  const bool locked = static_cast<int>(noise.angleSeries.size()) >= F;
+  Eigen::Matrix3d lockT[2], lockR[2];
+  Eigen::Vector3d centroid[2] = {joint.shapeRef.rowwise().mean(), joint.shapeMov.rowwise().mean()};
+  std::vector<Eigen::Matrix3d> slide(static_cast<std::size_t>(nr + nm), Eigen::Matrix3d::Zero());
+  if (locked) {
+    Rng lockRng(mixSeed(seed, 0x6c6f636bULL));  // "lock"
+    auto gauss = [&](double scale) {
+      Eigen::Matrix3d M;
+      for (int i = 0; i < 9; ++i) M(i % 3, i / 3) = scale * lockRng.normal();
+      return M;
+    };
+    for (int s = 0; s < 2; ++s) { lockT[s] = gauss(noise.lockedMm[s]); lockR[s] = gauss(noise.lockedRad[s]); }
+    for (int m = 0; m < nr + nm && m < static_cast<int>(noise.slideMm.size()); ++m)
+      if (noise.slideMm[m] > 0) slide[m] = gauss(noise.slideMm[m] / std::sqrt(3.0));
+  }
   for (int f = 0; f < F; ++f) {
     // Rotational artefact: the moving segment turned about p by E (reference coordinates).
     Eigen::Matrix3d Q = joint.Q[f];
@@ -332,11 +489,19 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
     for (int s = 0; s < 2; ++s)
       for (int c = 0; c < 3; ++c)
         offset[s][c] = noise.collectiveSpectrum.empty() ? collective[s * 3 + c].next(rng) : spectralOffset[s * 3 + c][f];
+    Eigen::Matrix3d lockRot[2] = {Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
+    Eigen::Vector3d lockMove[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    if (locked)
+      for (int s = 0; s < 2; ++s) {
+        lockRot[s] = expRotation(lockR[s] * noise.angleSeries[f]);
+        lockMove[s] = lockT[s] * noise.angleSeries[f];
+      }
     for (int m = 0; m < nr + nm; ++m) {
       const int s = m < nr ? 0 : 1;
-      Eigen::Vector3d x = s == 0 ? Eigen::Vector3d(joint.R[f] * joint.shapeRef.col(m) + joint.t[f])
-                                 : Eigen::Vector3d(S * joint.shapeMov.col(m - nr) + d);
-      x += offset[s];
+      Eigen::Vector3d local = s == 0 ? Eigen::Vector3d(joint.shapeRef.col(m)) : Eigen::Vector3d(joint.shapeMov.col(m - nr));
+      if (locked) local = lockRot[s] * (local - centroid[s]) + centroid[s] + lockMove[s] + slide[m] * noise.angleSeries[f];
+      Eigen::Vector3d x = s == 0 ? Eigen::Vector3d(joint.R[f] * local + joint.t[f]) : Eigen::Vector3d(S * local + d);
+      x += noise.collectiveGain[s] * offset[s];
       Eigen::Vector3d e;
       for (int c = 0; c < 3; ++c) e[c] = sdLocal[m][c] * independent[m * 3 + c].next(rng);
       x += (s == 0 ? joint.R[f] : S) * e;
@@ -349,17 +514,15 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
 
 AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
                                   const JointData& data, Method method, const Result& r, const EstimateOptions& o,
-                                  const PoseOptions& pose, const std::function<void(int, int)>& onTrial) {
+                                  const PoseOptions& pose, const std::function<void(int, int)>& onTrial,
+                                  const std::vector<SlidingMarker>& sliding) {
   AccuracySummary out;
   out.trials = std::max(0, o.accuracy);
   const int n = data.size();
   if (out.trials == 0 || !r.ok() || n < 2) return out;
   // Truth and motion (see the header): the real reference poses and relative rotations, the
   // relative translation that keeps the estimated point fixed in both segments.
-  const Eigen::Vector3d pRef = r.isAxis ? r.axisRef.point : r.centreRef;
-  Eigen::Vector3d pMov = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n; ++i) pMov += data.Q(i).transpose() * (pRef - data.q(i));
-  pMov /= n;
+  Eigen::Vector3d pRef = r.isAxis ? r.axisRef.point : r.centreRef;
   VirtualJoint joint;
   joint.shapeRef = reference.shapeLocal;
   joint.shapeMov = moving.shapeLocal;
@@ -375,8 +538,16 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
         r.isAxis ? Eigen::Matrix3d(expRotation(realSt.fit[i]) * Eigen::AngleAxisd(realSt.theta[i], r.axisRef.direction.normalized()))
                  : realQ[i];
     joint.Q.push_back(Q);
-    joint.q.push_back(pRef - Q * pMov);
   }
+  // The relative translation that keeps the truth point p fixed in both segments.
+  auto placeTruth = [&](const Eigen::Vector3d& p) {
+    Eigen::Vector3d pMov = Eigen::Vector3d::Zero();
+    for (int i = 0; i < n; ++i) pMov += data.Q(i).transpose() * (p - data.q(i));
+    pMov /= n;
+    joint.q.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) joint.q[i] = p - joint.Q[i] * pMov;
+  };
+  placeTruth(pRef);
   // Independent noise per segment, from the cluster fit residuals.
   MarkerNoise noise;
   independentNoise(trial, reference, data.frames, noise.markerSdMm[0], noise.independentPhi[0]);
@@ -486,6 +657,66 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   out.independentPhi[1] = noise.independentPhi[1];
   out.collectiveSdMm = collectiveSd;
   out.collectivePhi = collectivePhi;
+  // Markers named non-rigid that stay in: they slide by their measured motion, following the angle.
+  const std::vector<Eigen::Vector3d> angles = angleSeries(realQ);
+  for (const SlidingMarker& sm : sliding) {
+    for (int s = 0; s < 2; ++s) {
+      const std::vector<int>& ms = s ? moving.markers : reference.markers;
+      const auto it = std::find(ms.begin(), ms.end(), sm.marker);
+      if (it == ms.end() || !(sm.motionMm > 0)) continue;
+      const int nr = static_cast<int>(reference.markers.size());
+      noise.slideMm.resize(reference.markers.size() + moving.markers.size(), 0.0);
+      noise.slideMm[static_cast<std::size_t>((s ? nr : 0) + (it - ms.begin()))] = sm.motionMm;
+      out.slidingMm = std::max(out.slidingMm, sm.motionMm);
+    }
+  }
+  if (!noise.slideMm.empty()) noise.angleSeries = angles;
+  // The worse of the extreme splits of the collective offsets, and the bias correction (header).
+  {
+    const int M = std::max(4, std::min(16, out.trials / 4));
+    auto pass = [&](double gRef, double gMov, std::vector<double>& err, std::vector<Eigen::Vector3d>& shift) {
+      MarkerNoise nz = noise;
+      nz.collectiveGain[0] = gRef;
+      nz.collectiveGain[1] = gMov;
+      for (int k = 0; k < M; ++k) {
+        Eigen::Vector3d d;
+        double e = 0;
+        if (scoreVirtual(joint, nz, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kSplitStream), withMarkers, pose,
+                         method, inner, r.isAxis, pRef, r.axisRef.direction, e, d)) {
+          err.push_back(e);
+          shift.push_back(d);
+        }
+      }
+    };
+    std::vector<double> errA, errB;
+    std::vector<Eigen::Vector3d> shiftA, shiftB;
+    pass(std::sqrt(2.0), 0.0, errA, shiftA);
+    const bool split = collectiveSd > 0;
+    if (split) pass(0.0, std::sqrt(2.0), errB, shiftB);
+    auto meanSquare = [](const std::vector<double>& v) {
+      double m = 0;
+      for (double x : v) m += x * x / std::max<std::size_t>(1, v.size());
+      return m;
+    };
+    const bool movingWorse = split && meanSquare(errB) > meanSquare(errA);
+    if (split) {
+      noise.collectiveGain[0] = movingWorse ? 0.0 : std::sqrt(2.0);
+      noise.collectiveGain[1] = movingWorse ? std::sqrt(2.0) : 0.0;
+      out.collectiveSplit = movingWorse ? "moving" : "reference";
+    }
+    const std::vector<Eigen::Vector3d>& sh = movingWorse ? shiftB : shiftA;
+    if (sh.size() >= 3) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto& d : sh) mean += d / static_cast<double>(sh.size());
+      double var = 0;
+      for (const auto& d : sh) var += (d - mean).squaredNorm() / static_cast<double>(sh.size() - 1);
+      if (mean.norm() > 2.0 * std::sqrt(var / static_cast<double>(sh.size()))) {
+        pRef -= mean;
+        placeTruth(pRef);
+        out.biasCorrectionMm = mean.norm();
+      }
+    }
+  }
   // The K virtual trials, each re-estimated with the same method and options.
   const Line truth{pRef, r.isAxis ? r.axisRef.direction.normalized() : Eigen::Vector3d::UnitZ()};
   std::vector<double> eq3, angle, centre;
@@ -511,6 +742,7 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   out.eq3Mm = quantiles(eq3);
   out.angleDeg = quantiles(angle);
   out.centreMm = quantiles(centre);
+  lockedPrior(out, trial, reference, moving, joint, noise, angles, o, withMarkers, pose, method, inner, r, pRef);
   return out;
 }
 

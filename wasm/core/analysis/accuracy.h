@@ -41,12 +41,35 @@
 //     options), its estimate is mapped into the real reference frame through the fit of its
 //     reference shape onto the real one, and scored: Eq. 3 with planes +-10 mm about the joint
 //     (the truth point) and the direction angle for axes; the distance for centres.
-// Reported: median and 95th percentile over the trials that succeeded.
-// Limitations: artefact that follows the joint angle exactly (a function of the angle) is part
-// of the motion the data show, so it is neither measured nor simulated (the cubic in the angle
-// treats any off-axis rotation that is a smooth function of it as the joint's); the collective
-// noise is a translation of each cluster and a relative rotation, each with one AR(1)
-// correlation, and the split of the translation between the clusters is not observable; the
+//   - the split of the collective translation between the two clusters is not observable (the
+//     joint residual sees their sum): a few trials with all of it on the reference cluster and a
+//     few with all of it on the moving one are run, and the split whose errors are the larger is
+//     kept (the worse of the extreme splits, not equal halves);
+//   - bias-corrected parametric bootstrap: the same few trials give the mean shift of the
+//     simulated estimates from the truth (at low RoM SARA and SCoRE are biased by the noise
+//     itself, and trials centred on an already biased estimate do not reproduce it); when it is
+//     more than twice its standard error the virtual truth is moved back by it and the K trials
+//     are simulated about the moved truth;
+//   - markers named non-rigid (pose/marker_rigidity.h) that stay in their segment slide in the
+//     virtual trials by their measured motion, following the joint angle;
+//   - the artefact the data cannot show, as a stated prior (ArtefactPrior): skin artefact that is
+//     a function of the joint angle is part of the motion the data show, so it cannot be measured
+//     (the cubic in the angle treats any off-axis rotation that follows it as the joint's). Bone-pin
+//     and fluoroscopy studies measure it: rigid motion of the marker cluster relative to the bone,
+//     mostly following the joint angle, largest on the thigh (10-30 mm), smaller on the shank and
+//     smallest on the pelvis (Cappozzo et al. 1996; Leardini et al. 2005, review; Benoit et al.
+//     2006; Barre et al. 2017, whose modal analysis finds the rigid part the largest share of
+//     thigh artefact). Its size is scaled from what THIS trial shows (the per-marker and
+//     collective artefact measured above: a subject whose skin moves much, moves much with the
+//     angle too) by a ratio per segment (kLockedRatio, accuracy.cpp), so that a clean trial is not
+//     overstated. Separate trials carrying only that motion (a translation and a rotation of each
+//     cluster, linear in the relative rotation vector with random coefficients) give its own
+//     error quantiles (AccuracySummary::prior*), combined with the observed ones in quadrature.
+// Reported: median and 95th percentile over the trials that succeeded, the combined figure in
+// eq3Mm/angleDeg/centreMm, its two parts in observed* and prior*.
+// Limitations: the prior is a prior, not a measurement (its ratios are stated and selectable, and
+// docs/accuracy.md gives its calibration against artefact models it does not make); the collective
+// noise is a translation of each cluster and a relative rotation with the measured spectrum; the
 // kept rotations, which carry the real noise of the flexion already, get it once more.
 #pragma once
 #include <functional>
@@ -87,6 +110,23 @@ struct MarkerNoise {
   /// components are Gaussian series with this power spectrum instead of the AR(1) (see
   /// spectralSeries); the SD and phi fields above are then only a summary.
   std::vector<double> collectiveSpectrum, rotationSpectrum;
+  /// Amplitude factor of each cluster's collective offset (the split between the clusters).
+  double collectiveGain[2] = {1, 1};
+  /// Angle-locked motion (the literature prior and sliding markers). angleSeries: per frame, the
+  /// relative rotation vector about its mean, scaled to RMS norm 1 (empty: none). Each cluster s
+  /// moves rigidly in its local frame by a translation lockedMm[s] A_s w_f and a rotation
+  /// lockedRad[s] B_s w_f about its centroid (A_s, B_s 3x3 with standard normal entries, drawn
+  /// per trial: SD lockedMm per coordinate, lockedRad per component); marker m (reference markers
+  /// first) slides by slideMm[m] / sqrt(3) C_m w_f (RMS slideMm).
+  std::vector<Eigen::Vector3d> angleSeries;
+  double lockedMm[2] = {0, 0}, lockedRad[2] = {0, 0};
+  std::vector<double> slideMm;
+};
+
+/// A marker named non-rigid that stays in its segment: its trial index and measured motion.
+struct SlidingMarker {
+  int marker = -1;
+  double motionMm = 0;  ///< noise-corrected RMS motion relative to the rest of its cluster
 };
 
 /// A stationary Gaussian series of length n whose autocovariance is the inverse DFT of
@@ -110,6 +150,7 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
 AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
                                   const JointData& data, Method method, const Result& r, const EstimateOptions& o,
                                   const PoseOptions& pose = {},
-                                  const std::function<void(int, int)>& onTrial = {});
+                                  const std::function<void(int, int)>& onTrial = {},
+                                  const std::vector<SlidingMarker>& sliding = {});
 
 }  // namespace jointfit

@@ -11,6 +11,104 @@
 
 namespace jointfit {
 
+namespace {
+
+std::string fmt(const char* f, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+int rank(const std::string& v) { return v == "good" ? 0 : v == "fair" ? 1 : 2; }
+const char* verdictName(int r) { return r == 0 ? "good" : r == 1 ? "fair" : "poor"; }
+
+}  // namespace
+
+std::string readingContradiction(const Result& r, const AnatomyApplied& anatomy) {
+  const JointReading& jr = r.jointReading;
+  if (!r.ok() || !jr.valid) return {};
+  const std::string who = anatomy.jointSource == "user" ? "the joint was named" : anatomy.jointSource == "labels" ? "the labels name"
+                          : "the file name names";
+  if (anatomy.joint == JointName::Hip && jr.kind == JointKind::Hinge)
+    return who + " a hip, but the motion reads as a hinge (" + jr.words + "): " +
+           (r.isAxis ? "an axis is not a hip's answer" : "the centre is poorly defined along the axis; move the hip in more than one plane");
+  if (anatomy.joint == JointName::Knee && jr.kind == JointKind::Ball)
+    return who + " a knee, but the motion reads as a ball joint: the segments may not be thigh and shank, or the knee was not "
+                 "moved mainly in flexion";
+  return {};
+}
+
+Quality resultQuality(const Result& r, const Analysis& a, const EstimateOptions& o) {
+  Quality q;
+  if (!r.ok()) {
+    q.verdict = "poor";
+    q.reasons.push_back("no result: " + r.message);
+    q.advice = "check the segments and the frame range, or repeat the trial";
+    return q;
+  }
+  int v = 0;  // 0 good, 1 fair, 2 poor
+  auto cap = [&](int level, const std::string& why) { v = std::max(v, level); q.reasons.push_back(why); };
+  // The expected error against the thresholds.
+  const AccuracySummary& acc = r.accuracy;
+  const bool computed = acc.trials > 0 && acc.failed < acc.trials;
+  double errMm = 0, errDeg = 0;
+  if (computed) {
+    errMm = r.isAxis ? acc.eq3Mm.p95 : acc.centreMm.p95;
+    errDeg = r.isAxis ? acc.angleDeg.p95 : 0.0;
+    const int byError = (errMm <= kGoodErrorMm && errDeg <= kGoodErrorDeg) ? 0
+                        : (errMm <= kFairErrorMm && errDeg <= kFairErrorDeg) ? 1 : 2;
+    std::string e = "expected error " + fmt("%.0f", errMm) + " mm" + (r.isAxis ? ", " + fmt("%.1f", errDeg) + " deg" : "") +
+                    " (p95; good up to " + fmt("%.0f", kGoodErrorMm) + " mm" +
+                    (r.isAxis ? " and " + fmt("%.0f", kGoodErrorDeg) + " deg" : "") + ", fair up to " + fmt("%.0f", kFairErrorMm) +
+                    " mm" + (r.isAxis ? " and " + fmt("%.0f", kFairErrorDeg) + " deg" : "") + ")";
+    if (acc.artefactPrior != "none") {
+      const double prior = r.isAxis ? acc.priorEq3Mm.p95 : acc.priorCentreMm.p95;
+      e += "; from artefact the data cannot show (literature prior, " + acc.artefactPrior + "): " + fmt("%.1f", prior) + " mm";
+    }
+    cap(byError, e);
+    if (acc.failed * 5 > acc.trials)
+      cap(1, std::to_string(acc.failed) + " of " + std::to_string(acc.trials) + " simulated trials failed: the expected error is uncertain");
+  } else {
+    cap(1, "the expected error was not computed (accuracy = 0): the verdict rests on the checks below only, and is at best fair");
+  }
+  // Blocking findings.
+  const double noise = std::max(a.reference.noiseMm, a.moving.noiseMm);
+  const double residualLimit = std::max(kPoorResidualMm, kPoorResidualNoiseFactor * noise);
+  const bool badResidual = std::isfinite(r.residualRmsMm) && r.residualRmsMm > residualLimit;
+  if (badResidual)
+    cap(2, "residual " + fmt("%.0f", r.residualRmsMm) + " mm RMS, far above what the markers' noise (" + fmt("%.1f", noise) +
+               " mm) explains: the two segments do not keep a common " + (r.isAxis ? "axis" : "point"));
+  if (r.romDeg < kPoorRomDeg)
+    cap(2, "RoM " + fmt("%.1f", r.romDeg) + " deg: too little motion to locate the joint");
+  for (const NonRigidMarker& n : a.nonRigidMarkers)
+    cap(1, std::string("a marker of the ") + (n.moving ? "moving" : "reference") + " segment is not rigid with it (" +
+               fmt("%.1f", n.motion.motionMm) + " mm RMS); its motion is in the expected error; drop it (--drop-non-rigid) if it slides");
+  for (bool moving : a.collinearSegments)
+    cap(1, std::string("the ") + (moving ? "moving" : "reference") + " segment is nearly collinear for its noise");
+  const std::string contradiction = readingContradiction(r, a.anatomy);
+  const bool contradicts = !contradiction.empty();
+  if (contradicts) {
+    const bool hip = a.anatomy.joint == JointName::Hip;
+    cap(hip != r.isAxis ? 2 : 1, contradiction);
+  }
+  for (int s = 0; s < 2; ++s) {
+    const SegmentPoses& p = s ? a.moving : a.reference;
+    if (p.markers.size() == 3)
+      q.reasons.push_back(std::string("the ") + (s ? "moving" : "reference") +
+                          " segment has three markers: a sliding marker cannot be checked reliably");
+  }
+  q.verdict = verdictName(v);
+  // What to do, in one line.
+  if (v == 0) q.advice = "the estimate can be used";
+  else if (badResidual) q.advice = "the moving segment may not be one bone; check the segments or repeat the trial";
+  else if (contradicts) q.advice = "check that the segments and the named joint agree, or repeat the trial with the joint's full motion";
+  else if (r.romDeg < o.warnRomDeg) q.advice = "repeat the trial with a larger range of motion";
+  else if (!a.nonRigidMarkers.empty()) q.advice = "re-estimate without the non-rigid markers, or repeat the trial";
+  else if (!computed) q.advice = "compute the expected error to judge the estimate";
+  else q.advice = "use with caution; a larger range of motion or a steadier cluster would help";
+  return q;
+}
+
 Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   Analysis a;
   auto fail = [&](Status s, std::string msg) {
@@ -70,6 +168,7 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
       // A segment with a non-rigid marker: its noise is that marker's motion, and the warning
       // above already says what to do.
       if (!(s ? a.movingRigidity : a.referenceRigidity).nonRigid.empty()) continue;
+      a.collinearSegments.push_back(s == 1);
       char buf[400];
       std::snprintf(buf, sizeof buf,
                     "the %s segment is nearly collinear for its noise (markers %.1f mm RMS off their common line, "
@@ -119,7 +218,10 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   // The range of motion and the hinge-or-ball reading depend on the joint data only: once for all methods.
   JointMotion described;
   described.range = a.motion;
-  if (!q.methods.empty()) described.reading = readJoint(a.data, allFrames(a.data), relative);
+  // A joint named a hip gets no anatomical-hinge allowance (joint_reading.h).
+  const JointName named = namedJoint(trial, q.reference, q.moving, q.anatomy);
+  if (!q.methods.empty())
+    described.reading = readJoint(a.data, allFrames(a.data), relative, 400, named == JointName::Hip ? 0.0 : kHingeAllowance);
   for (std::size_t k = 0; k < q.methods.size(); ++k) {
     const Method m = q.methods[k];
     if (q.progress) q.progress(steps * static_cast<int>(k), totalSteps, methodName(m));
@@ -139,7 +241,10 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
           q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +
                                                                      std::to_string(done) + " of " + std::to_string(total) + " simulated trials)");
         };
-      out.result.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose, onTrial);
+      std::vector<SlidingMarker> sliding;
+      for (const NonRigidMarker& nr : a.nonRigidMarkers) sliding.push_back({nr.motion.marker, nr.motion.motionMm});
+      out.result.accuracy =
+          simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose, onTrial, sliding);
     }
     if (out.result.ok()) {
       if (out.result.isAxis) out.labAxis = labAxisAt(out.result, a.data, i, midpoint);
@@ -148,6 +253,11 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     a.outputs.push_back(std::move(out));
   }
   a.anatomy = applyAnatomy(trial, q.reference, q.moving, q.anatomy, a);
+  for (MethodOutput& o : a.outputs) {
+    const std::string c = readingContradiction(o.result, a.anatomy);
+    if (!c.empty()) o.result.warnings.push_back(c);
+    o.result.quality = resultQuality(o.result, a, q.estimate);
+  }
   return a;
 }
 

@@ -67,7 +67,29 @@ struct Analysis {
   std::vector<std::string> segmentWarnings;
   /// What analysis/anatomy.h applied to the axes (side, joint, convention, landmarks).
   AnatomyApplied anatomy;
+  /// The segments warned nearly collinear (true: moving).
+  std::vector<bool> collinearSegments;
 };
+
+/// The verdict's thresholds on the expected error (p95; a centre's distance, an axis's Eq. 3
+/// distance and angle) and its blocking findings (resultQuality).
+constexpr double kGoodErrorMm = 10.0, kGoodErrorDeg = 5.0;
+constexpr double kFairErrorMm = 20.0, kFairErrorDeg = 10.0;
+/// A residual above max(this, kPoorResidualNoiseFactor x the markers' noise SD) is more than
+/// any noise the trial shows: the two segments do not share a joint.
+constexpr double kPoorResidualMm = 20.0, kPoorResidualNoiseFactor = 20.0;
+/// Below this RoM the joint cannot be located whatever the noise.
+constexpr double kPoorRomDeg = 5.0;
+
+/// The verdict on one result of `a` (after its expected error and anatomy): "good" when the
+/// expected error is within kGood*, "fair" within kFair*, "poor" beyond; capped at "poor" by a
+/// blocking finding (residual beyond what the noise explains, too small a RoM, a clear hinge
+/// reading of a named hip for a centre or ball reading of a named knee for an axis) and at
+/// "fair" by a weaker one (no expected error computed, a non-rigid marker kept, a nearly
+/// collinear segment, a contradicting reading for the other kind of method).
+Quality resultQuality(const Result& r, const Analysis& a, const EstimateOptions& o);
+/// A hinge reading of a joint named a hip, or a ball reading of one named a knee, in words ("": none).
+std::string readingContradiction(const Result& r, const AnatomyApplied& anatomy);
 
 Analysis analyse(const Trial& trial, const AnalysisRequest& request);
 

@@ -203,6 +203,25 @@ std::vector<int> proposeLandmarks(const Trial& trial, Side side) {
   return {};
 }
 
+JointName namedJoint(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
+                     const AnatomyRequest& q, std::string* source) {
+  std::string src;
+  JointName j = JointName::Unknown;
+  if (q.joint != JointName::Unknown) { j = q.joint; src = "user"; }
+  else {
+    const BodyPart pr = partOfMarkers(trial, reference), pm = partOfMarkers(trial, moving);
+    if ((pr == BodyPart::Pelvis && pm == BodyPart::Thigh) || (pr == BodyPart::Thigh && pm == BodyPart::Pelvis)) {
+      j = JointName::Hip; src = "labels";
+    } else if ((pr == BodyPart::Thigh && pm == BodyPart::Shank) || (pr == BodyPart::Shank && pm == BodyPart::Thigh)) {
+      j = JointName::Knee; src = "labels";
+    } else if ((j = jointFromFileName(q.fileName)) != JointName::Unknown) {
+      src = "file-name";
+    }
+  }
+  if (source) *source = src;
+  return j;
+}
+
 AnatomyApplied applyAnatomy(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
                             const AnatomyRequest& q, Analysis& a) {
   AnatomyApplied ap;
@@ -214,17 +233,7 @@ AnatomyApplied applyAnatomy(const Trial& trial, const std::vector<int>& referenc
     if (s != Side::Unknown) { ap.side = s; ap.sideSource = "labels"; }
     else if ((s = sideFromFileName(q.fileName)) != Side::Unknown) { ap.side = s; ap.sideSource = "file-name"; }
   }
-  if (q.joint != JointName::Unknown) { ap.joint = q.joint; ap.jointSource = "user"; }
-  else {
-    const BodyPart pr = partOfMarkers(trial, reference), pm = partOfMarkers(trial, moving);
-    if ((pr == BodyPart::Pelvis && pm == BodyPart::Thigh) || (pr == BodyPart::Thigh && pm == BodyPart::Pelvis)) {
-      ap.joint = JointName::Hip; ap.jointSource = "labels";
-    } else if ((pr == BodyPart::Thigh && pm == BodyPart::Shank) || (pr == BodyPart::Shank && pm == BodyPart::Thigh)) {
-      ap.joint = JointName::Knee; ap.jointSource = "labels";
-    } else if ((ap.joint = jointFromFileName(q.fileName)) != JointName::Unknown) {
-      ap.jointSource = "file-name";
-    }
-  }
+  ap.joint = namedJoint(trial, reference, moving, q, &ap.jointSource);
   // ---- landmarks: given, else a proposed lateral/medial pair (knee only) ----
   std::vector<int> landmarks = q.landmarks;
   bool lateralMedial = false;  // landmarks[0] lateral, landmarks[1] medial

@@ -98,6 +98,11 @@ struct AnatomyApplied {
 
 constexpr double kMinLateralCosine = 0.17;  ///< cos 80 deg: an axis closer to perpendicular is not signed by side
 
+/// The joint the user or the segments' labels or the file name name (source: "user", "labels",
+/// "file-name", "" when none), as applyAnatomy reads it.
+JointName namedJoint(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
+                     const AnatomyRequest& request, std::string* source = nullptr);
+
 struct Analysis;
 /// Side, joint, sign convention and landmark centre for every output of `a` (analysis.cpp
 /// calls it after the estimates; the lab axes are placed again from the signed local axes).

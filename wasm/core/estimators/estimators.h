@@ -28,6 +28,12 @@ bool fitStartFromName(const std::string& name, FitStart& f);
 enum class SchwartzOrigin { Joint, Midpoint, ReferenceCentroid, MovingCentroid };
 const char* schwartzOriginName(SchwartzOrigin s);  ///< "joint", "midpoint", "reference-centroid", "moving-centroid"
 bool schwartzOriginFromName(const std::string& name, SchwartzOrigin& s);
+/// How much skin artefact that follows the joint angle the expected error adds as a stated prior
+/// (analysis/accuracy.h): none, the literature's typical ratio to the artefact the trial shows, or
+/// a high one.
+enum class ArtefactPrior { None, Typical, High };
+const char* artefactPriorName(ArtefactPrior a);  ///< "none", "typical", "high"
+bool artefactPriorFromName(const std::string& name, ArtefactPrior& a);
 
 struct EstimateOptions {
   // Frame-pair methods (mean helical axis, Schwartz).
@@ -54,6 +60,8 @@ struct EstimateOptions {
   // Simulated accuracy (analysis/accuracy.h; run by analyse(), which has the markers).
   int accuracy = 0;                ///< simulated trials (0: none)
   std::uint64_t accuracySeed = 1;
+  /// The angle-locked rigid cluster motion added to the simulated trials (accuracy.h).
+  ArtefactPrior artefactPrior = ArtefactPrior::Typical;
   // The fit's own residual figures (Result::residualRmsMm, axisMismatchDeg). Where they take a
   // pass over the frames or pairs of their own (SARA, ATT, SCoRE, Schwartz), false skips it and
   // leaves them NaN: for callers that read only the axis or the centre (the bootstrap's resamples,

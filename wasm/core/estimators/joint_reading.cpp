@@ -22,10 +22,6 @@ constexpr std::uint64_t kReadingSeed = 0x6a6f696e74ULL;  // "joint"
 constexpr double kNoRotationRatio = 1e-5;
 /// Observed ratio up to this times the 95th percentile of the noisy perfect hinges: a hinge.
 constexpr double kConsistentFactor = 1.25;
-/// Anatomical hinges are not perfect: a knee's secondary rotations that are not coupled to
-/// flexion raise sigma6/sigma5 above the noise alone. Up to this ratio the motion is still read
-/// as a hinge (the value the earlier fixed rule warned above).
-constexpr double kHingeAllowance = 0.3;
 /// A ball joint needs an observed ratio at least this many times the hinge's 95th percentile,
 /// and at least kBallFloor: circumduction gives 0.5-1.
 constexpr double kBallFactor = 2.0;
@@ -111,7 +107,8 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, int m
 }
 
 JointReading readJoint(const JointData& data, const std::vector<int>& sel, const std::vector<Eigen::Quaterniond>& relative,
-                       int maxDrawFrames) {
+                       int maxDrawFrames, double hingeAllowance) {
+  if (hingeAllowance < 0) hingeAllowance = kHingeAllowance;
   JointReading out;
   const double n = static_cast<double>(sel.size());
   if (sel.size() < 3) {
@@ -225,7 +222,7 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
   out.expectedHingeRatio = pct(0.5);
   out.hingeUpperRatio = pct(0.95);
   out.valid = true;
-  const double hingeLimit = std::max(kConsistentFactor * out.hingeUpperRatio, kHingeAllowance);
+  const double hingeLimit = std::max(kConsistentFactor * out.hingeUpperRatio, hingeAllowance);
   const double ballLimit = std::max(kBallFactor * out.hingeUpperRatio, kBallFloor);
   const std::string observed = "sigma6/sigma5 = " + fmt("%.2f", out.ratio);
   const std::string expected = "a perfect hinge gives " + fmt("%.2f", out.expectedHingeRatio) + " (95% up to " +

@@ -43,7 +43,14 @@ Eigen::Matrix3d orientationNoise(const SegmentPoses& poses);
 JointReading readJoint(const JointData& data, const std::vector<int>& sel, int maxDrawFrames = 400);
 /// The same with each frame's relative rotation Q_i as a unit quaternion (relative[i], i indexing
 /// the joint data, as motionRange gives them): the per-frame work is then a few products.
+/// hingeAllowance: the ratio up to which off-axis motion is still read as an anatomical hinge
+/// (kHingeAllowance); analyse() passes 0 when the labels or the user name the joint a hip, so that
+/// a hip moved mostly in flexion (gait: sigma6/sigma5 about 0.27) is not called a hinge.
 JointReading readJoint(const JointData& data, const std::vector<int>& sel, const std::vector<Eigen::Quaterniond>& relative,
-                       int maxDrawFrames = 400);
+                       int maxDrawFrames = 400, double hingeAllowance = -1);
+/// Anatomical hinges are not perfect: a knee's secondary rotations that are not coupled to
+/// flexion raise sigma6/sigma5 above the noise alone; up to this ratio the motion is still read
+/// as a hinge (the default of readJoint's hingeAllowance; a named hip gets none).
+constexpr double kHingeAllowance = 0.3;
 
 }  // namespace jointfit

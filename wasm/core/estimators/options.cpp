@@ -13,6 +13,16 @@ bool fitStartFromName(const std::string& name, FitStart& f) {
   return false;
 }
 
+const char* artefactPriorName(ArtefactPrior a) {
+  return a == ArtefactPrior::None ? "none" : a == ArtefactPrior::Typical ? "typical" : "high";
+}
+
+bool artefactPriorFromName(const std::string& name, ArtefactPrior& a) {
+  for (ArtefactPrior c : {ArtefactPrior::None, ArtefactPrior::Typical, ArtefactPrior::High})
+    if (name == artefactPriorName(c)) { a = c; return true; }
+  return false;
+}
+
 const char* schwartzOriginName(SchwartzOrigin s) {
   return s == SchwartzOrigin::Joint ? "joint" : s == SchwartzOrigin::Midpoint ? "midpoint"
          : s == SchwartzOrigin::ReferenceCentroid ? "reference-centroid" : "moving-centroid";

@@ -56,6 +56,16 @@ struct AccuracySummary {
   ErrorQuantiles eq3Mm;      ///< axes: Eq. 3 distance, planes +-10 mm about the joint (mm)
   ErrorQuantiles angleDeg;   ///< axes: angle to the true direction (deg)
   ErrorQuantiles centreMm;   ///< centres: distance to the true centre (mm)
+  // The parts of the quantiles above (which combine them, sqrt(observed^2 + prior^2)): what the
+  // trial's measured noise gives, and what the literature prior of angle-locked artefact adds.
+  std::string artefactPrior = "none";  ///< the prior's level: "none", "typical", "high"
+  ErrorQuantiles observedEq3Mm, observedAngleDeg, observedCentreMm;
+  ErrorQuantiles priorEq3Mm, priorAngleDeg, priorCentreMm;  ///< zero with artefactPrior "none"
+  double priorMm[2] = {0, 0};          ///< angle-locked cluster translation, SD per coordinate (reference, moving)
+  double priorDeg[2] = {0, 0};         ///< angle-locked cluster rotation, SD per component
+  double slidingMm = 0;                ///< largest measured motion of a non-rigid marker simulated as sliding (0: none)
+  std::string collectiveSplit = "equal";  ///< collective artefact put on the "reference" or "moving" cluster (the worse)
+  double biasCorrectionMm = 0;         ///< the virtual truth's re-centring by the mean simulated shift (0: none)
   // The noise model measured in the trial (per coordinate, mm; correlation as the AR(1) coefficient per frame).
   double independentSdMm[2] = {0, 0};  ///< reference, moving markers
   double independentPhi[2] = {0, 0};
@@ -88,6 +98,14 @@ struct JointReading {
   std::string words;                ///< the reading in plain words (the page and the warnings use these)
 };
 
+/// A verdict a user can act on (analysis.cpp, resultQuality): from the expected error against
+/// stated thresholds, and from blocking findings.
+struct Quality {
+  std::string verdict;               ///< "good", "fair", "poor" ("" before analyse() sets it)
+  std::vector<std::string> reasons;  ///< why, in words; the first is the figure the verdict rests on
+  std::string advice;                ///< what to do, in one line
+};
+
 struct Result {
   Method method = Method::Sara;
   Status status = Status::Ok;
@@ -109,6 +127,7 @@ struct Result {
   AccuracySummary accuracy;
   std::vector<FitStartRecord> fitStarts;  ///< iterative axis fits: every start tried (empty otherwise)
   JointReading jointReading;              ///< set by estimate() for every method
+  Quality quality;                        ///< set by analyse() for every result
 
   bool ok() const { return status == Status::Ok; }
 };

@@ -202,6 +202,8 @@ export const MAX_ACCURACY_TRIALS = 10000;
  *                   frames ('F-L' | [F, L] | {first, last}, file frame numbers), atFrame (file frame),
  *                   bootstrap (resamples), bootstrapMode ('block' (default) | 'frames'),
  *                   accuracy (simulated trials for the expected error, 0: none; see analysis/accuracy.h),
+ *                   artefactPrior ('none' | 'typical' (default) | 'high': the angle-locked artefact the
+ *                   expected error adds as a literature prior),
  *                   options (see EstimateOptions in the core),
  *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer),
  *                   dropNonRigid (re-estimate without the markers that are not rigid with their segment),
@@ -261,6 +263,9 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
   if (request.bootstrap != null) options.bootstrap = request.bootstrap;
   if (request.bootstrapMode != null) options.bootstrapMode = request.bootstrapMode;
   if (request.accuracy != null) options.accuracy = request.accuracy;
+  if (request.artefactPrior != null) options.artefactPrior = request.artefactPrior;
+  if (options.artefactPrior != null && !['none', 'typical', 'high'].includes(options.artefactPrior))
+    return fail('invalid-input', `artefact prior "${options.artefactPrior}" is not one of none, typical, high`);
   if (options.bootstrapMode != null && options.bootstrapMode !== 'block' && options.bootstrapMode !== 'frames')
     return fail('invalid-input', `bootstrap mode "${options.bootstrapMode}" is not one of block, frames`);
   if (options.accuracy != null && !(Number.isInteger(options.accuracy) && options.accuracy >= 0 && options.accuracy <= MAX_ACCURACY_TRIALS))

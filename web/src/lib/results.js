@@ -23,6 +23,7 @@ const vec = (a) => Array.from(a);
 /** One method's result with exactly the fields `jointfit estimate --json` prints (one JSON line). */
 export function jsonResult(file, r) {
   const o = { file, method: r.method, kind: r.kind, status: r.status, units: 'mm', framesUsed: r.framesUsed, warnings: vec(r.warnings) };
+  if (r.quality) o.quality = qualityJson(r.quality);
   if (r.jointReading) o.jointReading = { ...r.jointReading };
   if (r.defaultMethodReason) o.defaultMethodReason = r.defaultMethodReason;
   // Side, joint, the axis sign convention and the landmarks of the centre (core: analysis/anatomy.h).
@@ -49,10 +50,24 @@ export function jsonResult(file, r) {
   return o;
 }
 
+/** The verdict (core: analysis.h resultQuality): { verdict: 'good'|'fair'|'poor', reasons, advice }. */
+export function qualityJson(q) {
+  return { verdict: q.verdict, reasons: vec(q.reasons ?? []), advice: q.advice ?? '' };
+}
+
+/** "poor — expected error 45 mm, ...": the verdict and its reasons in one line. */
+export function describeQuality(q) {
+  if (!q) return '';
+  return `${q.verdict}${q.reasons?.length ? ` — ${vec(q.reasons).join('; ')}` : ''}`;
+}
+
 /** The simulated accuracy as plain JSON (typed arrays -> arrays). */
 export function accuracyJson(a) {
   const o = { trials: a.trials, failed: a.failed };
-  for (const k of ['eq3Mm', 'angleDeg', 'centreMm']) if (a[k]) o[k] = { median: a[k].median, p95: a[k].p95 };
+  for (const k of ['eq3Mm', 'angleDeg', 'centreMm', 'observedEq3Mm', 'observedAngleDeg', 'observedCentreMm', 'priorEq3Mm', 'priorAngleDeg', 'priorCentreMm'])
+    if (a[k]) o[k] = { median: a[k].median, p95: a[k].p95 };
+  if (a.artefactPrior != null) Object.assign(o, { artefactPrior: a.artefactPrior, priorMm: vec(a.priorMm ?? []), priorDeg: vec(a.priorDeg ?? []),
+    slidingMm: a.slidingMm, collectiveSplit: a.collectiveSplit, biasCorrectionMm: a.biasCorrectionMm });
   if (a.noise) o.noise = { independentSdMm: vec(a.noise.independentSdMm), independentPhi: vec(a.noise.independentPhi),
     collectiveSdMm: a.noise.collectiveSdMm, collectivePhi: a.noise.collectivePhi,
     ...(a.noise.rotationSdDeg != null ? { rotationSdDeg: a.noise.rotationSdDeg, rotationPhi: a.noise.rotationPhi } : {}) };
@@ -63,8 +78,10 @@ export function accuracyJson(a) {
 export function describeAccuracy(a, deg = '°') {
   const f = (x, d) => (Number.isFinite(x) ? x.toFixed(d) : String(x));
   const head = `expected error (${a.trials} simulated trials${a.failed ? `, ${a.failed} failed` : ''}): `;
+  const prior = a.artefactPrior && a.artefactPrior !== 'none' && (a.priorEq3Mm || a.priorCentreMm)
+    ? `; from artefact the data cannot show (literature prior, ${a.artefactPrior}): ${f((a.priorEq3Mm ?? a.priorCentreMm).p95, 1)} mm` : '';
   return head + (a.eq3Mm ? `Eq. 3 p95 ${f(a.eq3Mm.p95, 1)} mm (median ${f(a.eq3Mm.median, 1)}), angle p95 ${f(a.angleDeg.p95, 2)}${deg} (median ${f(a.angleDeg.median, 2)})`
-    : `centre p95 ${f(a.centreMm.p95, 1)} mm (median ${f(a.centreMm.median, 1)})`);
+    : `centre p95 ${f(a.centreMm.p95, 1)} mm (median ${f(a.centreMm.median, 1)})`) + prior;
 }
 
 export const CSV_HEADER = 'file,method,status,frame,lab_x,lab_y,lab_z,lab_dx,lab_dy,lab_dz,ref_x,ref_y,ref_z,ref_dx,ref_dy,ref_dz,' +

@@ -67,6 +67,8 @@ export function sessionRow(trial) {
   const r = trial.result;
   const row = { file: trial.file, side: trial.identity?.side ?? null, joint: trial.identity?.joint ?? null, method: r?.method ?? trial.method ?? null,
     status: r ? r.status : 'failed', reference: trial.request?.reference ?? [], moving: trial.request?.moving ?? [], kind: r?.kind ?? null };
+  row.quality = r?.quality ? { verdict: r.quality.verdict, reasons: Array.from(r.quality.reasons ?? []), advice: r.quality.advice ?? '' }
+    : { verdict: 'poor', reasons: [trial.error ?? 'no result'], advice: 'check the trial and its segments' };
   if (!r || r.status !== 'ok') { row.message = trial.error ?? r?.message ?? ''; row.warnings = r ? Array.from(r.warnings ?? []) : []; return row; }
   if (r.axis) { row.point = Array.from(r.axis.reference.point, (x) => fmt(x, 3)); row.direction = Array.from(r.axis.reference.direction, (x) => fmt(x, 6)); }
   else row.point = Array.from(r.centre.reference, (x) => fmt(x, 3));
@@ -79,14 +81,25 @@ export function sessionRow(trial) {
   return row;
 }
 
-export const SESSION_CSV_HEADER = 'side,joint,file,method,kind,status,point_x,point_y,point_z,direction_x,direction_y,direction_z,rom_deg,residual_rms_mm,expected_error,virtual_markers,warnings';
+export const SESSION_CSV_HEADER = 'side,joint,file,method,kind,status,point_x,point_y,point_z,direction_x,direction_y,direction_z,rom_deg,residual_rms_mm,expected_error,verdict,verdict_reasons,virtual_markers,warnings';
 const q = (s) => (/[",\n]/.test(s) ? `"${String(s).replace(/"/g, '""')}"` : String(s));
 /** One CSV line of a session row (point and direction in the reference segment, mm). */
 export function sessionCsvRow(row) {
   const v = (a, i) => (a && a[i] != null ? String(a[i]) : '');
   return [row.side ?? '', row.joint ?? '', q(row.file), row.method ?? '', row.kind ?? '', row.status, v(row.point, 0), v(row.point, 1), v(row.point, 2),
     v(row.direction, 0), v(row.direction, 1), v(row.direction, 2), row.romDeg ?? '', row.residualRmsMm ?? '', q(row.expectedError ?? ''),
+    row.quality?.verdict ?? '', q((row.quality?.reasons ?? []).join('; ')),
     q((row.virtualMarkers ?? []).join(' ')), q([...(row.warnings ?? []), ...(row.message ? [row.message] : [])].join('; '))].join(',');
+}
+
+/** "left hip: poor — expected error 45 mm, residual 39 mm: the moving segment may not be one bone; ...". */
+export function verdictLine(who, row) {
+  const qv = row.quality;
+  if (!qv) return `${who}: no verdict`;
+  const a = row.accuracy;
+  const err = a ? `expected error ${Math.round(a.eq3P95Mm ?? a.centreP95Mm)} mm` : 'expected error not computed';
+  return `${who}: ${qv.verdict} — ${err}, residual ${Math.round(row.residualRmsMm)} mm: ${qv.advice}` +
+    (qv.verdict !== 'good' && qv.reasons.length ? ` (${qv.reasons.slice(a ? 1 : 0).join('; ') || qv.reasons[0]})` : '');
 }
 
 /** The session report: one paragraph per joint. */
@@ -95,6 +108,7 @@ export function sessionReport(session) {
   for (const row of session.rows) {
     const who = `${row.side ?? 'side unknown'} ${row.joint ?? 'joint unknown'}`;
     if (row.status !== 'ok') { lines.push(`${who} (${row.file}): ${row.method ?? '-'} failed: ${row.message}`); continue; }
+    lines.push(verdictLine(who, row));
     const where = row.direction ? `axis through (${row.point.join(', ')}) mm, direction (${row.direction.join(', ')})` : `centre (${row.point.join(', ')}) mm`;
     lines.push(`${who} (${row.file}): ${row.method}, ${where} in the reference segment (${row.reference.join(', ')}); RoM ${row.romDeg} deg, residual ${row.residualRmsMm} mm` +
       (row.expectedError ? `; ${row.expectedError}` : '') + (row.virtualMarkers.length ? `; virtual markers ${row.virtualMarkers.join(', ')}` : ''));
@@ -109,7 +123,7 @@ export function sessionReport(session) {
 /**
  * Runs a session. files: [{ name, bytes (Uint8Array, kept intact) }]; options: { static (name of
  * the static trial; default: the one whose name says static/anatomical/posture), method (all
- * trials), bootstrap, accuracy, labels (per "side joint" key, e.g. { 'right knee': [...] }),
+ * trials), bootstrap, accuracy, artefactPrior, labels (per "side joint" key, e.g. { 'right knee': [...] }),
  * movingCopy, onProgress(done, total, text) }. Returns { trials, rows, static }.
  */
 export async function runSession(api, files, options = {}) {
@@ -134,7 +148,7 @@ export async function runSession(api, files, options = {}) {
     if (!sug) { t.error = s.error.code === 'no-suggestion' ? `no segments suggested: ${s.error.message}` : `${s.error.message} [${s.error.code}]`; continue; }
     t.method = options.method ?? defaultMethodFor(t.identity.joint, sug);
     t.request = { reference: sug.referenceLabels, moving: sug.movingLabels, method: t.method, fileName: f.name, perFrame: true,
-      bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0 };
+      bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0, ...(options.artefactPrior ? { artefactPrior: options.artefactPrior } : {}) };
     progress(i, total, `${f.name}: estimating (${t.method})`);
     const r = await api.estimate(rec.value.trial, t.request);
     if (!r.ok) { t.error = `${r.error.message} [${r.error.code}]`; continue; }

@@ -27,6 +27,8 @@ export interface EstimateOptions {
   minPairAngleDeg?: number; maxPairs?: number; pairSeed?: number; maxIterations?: number;
   stackedSvd?: boolean; warnRomDeg?: number; bootstrap?: number; bootstrapSeed?: number;
   bootstrapMode?: 'block' | 'frames'; bootstrapBlockLength?: number; accuracy?: number; accuracySeed?: number; keepNonRigid?: boolean;
+  /** the angle-locked skin artefact the expected error adds as a literature prior (default 'typical') */
+  artefactPrior?: 'none' | 'typical' | 'high';
   fitStart?: 'best' | 'algebraic' | 'sara'; schwartzOrigin?: 'joint' | 'midpoint' | 'reference-centroid' | 'moving-centroid';
 }
 export interface AnalyseRequest {
@@ -57,6 +59,8 @@ export interface MethodResult {
   method: string; kind: 'axis' | 'centre'; status: string; message: string;
   framesUsed: number; romDeg: number; secondaryRomDeg: number; warnings: string[];
   /** The hinge-or-ball reading (core joint_reading.h), the same on every result of one estimate. */
+  /** the verdict (core: analysis.h resultQuality): from the expected error and blocking findings */
+  quality?: { verdict: 'good' | 'fair' | 'poor'; reasons: string[]; advice: string };
   jointReading?: { kind: 'hinge' | 'ball' | 'unclear'; ratio: number; expectedHingeRatio: number; hingeUpperRatio: number; noiseDeg: number; words: string };
   side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
   joint: 'knee' | 'hip' | null; jointSource: 'user' | 'labels' | 'file-name' | null;
@@ -72,6 +76,14 @@ export interface MethodResult {
   bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number; mode: 'block' | 'frames'; blockLength: number };
   /** simulated accuracy (options.accuracy > 0): eq3Mm and angleDeg for axes, centreMm for centres */
   accuracy?: { trials: number; failed: number; eq3Mm?: Quantiles; angleDeg?: Quantiles; centreMm?: Quantiles;
+    /** the parts of the quantiles above (combined in quadrature): the trial's measured noise, and the literature prior */
+    artefactPrior: 'none' | 'typical' | 'high';
+    observedEq3Mm?: Quantiles; observedAngleDeg?: Quantiles; observedCentreMm?: Quantiles;
+    priorEq3Mm?: Quantiles; priorAngleDeg?: Quantiles; priorCentreMm?: Quantiles;
+    /** the prior's angle-locked cluster translation (mm) and rotation (deg), SD, reference and moving */
+    priorMm: Float64Array; priorDeg: Float64Array;
+    /** a kept non-rigid marker's measured motion, simulated as sliding (0: none) */
+    slidingMm: number; collectiveSplit: 'equal' | 'reference' | 'moving'; biasCorrectionMm: number;
     noise: { independentSdMm: Float64Array; independentPhi: Float64Array; collectiveSdMm: number; collectivePhi: number; rotationSdDeg?: number; rotationPhi?: number } };
   /** Geometric and cylinder fits: every start tried. */
   fitStarts?: { from: 'algebraic' | 'sara'; cost: number; iterations: number; converged: boolean; kept: boolean }[];

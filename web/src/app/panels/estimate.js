@@ -31,7 +31,8 @@ export function mountEstimate(app) {
     const frames = $('frames').value.trim() || undefined;
     const method = $('method').value;
     const request = { reference, moving, method, frames, fileName: rec.fileName, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
-      accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
+      accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))),
+      artefactPrior: $('artefact-prior')?.value || 'typical', perFrame: true };
     const token = ++state.token;
     $('run').disabled = true;
     progress($('estimate-progress'), 0, 0);

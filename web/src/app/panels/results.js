@@ -6,7 +6,15 @@ import { status } from '../status.js';
 import { labAt } from '../../lib/placement.js';
 import { METHOD_NAMES, METHOD_COLOURS, axisAngleDeg, lineDistanceMm, resultDistanceMm, hingeReading } from '../../lib/results.js';
 
-export const ACCURACY_WORDING = "simulated from this trial's own motion and noise; skin artefact that follows the joint angle exactly cannot be seen in the data and is not included";
+export const ACCURACY_WORDING = "simulated from this trial's own motion and noise, plus skin artefact that follows the joint angle, which the data cannot show: a literature prior scaled from the artefact the trial shows (its level is set beside the number of simulated trials)";
+
+/** The verdict as a coloured word, its reasons in the tooltip and below it (core: analysis.h resultQuality). */
+export function verdictCell(q) {
+  if (!q) return '<td class="muted">–</td>';
+  const reasons = Array.from(q.reasons ?? []);
+  return `<td class="verdict verdict-${esc(q.verdict)}" title="${esc([...reasons, q.advice].filter(Boolean).join('\n'))}"><b>${esc(q.verdict)}</b>` +
+    (q.verdict !== 'good' && q.advice ? `<br><small>${esc(q.advice)}</small>` : '') + '</td>';
+}
 
 export function mountResults(app) {
   const { store } = app;
@@ -16,8 +24,10 @@ export function mountResults(app) {
   function accuracyCell(x) {
     const a = x.accuracy;
     const text = a.eq3Mm ? `${fx(a.angleDeg.p95, 2)}°, ${fx(a.eq3Mm.p95, 1)} mm` : `${fx(a.centreMm.p95, 1)} mm`;
+    const prior = a.artefactPrior && a.artefactPrior !== 'none' && (a.priorEq3Mm || a.priorCentreMm)
+      ? `; from artefact the data cannot show (literature prior, ${a.artefactPrior}): ${fx((a.priorEq3Mm ?? a.priorCentreMm).p95, 1)} mm` : '';
     const tip = `${a.trials} simulated trials${a.failed ? `, ${a.failed} failed` : ''}; median ` +
-      (a.eq3Mm ? `${fx(a.angleDeg.median, 2)}°, ${fx(a.eq3Mm.median, 1)} mm` : `${fx(a.centreMm.median, 1)} mm`) + `. ${ACCURACY_WORDING}`;
+      (a.eq3Mm ? `${fx(a.angleDeg.median, 2)}°, ${fx(a.eq3Mm.median, 1)} mm` : `${fx(a.centreMm.median, 1)} mm`) + `${prior}. ${ACCURACY_WORDING}`;
     return `<td class="expected-error" title="${esc(tip)}">${text}${a.failed ? ` <small>(${a.failed} failed)</small>` : ''}</td>`;
   }
 
@@ -32,7 +42,7 @@ export function mountResults(app) {
       const colour = METHOD_COLOURS[x.method];
       const name = `<label class="swatch-cell"><input type="checkbox" data-show="${x.method}" ${store.hidden.has(x.method) ? '' : 'checked'}>` +
         `<span class="swatch" style="background:${colour}"></span>${esc(METHOD_NAMES[x.method] ?? x.method)}</label>`;
-      if (x.status !== 'ok') return `<tr data-method="${x.method}" class="failed"><td>${name}</td><td colspan="11" class="bad">could not estimate: ${esc(x.message)} <small>[${esc(x.status)}]</small></td></tr>`;
+      if (x.status !== 'ok') return `<tr data-method="${x.method}" class="failed"><td>${name}</td><td colspan="12" class="bad">could not estimate: ${esc(x.message)} <small>[${esc(x.status)}]</small></td></tr>`;
       const lab = labAt(x, a, i);
       const labCells = !lab ? '<td colspan="2" class="muted">no pose of both segments in this frame</td>'
         : x.axis ? `<td class="lab-point" data-value="${esc(JSON.stringify(lab.point))}">${v3(lab.point)}</td><td class="lab-direction" data-value="${esc(JSON.stringify(lab.direction))}">${v3(lab.direction, 4)}</td>`
@@ -52,9 +62,9 @@ export function mountResults(app) {
       const pending = (n) => (store.asked?.pending && n > 0 ? '<td class="muted pending">computing…</td>' : '<td class="muted">–</td>');
       const bs = x.bootstrap ? `<td>${x.axis ? `${fx(x.bootstrap.coneHalfAngleDeg, 2)}°, ` : ''}${fx(x.bootstrap.pointSpreadMm, 1)} mm${x.bootstrap.failed ? ` <small>(${x.bootstrap.failed} failed)</small>` : ''}</td>` : pending(store.asked?.bootstrap);
       const acc = x.accuracy ? accuracyCell(x) : pending(store.asked?.accuracy);
-      const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="11">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
+      const warnings = x.warnings.length ? `<tr class="warn-row" data-warnings-of="${x.method}"><td></td><td colspan="12">⚠ ${x.warnings.map(esc).join('<br>⚠ ')}</td></tr>` : '';
       return `<tr data-method="${x.method}" class="${x.method === store.highlight ? 'highlight' : ''}${warnings ? ' has-warnings' : ''}"><td>${name}</td>${labCells}${local}${vs}<td>${fx(x.romDeg, 1)}°</td><td>${x.framesUsed}</td>` +
-        `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}${acc}</tr>${warnings}`;
+        `<td>${fx(x.residualRmsMm, 2)}</td>${sv}${bs}${acc}${verdictCell(x.quality)}</tr>${warnings}`;
     });
     // Markers not rigid with their segment (core: pose/marker_rigidity.h): named, with a button
     // that drops them and re-estimates when each segment keeps >= 3 markers.
@@ -71,7 +81,7 @@ export function mountResults(app) {
       <div class="table-wrap"><table id="results-table">
       <thead><tr><th rowspan="2">method</th><th colspan="2">lab, at frame <span id="results-frame">${fileFrame}</span> (mm)</th><th rowspan="2">in the reference segment</th><th rowspan="2">in the moving segment</th>
         <th rowspan="2">vs ${baseline ? esc(METHOD_NAMES[baseline.method] ?? baseline.method) : '–'}</th><th rowspan="2">RoM</th><th rowspan="2">frames</th><th rowspan="2">residual (mm)</th>
-        <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2" title="resampling blocks of frames: the precision of this answer">95% bootstrap</th><th rowspan="2" title="${esc(ACCURACY_WORDING)}">expected error (95%)</th></tr>
+        <th rowspan="2" title="smallest over second-smallest singular value (SARA/ATT): small = a hinge">σ6/σ5</th><th rowspan="2" title="resampling blocks of frames: the precision of this answer">95% bootstrap</th><th rowspan="2" title="${esc(ACCURACY_WORDING)}">expected error (95%)</th><th rowspan="2" title="good: expected error up to 10 mm and 5°; fair: up to 20 mm and 10°; poor beyond, or a blocking finding (the reasons are in the tooltip)">verdict</th></tr>
         <tr><th>point near the joint</th><th>direction</th></tr></thead>
       <tbody>${rows.join('')}</tbody></table></div>
       ${jointRead ? `<p class="reading"><b>Hinge or ball?</b> ${esc(hingeReading(jointRead))}</p>` : ''}

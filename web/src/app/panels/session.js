@@ -7,6 +7,7 @@ import { $, esc, download } from '../dom.js';
 import { status, busy, progress } from '../status.js';
 import { METHOD_NAMES } from '../../lib/results.js';
 import { runSession, sessionReport, sessionCsvRow, SESSION_CSV_HEADER } from '../../lib/session.js';
+import { verdictCell } from './results.js';
 
 const v = (a, d) => (a ? `(${a.map((x) => (x == null ? '–' : x.toFixed(d))).join(', ')})` : '–');
 
@@ -37,7 +38,7 @@ export function mountSession(app) {
     store.setSession({ files: inputs.map((f) => f.name), result: null, running: true });
     const accuracy = Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0)));
     const result = await runSession(api, inputs, {
-      accuracy, bootstrap: 0, movingCopy: $('moving-copy')?.checked,
+      accuracy, artefactPrior: $('artefact-prior')?.value || 'typical', bootstrap: 0, movingCopy: $('moving-copy')?.checked,
       onProgress: (done, total, text) => { progress($('session-progress'), done, total); status(`Session: ${text} (${Math.min(done + 1, total)} of ${total})…`); },
     });
     busy(false);
@@ -63,15 +64,15 @@ export function mountSession(app) {
     const rows = r.rows.map((row, i) => {
       const open = r.trials[i].recording ? `<button type="button" data-open="${i}">open</button>` : '';
       const who = `<td>${esc(row.side ?? '–')}</td><td>${esc(row.joint ?? '–')}</td><td>${esc(row.file)}</td>`;
-      if (row.status !== 'ok') return `<tr class="failed" data-file="${esc(row.file)}" data-side="${esc(row.side ?? '')}" data-joint="${esc(row.joint ?? '')}">${who}<td>${esc(METHOD_NAMES[row.method] ?? row.method ?? '–')}</td><td colspan="3" class="bad">${esc(row.message)}</td><td>${open}</td></tr>`;
+      if (row.status !== 'ok') return `<tr class="failed" data-file="${esc(row.file)}" data-side="${esc(row.side ?? '')}" data-joint="${esc(row.joint ?? '')}">${who}<td>${esc(METHOD_NAMES[row.method] ?? row.method ?? '–')}</td><td colspan="4" class="bad">${esc(row.message)}</td><td>${open}</td></tr>`;
       const where = row.direction ? `axis ${v(row.point, 1)} mm, direction ${v(row.direction, 4)}` : `centre ${v(row.point, 1)} mm`;
       const warn = row.warnings.length ? `⚠ ${row.warnings.map(esc).join('<br>⚠ ')}` : '';
       return `<tr data-file="${esc(row.file)}" data-side="${esc(row.side ?? '')}" data-joint="${esc(row.joint ?? '')}">${who}<td>${esc(METHOD_NAMES[row.method] ?? row.method)}</td>` +
-        `<td class="session-result">${where}<br><small>in ${esc(row.reference.join(', '))}</small></td><td>${esc(row.expectedError ?? '–')}</td><td class="warn-cell">${warn}</td><td>${open}</td></tr>`;
+        `<td class="session-result">${where}<br><small>in ${esc(row.reference.join(', '))}</small></td><td>${esc(row.expectedError ?? '–')}</td>${verdictCell(row.quality)}<td class="warn-cell">${warn}</td><td>${open}</td></tr>`;
     });
     const st = r.static;
     $('session').innerHTML = `<div class="table-wrap"><table id="session-table"><thead><tr><th>side</th><th>joint</th><th>file</th><th>method</th>` +
-      `<th>result in the parent (reference) segment</th><th>expected error</th><th>warnings</th><th></th></tr></thead><tbody>${rows.join('')}</tbody></table></div>` +
+      `<th>result in the parent (reference) segment</th><th>expected error</th><th>verdict</th><th>warnings</th><th></th></tr></thead><tbody>${rows.join('')}</tbody></table></div>` +
       `<p class="hint" id="session-static-note">${st ? (st.error ? `Static trial ${esc(st.file)}: ${esc(st.error)}` : `Static trial ${esc(st.file)}: ${st.labels.map(esc).join(', ')} placed from its own reference-segment poses${st.missing ? ` (${st.missing} samples without a pose, written missing)` : ''}.`)
         : 'No static trial among the files (its name should say static, anatomical or posture).'} ${r.seconds ? `Session took ${r.seconds.toFixed(1)} s.` : ''}</p>`;
   }
