@@ -73,6 +73,49 @@ describe('block bootstrap and expected error', () => {
     }
   });
 
+  it('--artefact-prior: the literature prior as its own part, combined into the p95; a verdict on every result', () => {
+    const none = JSON.parse(run('estimate', KNEE, ...SEG, '--json', '--accuracy', '20', '--artefact-prior', 'none').stdout);
+    const typical = JSON.parse(run('estimate', KNEE, ...SEG, '--json', '--accuracy', '20').stdout);
+    const high = JSON.parse(run('estimate', KNEE, ...SEG, '--json', '--accuracy', '20', '--artefact-prior', 'high').stdout);
+    expect(none.accuracy.artefactPrior).toBe('none');
+    expect(none.accuracy.priorEq3Mm.p95).toBe(0);
+    expect(typical.accuracy.artefactPrior).toBe('typical');  // the default
+    expect(typical.accuracy.observedEq3Mm.p95).toBe(none.accuracy.observedEq3Mm.p95);
+    expect(typical.accuracy.priorEq3Mm.p95).toBeGreaterThan(0);
+    expect(typical.accuracy.eq3Mm.p95).toBeCloseTo(Math.hypot(typical.accuracy.observedEq3Mm.p95, typical.accuracy.priorEq3Mm.p95), 9);
+    expect(high.accuracy.priorEq3Mm.p95).toBeGreaterThan(typical.accuracy.priorEq3Mm.p95);
+    expect(['equal', 'reference', 'moving']).toContain(typical.accuracy.collectiveSplit);
+    for (const o of [none, typical, high]) expect(['good', 'fair', 'poor']).toContain(o.quality.verdict);
+    expect(typical.quality.reasons[0]).toMatch(/from artefact the data cannot show \(literature prior, typical\)/);
+    const text = run('estimate', KNEE, ...SEG, '--accuracy', '20').stdout;
+    expect(text).toMatch(/from artefact the data cannot show \(literature prior, typical\): [0-9.]+ mm/);
+    expect(text).toMatch(/\n  quality: (good|fair|poor) — /);
+    // Without the expected error the verdict still comes, and says so.
+    const plain = JSON.parse(run('estimate', KNEE, ...SEG, '--json').stdout);
+    expect(plain.quality.reasons[0]).toMatch(/expected error was not computed/);
+    expect(plain.quality.verdict).not.toBe('good');
+    const bad = run('estimate', KNEE, ...SEG, '--artefact-prior', 'huge');
+    expect(bad.status).toBe(2);
+    expect(bad.stderr).toMatch(/--artefact-prior must be one of none\|typical\|high/);
+  });
+
+  it('a pelvis -> thigh motion mostly in flexion (Eb015, gait) is named a hip and not read as a hinge', () => {
+    const o = JSON.parse(run('estimate', bundledFile('c3d/Eb015pi.c3d'), '--reference', 'PV1,PV2,pv4', '--moving', 'LTH1,LTH2,LTH3,LTH4', '--method', 'score', '--json').stdout);
+    expect(o.joint).toBe('hip');
+    expect(o.jointReading.ratio).toBeGreaterThan(0.2);
+    expect(o.jointReading.kind).not.toBe('hinge');
+  });
+
+  it('the session report gives the verdict and what to do (Test_func_lhip: poor)', async () => {
+    const { sessionReport, sessionRow } = await import('../../web/src/lib/session.js');
+    const row = sessionRow({ file: 'Test_func_lhip.c3d', identity: { side: 'left', joint: 'hip' }, request: { reference: ['A'], moving: ['B'] },
+      result: { method: 'score', kind: 'centre', status: 'ok', centre: { reference: [1, 2, 3] }, romDeg: 100, residualRmsMm: 38.8, warnings: [],
+        accuracy: { trials: 30, failed: 0, centreMm: { median: 30, p95: 45.2 } },
+        quality: { verdict: 'poor', reasons: ['expected error 45 mm', 'residual 39 mm RMS'], advice: 'the moving segment may not be one bone; check the segments or repeat the trial' } } });
+    const text = sessionReport({ trials: [{}], rows: [row], static: null });
+    expect(text).toContain('left hip: poor — expected error 45 mm, residual 39 mm: the moving segment may not be one bone; check the segments or repeat the trial');
+  });
+
   it('words and JSON for the expected error: axis and centre', () => {
     const axis = { trials: 100, failed: 2, eq3Mm: { median: 1.94, p95: 4.06 }, angleDeg: { median: 0.554, p95: 1.204 },
       noise: { independentSdMm: new Float64Array([0.5, 0.7]), independentPhi: new Float64Array([0.1, 0.2]), collectiveSdMm: 1.5, collectivePhi: 0.9 } };

@@ -31,6 +31,14 @@ BodyPart partOfStem(const std::string& stem) {
   for (const char* p : thigh) if (startsWith(stem, p)) return BodyPart::Thigh;
   for (const char* p : shank) if (startsWith(stem, p)) return BodyPart::Shank;
   for (const char* p : foot) if (startsWith(stem, p)) return BodyPart::Foot;
+  // Numbered cluster markers with a two-letter segment code (PV1, LTH2, RSK3, RFT1: the Eb015 set).
+  if (stem.size() >= 3 && std::all_of(stem.begin() + 2, stem.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    const std::string code = stem.substr(0, 2);
+    if (code == "PV") return BodyPart::Pelvis;
+    if (code == "TH") return BodyPart::Thigh;
+    if (code == "SK") return BodyPart::Shank;
+    if (code == "FT") return BodyPart::Foot;
+  }
   return BodyPart::Other;
 }
 

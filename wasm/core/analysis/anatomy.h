@@ -9,6 +9,7 @@
 //           LFC MFC FLE FME
 //   shank   TIB SHK SHANK SHIN LEG ATT TT ANK LM MM SPH (the malleoli move with the shank)
 //   foot    TOE HEE HEEL MT NAV CAL FOOT
+//   and numbered cluster markers with a two-letter code: PV1 pelvis, TH1 thigh, SK1 shank, FT1 foot
 // Anything else is "other" (trunk, arms, head, or a label without a pattern).
 //
 // Side. From the user; else from the labels of the two segments (the moving segment's side

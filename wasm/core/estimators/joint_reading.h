@@ -50,7 +50,12 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
                        int maxDrawFrames = 400, double hingeAllowance = -1);
 /// Anatomical hinges are not perfect: a knee's secondary rotations that are not coupled to
 /// flexion raise sigma6/sigma5 above the noise alone; up to this ratio the motion is still read
-/// as a hinge (the default of readJoint's hingeAllowance; a named hip gets none).
+/// as a hinge (the default of readJoint's hingeAllowance; a named hip gets none). The data: the
+/// functional knee trials Test_func_lknee/rknee (RoM 137-140 deg) read 0.08-0.09; a knee's
+/// uncoupled ab/adduction and rotation of 3-4 deg SD over a 40 deg flexion (SD about 14 deg) give
+/// 0.2-0.3, so 0.3 keeps small-range knees hinges. A hip moved mostly in flexion reads below it
+/// too (the Eb015 gait trials, pelvis -> thigh: 0.27; the functional hips 0.62-0.74), which is
+/// why a joint named a hip gets no allowance.
 constexpr double kHingeAllowance = 0.3;
 
 }  // namespace jointfit
