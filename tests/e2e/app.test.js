@@ -120,7 +120,13 @@ function suite(name, target) {
         '--accuracy', '100', '--json').trim().split('\n').map((l) => JSON.parse(l));
       expect(cliSara.accuracy.trials).toBe(100);
       expect(cell).toBe(`${cliSara.accuracy.angleDeg.p95.toFixed(2)}°, ${cliSara.accuracy.eq3Mm.p95.toFixed(1)} mm`);
-      expect(await page.textContent('#accuracy-note')).toContain("simulated from this trial's own motion and noise; skin artefact that follows the joint angle exactly cannot be seen in the data and is not included");
+      // The expected error includes the literature prior of angle-locked artefact (default typical, as in the CLI).
+      expect(await page.textContent('#accuracy-note')).toContain("simulated from this trial's own motion and noise, plus skin artefact that follows the joint angle, which the data cannot show");
+      expect(await page.inputValue('#artefact-prior')).toBe('typical');
+      // The verdict as a coloured word, the CLI's.
+      const verdict = await page.textContent('#results-table tr[data-method="sara"] .verdict b');
+      expect(verdict).toBe(cliSara.quality.verdict);
+      expect(await page.getAttribute('#results-table tr[data-method="sara"] .verdict', 'class')).toContain(`verdict-${cliSara.quality.verdict}`);
       await shot('knee-expected-error');
     });
 
