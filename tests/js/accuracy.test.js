@@ -106,6 +106,21 @@ describe('block bootstrap and expected error', () => {
     expect(o.jointReading.kind).not.toBe('hinge');
   });
 
+  it("Test_func_lhip's default answer (the suggested segments, SCoRE) is called poor, for its residual", async () => {
+    await jf.loadModule();
+    const rec = await jf.readTrial(new Uint8Array(readFileSync(bundledFile('c3d/Test_func_lhip.c3d'))), 'Test_func_lhip.c3d');
+    expect(rec.ok).toBe(true);
+    const s = await jf.detectSegments(rec.value.trial, { fileName: 'Test_func_lhip.c3d' });
+    expect(s.ok).toBe(true);
+    const e = await jf.estimate(rec.value.trial, { reference: s.value.referenceLabels, moving: s.value.movingLabels, method: 'auto', accuracy: 20, fileName: 'Test_func_lhip.c3d' });
+    expect(e.ok).toBe(true);
+    const r = e.value.results[0];
+    expect(r.method).toBe('score');
+    expect(r.quality.verdict).toBe('poor');
+    expect(r.quality.reasons.join(' ')).toMatch(/residual \d+ mm RMS, far above what the markers' noise/);
+    expect(r.quality.advice).toMatch(/may not be one bone/);
+  });
+
   it('the session report gives the verdict and what to do (Test_func_lhip: poor)', async () => {
     const { sessionReport, sessionRow } = await import('../../web/src/lib/session.js');
     const row = sessionRow({ file: 'Test_func_lhip.c3d', identity: { side: 'left', joint: 'hip' }, request: { reference: ['A'], moving: ['B'] },
