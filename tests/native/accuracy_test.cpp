@@ -312,3 +312,44 @@ TEST(Accuracy, VerdictFollowsTheExpectedErrorOrSaysItWasNotComputed) {
   EXPECT_EQ(bad.result.quality.verdict, "poor") << bad.result.quality.reasons[0];
   EXPECT_FALSE(bad.result.quality.advice.empty());
 }
+
+// Low RoM under white noise (issue 33, item 6): SARA's own noise bias at 10 deg. The expected
+// error, with its bias correction (the virtual truth moved back by the mean simulated shift), must
+// cover the true Eq. 3 error of most fresh draws (the prior left out: the model has no
+// angle-locked artefact). On this knee the correction applies in every trial and moves the median
+// ratio from 1.09 to 1.17; the coverage is 12 of 12 with or without it.
+TEST(Accuracy, BiasCorrectedAtLowRomUnderWhiteNoise) {
+  KneeOptions ko;
+  ko.romDeg = 10;
+  ko.artefactMm = 0.0;
+  ko.noiseMm = 0.6;
+  ko.motionSeed = 99;
+  std::vector<double> trueErr;
+  for (int d = 0; d < 40; ++d) {
+    ko.artefactSeed = mixSeed(4242, d);
+    const KneeScore s = scoreKnee(makeKnee(ko), Method::Sara, EstimateOptions{});
+    if (s.ok) trueErr.push_back(s.eq3Mm);
+  }
+  ASSERT_GE(trueErr.size(), 36u);
+  const double p95 = quantile(trueErr, 0.95);
+  int covered = 0, n = 0, corrected = 0;
+  std::vector<double> ratio;
+  for (int h = 0; h < 12; ++h) {
+    ko.artefactSeed = mixSeed(777, h);
+    EstimateOptions o;
+    o.accuracy = 40;
+    o.accuracySeed = mixSeed(3, h);
+    o.artefactPrior = ArtefactPrior::None;
+    const KneeScore s = scoreKnee(makeKnee(ko), Method::Sara, o);
+    if (!s.ok) continue;
+    ++n;
+    covered += s.eq3Mm <= s.result.accuracy.eq3Mm.p95;
+    corrected += s.result.accuracy.biasCorrectionMm > 0;
+    ratio.push_back(s.result.accuracy.eq3Mm.p95 / p95);
+  }
+  std::printf("low RoM white noise: %d of %d covered, median ratio %.2f, bias-corrected in %d\n", covered, n, quantile(ratio, 0.5),
+              corrected);
+  ASSERT_GE(n, 10);
+  EXPECT_GE(covered, 0.75 * n);
+  EXPECT_GE(quantile(ratio, 0.5), 0.75);
+}
