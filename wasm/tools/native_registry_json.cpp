@@ -91,6 +91,7 @@ void enums() {
       {"joint", names({JointName::Knee, JointName::Hip, JointName::Ankle, JointName::Shoulder, JointName::Elbow,
                        JointName::Wrist},
                       jointName)},
+      {"artefactPrior", names({ArtefactPrior::Typical, ArtefactPrior::None, ArtefactPrior::High}, artefactPriorName)},
       {"prior", names({0, 1}, [](int k) { return kPriorNames[k]; })},
   };
   std::printf("{\n");

@@ -3,13 +3,13 @@
 //   jointfit info FILE... [--json]
 //   jointfit estimate FILE... --reference A,B,C --moving D,E,F [--method sara|...|all]
 //            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-//            [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint JOINT]
+//            [--accuracy K] [--artefact-prior LEVEL] [--drop-non-rigid] [--side left|right] [--joint JOINT]
 //            [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
 //   jointfit segments FILE [--side left|right] [--joint JOINT] [--json]
 //   jointfit convert FILE --to csv|trc [--out PATH]
 //   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method M] --out OUT.c3d [--to c3d|trc]
 //            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint JOINT] [--moving-copy]
-//   jointfit session FILES... [--static FILE] --out DIR [--method M] [--accuracy K] [--moving-copy] [--json]
+//   jointfit session FILES... [--static FILE] --out DIR [--method M] [--accuracy K] [--artefact-prior P] [--moving-copy] [--json]
 //   jointfit reproduce --trials N --seed S --out results.csv [--fit-start START]
 //            [--schwartz-origin ORIGIN] [--layout LAYOUT] [--angle-law LAW] [--planes-mm MM]
 //            [--global-rotation DEG] [--global-translation MM] [--sensitivity]
@@ -28,14 +28,14 @@ if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
   process.exit(2);
 }
 const jf = await import('../src/lib/jointfit.js');
-const { jsonResult, csvRow, CSV_HEADER, describeAccuracy } = await import('../src/lib/results.js');
+const { jsonResult, csvRow, CSV_HEADER, describeAccuracy, describeQuality } = await import('../src/lib/results.js');
 const session = await import('../src/lib/session.js');
 
 const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... [--reference A,B,C[,..] --moving D,E,F[,..]] [--method NAME|all]
            [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-           [--accuracy K] [--drop-non-rigid] [--side left|right] [--joint JOINT]
+           [--accuracy K] [--artefact-prior ${ENUMS.artefactPrior.join('|')}] [--drop-non-rigid] [--side left|right] [--joint JOINT]
            [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
            (without --reference/--moving: the suggested segments; without --method: SCoRE for a hip
            or a ball-like motion, SARA for a knee or a hinge)
@@ -43,7 +43,7 @@ const USAGE = `usage:
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method NAME] --out OUT.c3d [--to c3d|trc]
            [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint JOINT] [--landmarks A[,B]] [--prior anatomical|none] [--moving-copy]
-  jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--moving-copy] [--json]
+  jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--artefact-prior P] [--moving-copy] [--json]
            [--prior anatomical|none] [--segments FILE:REF=A,B,C:MOV=D,E,F]... [--landmarks FILE:A,B]...
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start ${ENUMS.fitStart.join('|')}]
            [--schwartz-origin ${ENUMS.schwartzOrigin.join('|')}]
@@ -132,6 +132,7 @@ async function estimateFile(path, opts) {
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
     bootstrap: opts.bootstrap != null ? Number(opts.bootstrap) : undefined,
     bootstrapMode: opts['bootstrap-mode'], accuracy: opts.accuracy != null ? Number(opts.accuracy) : undefined,
+    artefactPrior: opts['artefact-prior'],
     options: coreOptions(opts),
     dropNonRigid: Boolean(opts['drop-non-rigid']),
   });
@@ -235,6 +236,7 @@ async function main(argv) {
             const anat = [x.side, x.joint].filter(Boolean).join(' ') + (x.directionConvention === 'subject-right' ? ", axis to the subject's right"
               : x.directionConvention ? ', axis by its largest component' : '') + (x.centreLandmarks?.length ? `, centre by ${x.centreLandmarks.join(',')}` : '');
             process.stdout.write(`${x.file}  ${x.method}${x.defaultMethodReason ? ` (default for ${x.defaultMethodReason})` : ''}: ${where}${anat ? ` [${anat.replace(/^, /, '')}]` : ''}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}${blocks}${acc}\n` +
+              (x.quality ? `  quality: ${describeQuality(x.quality)}\n` : '') +
               x.warnings.map((w) => `  warning: ${w}\n`).join(''));
           }
         }
@@ -337,7 +339,7 @@ async function main(argv) {
       const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers,
         checkHipCentres: jf.checkHipCentres };
       const result = await session.runSession(api, inputs, {
-        static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, movingCopy: Boolean(opts['moving-copy']),
+        static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, artefactPrior: opts['artefact-prior'], movingCopy: Boolean(opts['moving-copy']),
         overrides: parseTrialOverrides(opts.segments, opts.landmarks), prior: opts.prior,
         onProgress: (done, total, text) => process.stderr.write(`[${done}/${total}] ${text}\n`),
       });

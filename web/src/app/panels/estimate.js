@@ -33,7 +33,8 @@ export function mountEstimate(app) {
     const prior = $('prior').checked ? undefined : 'none';
     const method = prior && $('method').value === 'fused' ? (store.suggestion?.functionalMethod ?? 'auto') : $('method').value;
     const request = { reference, moving, method, frames, fileName: rec.fileName, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
-      accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))), perFrame: true };
+      accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))),
+      artefactPrior: $('artefact-prior')?.value || 'typical', perFrame: true };
     // The user's side, joint and landmarks (panel 2), else the core reads them from the labels.
     if (prior) request.prior = prior;
     if ($('side-choice').value) request.side = $('side-choice').value;
