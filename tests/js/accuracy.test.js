@@ -96,7 +96,7 @@ describe('block bootstrap and expected error', () => {
     expect(plain.quality.verdict).not.toBe('good');
     const bad = run('estimate', KNEE, ...SEG, '--artefact-prior', 'huge');
     expect(bad.status).toBe(2);
-    expect(bad.stderr).toMatch(/--artefact-prior must be one of none\|typical\|high/);
+    expect(bad.stderr).toMatch(/--artefact-prior must be one of typical\|none\|high/);
   });
 
   it('a pelvis -> thigh motion mostly in flexion (Eb015, gait) is named a hip and not read as a hinge', () => {
@@ -106,20 +106,26 @@ describe('block bootstrap and expected error', () => {
     expect(o.jointReading.kind).not.toBe('hinge');
   });
 
-  it("Test_func_lhip's default answer (the suggested segments, SCoRE) is called poor, for its residual", async () => {
+  it("Test_func_lhip: the default answer uses the thigh cluster and is not poor; the hip from the shank is poor", async () => {
     await jf.loadModule();
     const rec = await jf.readTrial(new Uint8Array(readFileSync(bundledFile('c3d/Test_func_lhip.c3d'))), 'Test_func_lhip.c3d');
     expect(rec.ok).toBe(true);
     const s = await jf.detectSegments(rec.value.trial, { fileName: 'Test_func_lhip.c3d' });
     expect(s.ok).toBe(true);
-    const e = await jf.estimate(rec.value.trial, { reference: s.value.referenceLabels, moving: s.value.movingLabels, method: 'auto', accuracy: 20, fileName: 'Test_func_lhip.c3d' });
+    expect(s.value.movingLabels.sort()).toEqual(['LTHI', 'LTHIB', 'LTHID']);
+    const e = await jf.estimate(rec.value.trial, { reference: s.value.referenceLabels, moving: s.value.movingLabels, method: s.value.defaultMethod, accuracy: 20, fileName: 'Test_func_lhip.c3d' });
     expect(e.ok).toBe(true);
     const r = e.value.results[0];
-    expect(r.method).toBe('score');
-    expect(r.quality.verdict).toBe('poor');
-    expect(r.quality.reasons.join(' ')).toMatch(/residual \d+ mm RMS, far above what the markers' noise/);
-    expect(r.quality.advice).toMatch(/may not be one bone/);
-  });
+    expect(r.method).toBe('fused');
+    expect(r.quality.verdict).not.toBe('poor');
+    // The pair the suggestion used to give (pelvis -> shank, across a knee that turns 21 deg).
+    const bad = await jf.estimate(rec.value.trial, { reference: s.value.referenceLabels, moving: ['LKNEM', 'LTIBF', 'LTIBD', 'LANKM', 'LKNE', 'LTIB', 'LANK'],
+      method: 'score', accuracy: 20, fileName: 'Test_func_lhip.c3d' });
+    const b = bad.value.results[0];
+    expect(b.quality.verdict).toBe('poor');
+    expect(b.quality.reasons.join(' ')).toMatch(/residual \d+ mm RMS, far above what the markers' noise|not be one bone/);
+    expect(b.quality.advice).toMatch(/may not be one bone/);
+  }, 60000);
 
   it('the session report gives the verdict and what to do (Test_func_lhip: poor)', async () => {
     const { sessionReport, sessionRow } = await import('../../web/src/lib/session.js');

@@ -34,12 +34,12 @@ describe('a trial kept in the module', () => {
     const a = await jf.estimate(whole.value.trial, request);
     const b = await jf.estimate(meta(kept.value.trial), request, (done, total, stage) => calls.push([done, total, stage]));
     expect(a.ok && b.ok).toBe(true);
-    expect(b.value.results.map((r) => r.method)).toEqual(jf.ALL_METHODS);
+    expect(b.value.results.map((r) => r.method)).toEqual(jf.SURVEY_METHODS);
     // Same numbers, bit for bit: the same core code on the same data.
     expect(JSON.stringify(b.value.results)).toBe(JSON.stringify(a.value.results));
     expect(Array.from(b.value.poses.reference.transforms)).toEqual(Array.from(a.value.poses.reference.transforms));
     // One progress call per method, in order, before it runs.
-    expect(calls).toEqual(jf.ALL_METHODS.map((m, i) => [i, jf.ALL_METHODS.length, m]));
+    expect(calls).toEqual(jf.SURVEY_METHODS.map((m, i) => [i, jf.SURVEY_METHODS.length, m]));
     expect((await jf.releaseTrial(kept.value.handle)).value).toBe(true);
   });
 

@@ -17,7 +17,7 @@ describe('method registry', () => {
   it('the committed methods.json equals the bound methods() of the wasm module', () => {
     const bound = M.methods().map((m) => ({ ...m }));
     expect(committed).toEqual(bound);
-    expect(bound.length).toBe(14);
+    expect(bound.length).toBe(15);  // the survey's ten axis methods, four centre methods, fused
   });
 
   it('gives every method a distinct id and a distinct #rrggbb colour', () => {

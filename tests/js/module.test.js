@@ -33,7 +33,7 @@ describe('estimate', () => {
   it('runs every method with "all" and gives labels for the segments', async () => {
     const r = await jf.estimate(sim.trial, { ...seg(), method: 'all' });
     expect(r.ok).toBe(true);
-    expect(r.value.results.map((x) => x.method)).toEqual(jf.ALL_METHODS);
+    expect(r.value.results.map((x) => x.method)).toEqual(jf.SURVEY_METHODS);
     expect(r.value.poses.reference.labels).toEqual(['R1', 'R2', 'R3', 'R4']);
     // A hinge has no well-defined centre: the centre methods say so.
     for (const m of jf.CENTRE_METHODS) {

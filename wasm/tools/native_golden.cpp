@@ -32,7 +32,9 @@ int main() {
   for (const Case& c : cases) {
     const SimulatedTrial sim = simulateCase(c);
     AnalysisRequest q = requestFor(sim);
-    for (int k = 0; k < kMethodCount; ++k) q.methods.push_back(static_cast<Method>(k));
+    // The survey's axis methods and the centres, as "all" runs them (fused needs landmarks).
+    for (Method m : axisMethods()) q.methods.push_back(m);
+    for (Method m : centreMethods()) q.methods.push_back(m);
     q.estimate.bootstrap = 20;
     const Analysis a = analyse(sim.trial, q);
     std::printf("%s{\"scenario\":\"%s\",\"noise\":\"%s\",\"romDeg\":%g,\"seed\":%d,\"ball\":%s,\"firstSample\":%.17g,\"results\":[",

@@ -389,6 +389,20 @@ void lockedPrior(AccuracySummary& out, const Trial& trial, const SegmentPoses& r
   out.eq3Mm = combine(out.observedEq3Mm, out.priorEq3Mm);
   out.angleDeg = combine(out.observedAngleDeg, out.priorAngleDeg);
   out.centreMm = combine(out.observedCentreMm, out.priorCentreMm);
+  // The covariances the fusion weighs by (analysis/fusion.h) carry the prior too: each is scaled
+  // by the ratio of the combined to the observed 95th percentile (the angles of an axis by the
+  // angle's, its point by Eq. 3's), so that they are no narrower than the error stated beside them.
+  auto ratio = [](const ErrorQuantiles& combined, const ErrorQuantiles& observed) {
+    return observed.p95 > 0 && std::isfinite(combined.p95 / observed.p95) ? combined.p95 / observed.p95 : 1.0;
+  };
+  if (r.isAxis) {
+    const double sa = ratio(out.angleDeg, out.observedAngleDeg), sp = ratio(out.eq3Mm, out.observedEq3Mm);
+    const Eigen::Vector4d scale(sa, sa, sp, sp);
+    out.axisCovariance = scale.asDiagonal() * out.axisCovariance * scale.asDiagonal();
+  } else {
+    const double sc = ratio(out.centreMm, out.observedCentreMm);
+    out.centreCovariance *= sc * sc;
+  }
 }
 
 }  // namespace

@@ -29,8 +29,8 @@ export function loadModule() {
   return modulePromise;
 }
 
-export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, describe, formatG, reproductionCsv } from './results.js';
-import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS, parseFrameRange } from './results.js';
+export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, SURVEY_METHODS, describe, formatG, reproductionCsv } from './results.js';
+import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS, SURVEY_METHODS, parseFrameRange } from './results.js';
 
 import { failure as fail } from './errors.js';
 
@@ -231,7 +231,7 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
     if (r.ok) for (const res of r.value.results) res.defaultMethodReason = pick.reason;
     return r;
   }
-  if (methods === 'all') methods = ALL_METHODS.filter((m) => m !== 'fused');  // the survey's and the centres: fused on request
+  if (methods === 'all') methods = SURVEY_METHODS;  // the survey's and the centres: fused on request
   else if (methods === 'axes') methods = AXIS_METHODS;
   else if (methods === 'centres') methods = CENTRE_METHODS;
   if (!Array.isArray(methods)) methods = [methods];

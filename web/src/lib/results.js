@@ -11,6 +11,9 @@ export { METHODS };
 export const AXIS_METHODS = METHODS.filter((m) => m.kind === 'axis').map((m) => m.id);
 export const CENTRE_METHODS = METHODS.filter((m) => m.kind === 'centre').map((m) => m.id);
 export const ALL_METHODS = METHODS.map((m) => m.id);
+/** What `method: 'all'` runs: the survey's axis methods and the centre methods, side by side
+ *  (fused, which needs the anatomy, on request). */
+export const SURVEY_METHODS = [...AXIS_METHODS, ...CENTRE_METHODS];
 
 /** Human names of the methods, as the survey calls them. */
 export const METHOD_NAMES = Object.fromEntries(METHODS.map((m) => [m.id, m.name]));
