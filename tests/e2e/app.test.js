@@ -188,12 +188,13 @@ function suite(name, target) {
     });
 
     it('assigns markers by clicking them in the list and in the 3D view', async () => {
+      // RLFE: a landmark of the knee, in neither segment.
       await page.check('input[name=assign][value=moving]');
-      await page.click('#marker-list [data-m]:has-text("RTHI1")');
-      expect((await page.inputValue('#moving')).split(',')).toContain('RTHI1');
+      await page.click('#marker-list [data-m]:has-text("RLFE")');
+      expect((await page.inputValue('#moving')).split(',')).toContain('RLFE');
       expect(await page.textContent('#results')).toMatch(/segments changed since this estimate/);
-      // In the view: click where the viewer draws RTHI1, which removes it again.
-      const m = await page.evaluate(() => window.jointfit.store.recording.trial.labels.indexOf('RTHI1'));
+      // In the view: click where the viewer draws RLFE, which removes it again.
+      const m = await page.evaluate(() => window.jointfit.store.recording.trial.labels.indexOf('RLFE'));
       await page.locator('#viewer canvas').scrollIntoViewIfNeeded();
       const box = await page.locator('#viewer canvas').boundingBox();
       const [x, y] = await page.evaluate((i) => window.jointfit.viewer.markerScreenPosition(i), m);
@@ -205,7 +206,7 @@ function suite(name, target) {
       const under = await page.evaluate(([px, py]) => document.elementFromPoint(px, py)?.tagName, [box.x + x, box.y + y]);
       expect(under).toBe('CANVAS');
       await page.mouse.click(box.x + x, box.y + y);
-      expect((await page.inputValue('#moving')).split(',')).not.toContain('RTHI1');
+      expect((await page.inputValue('#moving')).split(',')).not.toContain('RLFE');
       // Hiding the other markers leaves only the two segments' markers drawn.
       await page.uncheck('#show-others');
       const visible = await page.evaluate(() => Array.from(window.jointfit.viewer.visible).reduce((a, b) => a + b, 0));
@@ -394,6 +395,7 @@ function suite(name, target) {
       const before = { bootstrap: await page.inputValue('#bootstrap'), accuracy: await page.inputValue('#accuracy') };
       await page.fill('#bootstrap', '50');
       await page.fill('#accuracy', '4');
+      await page.selectOption('#method', 'sara');  // the session above left its trial's fused method chosen
       await page.evaluate(() => {
         window.__staged = null;
         const el = document.getElementById('status');
