@@ -119,6 +119,6 @@ await ctx.close();
 out({ bench: 'app-first-paint', median_s: median(runs.paint) });
 out({ bench: 'app-core-ready', median_s: median(runs.ready) });
 out({ bench: 'app-example-to-axis', median_s: median(runs.example), status: 'load + suggest + SARA with 200 bootstrap and 100-trial expected error' });
-out({ bench: 'app-right-knee-to-axis', median_s: median(runs.knee), status: 'read + suggest + SARA with 200 bootstrap and 100-trial expected error' });
+out({ bench: 'app-right-knee-to-axis', median_s: median(runs.knee), status: 'read + suggest + the default (fused: SARA with the epicondyle prior) with 200 bootstrap and 100-trial expected error' });
 for (const trials of [0, 100])
   out({ bench: 'app-right-knee-estimate', trials, median_s: median(accuracyRuns[trials]), status: `SARA + 200 bootstrap${trials ? ' + expected error, 100 trials' : ''}` });

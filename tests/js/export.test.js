@@ -188,6 +188,8 @@ describe('jointfit session', () => {
       expect(row.moving.sort()).toEqual([`${s}THI`, `${s}THIB`, `${s}THID`].sort());
       expect(row.reference.length).toBeGreaterThanOrEqual(4);
     }
+    // The fused rows take their prior from the static trial's landmarks.
+    for (const row of json.rows) expect([row.file, row.fusion?.priorSource]).toEqual([row.file, 'static']);
     const hips = json.static.hips;
     process.stderr.write(`session hips: mirror ${hips.mirrorMm.toFixed(1)} mm, from Harrington ${hips.rightFromPredictionMm.toFixed(1)} / ${hips.leftFromPredictionMm.toFixed(1)} mm\n`);
     expect(hips.mirrorMm).toBeLessThan(10);

@@ -515,6 +515,16 @@ val analyseOn(const Trial& t, val request, val onProgress) {
       if (p != kPriorNames[0] && p != kPriorNames[1]) return error("invalid-input", "prior must be anatomical or none");
       q.prior.use = p == kPriorNames[0];
     }
+    // "priorTrial": { bytes, fileName } of a static trial whose landmarks give the prior
+    // (analysis/fusion.h; the session's static trial), read here and kept for the analysis.
+    Trial priorTrial;
+    if (has(request, "priorTrial")) {
+      const val pt = request["priorTrial"];
+      const ReadOutcome r = readPulled(pt["bytes"], has(pt, "fileName") ? pt["fileName"].as<std::string>() : std::string());
+      if (!r.ok) return error(r.error.code, "the static trial for the prior: " + r.error.message);
+      priorTrial = r.recording.trial;
+      q.prior.staticTrial = &priorTrial;
+    }
     for (const std::string& name : emscripten::vecFromJSArray<std::string>(request["methods"])) {
       Method m;
       if (!methodFromName(name, m)) return error("invalid-input", "unknown method \"" + name + "\"");

@@ -268,11 +268,23 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
             fn.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, fm, fn, eo, q.pose);
           }
         }
+        // The static trial's landmarks when one is given (a session), else this trial's own; a
+        // static trial without them falls back to this trial's, and says so.
         if (joint == JointName::Hip) {
-          const CentrePrior hp = hipPrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+          CentrePrior hp = hipPrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+          if (!hp.ok && q.prior.staticTrial) {
+            const std::string why = hp.message;
+            hp = hipPrior(trial, a.reference, a.data, side, nullptr);
+            if (hp.ok) fn.warnings.push_back("the static trial gave no hip prior (" + why + "): this trial's pelvis markers did");
+          }
           r = fusedResult(fn, &hp, nullptr, a.data);
         } else {
-          const AxisPrior kp = kneePrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+          AxisPrior kp = kneePrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+          if (!kp.ok && q.prior.staticTrial) {
+            const std::string why = kp.message;
+            kp = kneePrior(trial, a.reference, a.data, side, nullptr);
+            if (kp.ok) fn.warnings.push_back("the static trial gave no knee prior (" + why + "): this trial's epicondyles did");
+          }
           r = fusedResult(fn, nullptr, &kp, a.data);
         }
       }

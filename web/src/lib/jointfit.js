@@ -259,6 +259,11 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
   if (request.joint != null) anatomy.joint = request.joint;
   if (landmarks) anatomy.landmarks = landmarks;
   if (request.fileName ?? trial.fileName) anatomy.fileName = String(request.fileName ?? trial.fileName);
+  // A static trial ({ bytes, fileName }) whose landmarks give the prior (the session's).
+  if (request.priorTrial != null) {
+    if (!(request.priorTrial.bytes instanceof Uint8Array)) return fail('invalid-input', 'priorTrial needs { bytes: Uint8Array, fileName }');
+    anatomy.priorTrial = { bytes: request.priorTrial.bytes, fileName: String(request.priorTrial.fileName ?? '') };
+  }
   // The anatomical prior of the `fused` method (analysis/fusion.h): 'anatomical' (default) or 'none'.
   if (request.prior != null) {
     if (request.prior !== 'none' && request.prior !== 'anatomical') return fail('invalid-input', `prior "${request.prior}" is not one of anatomical, none`);

@@ -78,6 +78,8 @@ export function sessionRow(trial) {
   row.expectedError = r.accuracy ? describeAccuracy(r.accuracy) : null;
   if (r.accuracy) row.accuracy = { ...(r.accuracy.eq3Mm ? { eq3P95Mm: r.accuracy.eq3Mm.p95, angleP95Deg: r.accuracy.angleDeg.p95 } : { centreP95Mm: r.accuracy.centreMm.p95 }) };
   row.warnings = Array.from(r.warnings ?? []);
+  if (r.fusion) row.fusion = { functionalMethod: r.fusion.functionalMethod, prior: r.fusion.prior, priorSource: r.fusion.priorSource,
+    functionalWeight: fmt(r.fusion.functionalWeight, 3), anatomicalWeight: fmt(r.fusion.anatomicalWeight, 3), agree: r.fusion.agree };
   row.virtualMarkers = trial.virtualLabels ?? [];
   return row;
 }
@@ -139,6 +141,7 @@ export async function runSession(api, files, options = {}) {
   const progress = options.onProgress ?? (() => {});
   const staticName = options.static ?? files.find((f) => isStaticName(f.name))?.name ?? null;
   const functional = files.filter((f) => f.name !== staticName);
+  const staticFile = staticName ? files.find((f) => f.name === staticName) : null;
   const trials = [];
   const total = functional.length + (staticName ? 1 : 0);
   for (let i = 0; i < functional.length; i++) {
@@ -162,6 +165,9 @@ export async function runSession(api, files, options = {}) {
       ...(options.prior ? { prior: options.prior } : {}),
       ...(options.artefactPrior ? { artefactPrior: options.artefactPrior } : {}) };
     t.corrected = Boolean(own.reference || own.landmarks);
+    // The fused answer takes its prior from the static trial's landmarks (this trial's own when
+    // the static trial has none).
+    if (t.method === 'fused' && staticFile) t.request.priorTrial = { bytes: staticFile.bytes.slice(0), fileName: staticFile.name };
     progress(i, total, `${f.name}: estimating (${t.method})`);
     const r = await api.estimate(rec.value.trial, t.request);
     if (!r.ok) { t.error = `${r.error.message} [${r.error.code}]`; continue; }
