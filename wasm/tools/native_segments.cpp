@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/plausibility.h"
 #include "analysis/segments.h"
 #include "readers/recording.h"
 
@@ -18,39 +19,10 @@ using namespace jointfit;
 
 namespace {
 
-const char* partName(BodyPart p) {
-  switch (p) {
-    case BodyPart::Pelvis: return "pelvis";
-    case BodyPart::Thigh: return "thigh";
-    case BodyPart::Shank: return "shank";
-    case BodyPart::Foot: return "foot";
-    case BodyPart::Trunk: return "trunk";
-    case BodyPart::UpperArm: return "upper-arm";
-    case BodyPart::Forearm: return "forearm";
-    case BodyPart::Hand: return "hand";
-    case BodyPart::Head: return "head";
-    default: return "other";
-  }
-}
-
 std::string labelsOf(const Trial& t, const std::vector<int>& markers) {
   std::string s;
   for (int m : markers) s += (s.empty() ? "" : ",") + t.labels[static_cast<std::size_t>(m)];
   return s;
-}
-
-// SD over frames of the distance between two markers (frames where both are visible).
-double distanceSd(const Trial& t, int a, int b) {
-  double sum = 0, sum2 = 0;
-  int n = 0;
-  for (int f = 0; f < t.frames; ++f) {
-    if (!t.visible(f, a) || !t.visible(f, b)) continue;
-    const double d = (t.at(f, a) - t.at(f, b)).norm();
-    sum += d;
-    sum2 += d * d;
-    ++n;
-  }
-  return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0.0;
 }
 
 }  // namespace
@@ -78,7 +50,7 @@ int main(int argc, char** argv) {
       const Cluster& c = s.clusters[k];
       const bool ref = static_cast<int>(k) == s.reference, mov = static_cast<int>(k) == s.moving;
       std::printf("  %s [%s %s] sd %.2f  lab %.0f deg %.0f mm  %s\n", ref ? "REF" : mov ? "MOV" : "   ",
-                  partName(c.part), sideName(c.side), c.rigidityMm, c.labRotationDeg, c.labMotionMm,
+                  bodyPartName(c.part), sideName(c.side), c.rigidityMm, c.labRotationDeg, c.labMotionMm,
                   labelsOf(t, c.markers).c_str());
     }
     if (s.ok)
@@ -94,7 +66,7 @@ int main(int argc, char** argv) {
         std::printf("  distance SDs (mm) of the %s cluster:\n", k == s.reference ? "reference" : "moving");
         for (std::size_t x = 0; x < ms.size(); ++x) {
           std::printf("    %-8s", t.labels[static_cast<std::size_t>(ms[x])].c_str());
-          for (std::size_t y = 0; y < ms.size(); ++y) std::printf(" %6.2f", distanceSd(t, ms[x], ms[y]));
+          for (std::size_t y = 0; y < ms.size(); ++y) std::printf(" %6.2f", distanceSd(t, ms[x], ms[y], 0, t.frames - 1));
           std::printf("\n");
         }
       }
