@@ -743,11 +743,13 @@ Trial artefactHip(bool labelled, double artefactMm, std::uint64_t seed) {
 }  // namespace
 
 TEST(Segments, HipWithThighSkinArtefactGivesPelvisAndThigh) {
-  // Unlabelled markers are grouped by their distance SDs alone, up to 8 mm SD (kMaxAdaptiveSdMm):
-  // the 8 mm artefact needs the labels, and at 5 mm the linkage may leave one thigh marker out.
+  // Unlabelled markers are grouped by their distance SDs alone: up to 8 mm SD in the first phase
+  // of the linkage, up to 15 mm for the markers it leaves over (a thigh under skin artefact); it
+  // may leave one thigh marker out. At 8 mm, with the knee bending only 0-16 deg, the thigh moves
+  // against the shank barely more than against itself: without labels that is a limit.
   for (bool labelled : {true, false})
-    for (double mm : {5.0, 8.0}) {
-      if (!labelled && mm > 5) continue;
+    for (double mm : {5.0, 6.5, 8.0}) {
+      if (!labelled && mm > 7) continue;
       const Trial t = artefactHip(labelled, mm, 11);
       SegmentOptions o;
       o.fileName = "session_right_hip.c3d";

@@ -36,6 +36,9 @@ constexpr double kPairFrameBudget = 3e7;  // pair x frame distance evaluations (
 constexpr double kNoiseFactor = 3.0;
 constexpr double kMaxAdaptiveSdMm = 8.0;
 constexpr double kSeparation = 2.5;
+// Phase 2 of the linkage, for the markers left over: a segment under large skin artefact.
+constexpr double kOrphanSdMm = 15.0;
+constexpr double kOrphanSeparation = 1.5;
 // Still clusters (2.): markers that stay within kStillMm RMS of their mean lab position and turn
 // less than kStillDeg are not a moving body segment.
 constexpr double kStillMm = 8.0;
@@ -314,6 +317,8 @@ std::vector<std::vector<int>> labelGroups(const Trial& trial, const PairStats& p
   return out;
 }
 
+std::vector<int> withoutLooseMarkers(const PairStats& ps, std::vector<int> local);
+
 // ---- 2b. complete-linkage grouping of the markers no label places ------------------------------
 std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std::uint8_t>& taken, double thr0,
                                       double thrExt) {
@@ -366,6 +371,81 @@ std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std
     refreshNn(a);
     for (int k = 0; k < C; ++k)
       if (active[k] && k != a && (nn[k] == a || nn[k] == b)) refreshNn(k);
+  }
+  // Phase 2, the markers left over (groups of < 3): a limb segment whose skin moves by more than
+  // the 8 mm above (a thigh during hip motion, its distances varying by 5-20 mm) still moves with
+  // itself far more than against its neighbours. Left-over groups merge with each other while the
+  // merged group's worst pair SD is below kOrphanSdMm and every cluster already formed is
+  // kOrphanSeparation times farther from it; never with such a cluster.
+  // A group of >= 4 first gives up its loose markers (withoutLooseMarkers): a thigh marker that a
+  // nearly straight leg's shank group took in phase 1 deforms against it, and goes back.
+  for (int g = 0; g < C; ++g) {
+    if (!active[g] || members[g].size() < 4) continue;
+    const std::vector<int> kept = withoutLooseMarkers(ps, members[g]);
+    if (kept.size() == members[g].size()) continue;
+    std::vector<int> loose;
+    for (int c : members[g])
+      if (std::find(kept.begin(), kept.end(), c) == kept.end()) loose.push_back(c);
+    members[g] = kept;
+    // Each loose marker becomes a group of its own, in a free slot (a group merged away).
+    int slot = 0;
+    for (int c : loose) {
+      while (slot < C && (active[slot] || !members[slot].empty() || taken[slot])) ++slot;
+      if (slot == C) break;
+      members[slot] = {c};
+      active[slot] = 1;
+    }
+    for (int y = 0; y < C; ++y)
+      if (y != g && active[y]) {
+        double w = 0;
+        for (int i : members[g])
+          for (int j : members[y]) w = std::max(w, ps.d(i, j));
+        G[static_cast<std::size_t>(g) * C + y] = G[static_cast<std::size_t>(y) * C + g] = w;
+      }
+  }
+  std::vector<std::uint8_t> orphan(C, 0);
+  for (int g = 0; g < C; ++g) orphan[g] = active[g] && members[g].size() < 3;
+  // A refused phase-1 merge left its pair at +inf: the left-over groups' distances are taken
+  // afresh from the pair SDs (complete linkage: the worst pair between two groups).
+  auto worstBetween = [&](int x, int y) {
+    double w = 0;
+    for (int i : members[x])
+      for (int j : members[y]) w = std::max(w, ps.d(i, j));
+    return w;
+  };
+  for (int x = 0; x < C; ++x) {
+    if (!orphan[x]) continue;
+    for (int y = 0; y < C; ++y)
+      if (y != x && active[y]) G[static_cast<std::size_t>(x) * C + y] = G[static_cast<std::size_t>(y) * C + x] = worstBetween(x, y);
+  }
+  for (;;) {
+    int a = -1, b = -1;
+    double bestD = kOrphanSdMm;
+    for (int i = 0; i < C; ++i) {
+      if (!active[i] || !orphan[i]) continue;
+      for (int j = i + 1; j < C; ++j) {
+        const double d = G[static_cast<std::size_t>(i) * C + j];
+        if (active[j] && orphan[j] && d < bestD) { bestD = d; a = i; b = j; }
+      }
+    }
+    if (a < 0) break;
+    // Apart from the clusters already formed (the other left-over markers may be of this segment).
+    double sep = kInf;
+    for (int k = 0; k < C; ++k)
+      if (active[k] && !orphan[k] && k != a && k != b)
+        sep = std::min(sep, std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]));
+    if (sep < kOrphanSeparation * bestD) {
+      G[static_cast<std::size_t>(a) * C + b] = G[static_cast<std::size_t>(b) * C + a] = kInf;
+      continue;
+    }
+    for (int k = 0; k < C; ++k) {
+      if (!active[k] || k == a || k == b) continue;
+      const double v = std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]);
+      G[static_cast<std::size_t>(a) * C + k] = G[static_cast<std::size_t>(k) * C + a] = v;
+    }
+    active[b] = 0;
+    members[a].insert(members[a].end(), members[b].begin(), members[b].end());
+    members[b].clear();
   }
   std::vector<std::vector<int>> out;
   for (int g = 0; g < C; ++g)
