@@ -339,27 +339,17 @@ std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std
     for (int j = 0; j < C; ++j)
       if (j != i && active[j] && row[j] < nnd[i]) { nnd[i] = row[j]; nn[i] = j; }
   };
-  for (int i = 0; i < C; ++i) refreshNn(i);
-  for (;;) {
-    int best = -1;
-    double bestD = thrExt;
-    for (int i = 0; i < C; ++i)
-      if (active[i] && nn[i] >= 0 && nnd[i] < bestD) { bestD = nnd[i]; best = i; }
-    if (best < 0) break;
-    const int a = std::min(best, nn[best]), b = std::max(best, nn[best]);
-    if (bestD >= thr0) {
-      // Above the noise threshold: merge only a group that stays well apart from the rest.
-      double sep = kInf;
-      for (int k = 0; k < C; ++k)
-        if (active[k] && k != a && k != b)
-          sep = std::min(sep, std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]));
-      if (sep < kSeparation * bestD) {
-        G[static_cast<std::size_t>(a) * C + b] = G[static_cast<std::size_t>(b) * C + a] = kInf;
-        refreshNn(a);
-        refreshNn(b);
-        continue;
-      }
-    }
+  // The smallest over the other active groups k (not those `skip` marks) of the merged group's
+  // worst pair SD to k: how far the group a + b would stay from the rest.
+  auto separation = [&](int a, int b, const std::vector<std::uint8_t>* skip) {
+    double sep = kInf;
+    for (int k = 0; k < C; ++k)
+      if (active[k] && k != a && k != b && !(skip && (*skip)[k]))
+        sep = std::min(sep, std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]));
+    return sep;
+  };
+  // Group b into group a (complete linkage: a's worst pair SD to every other group).
+  auto merge = [&](int a, int b) {
     for (int k = 0; k < C; ++k) {
       if (!active[k] || k == a || k == b) continue;
       const double v = std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]);
@@ -368,6 +358,23 @@ std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std
     active[b] = 0;
     members[a].insert(members[a].end(), members[b].begin(), members[b].end());
     members[b].clear();
+  };
+  for (int i = 0; i < C; ++i) refreshNn(i);
+  for (;;) {
+    int best = -1;
+    double bestD = thrExt;
+    for (int i = 0; i < C; ++i)
+      if (active[i] && nn[i] >= 0 && nnd[i] < bestD) { bestD = nnd[i]; best = i; }
+    if (best < 0) break;
+    const int a = std::min(best, nn[best]), b = std::max(best, nn[best]);
+    // Above the noise threshold: merge only a group that stays well apart from the rest.
+    if (bestD >= thr0 && separation(a, b, nullptr) < kSeparation * bestD) {
+      G[static_cast<std::size_t>(a) * C + b] = G[static_cast<std::size_t>(b) * C + a] = kInf;
+      refreshNn(a);
+      refreshNn(b);
+      continue;
+    }
+    merge(a, b);
     refreshNn(a);
     for (int k = 0; k < C; ++k)
       if (active[k] && k != a && (nn[k] == a || nn[k] == b)) refreshNn(k);
@@ -377,6 +384,16 @@ std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std
   // itself far more than against its neighbours. Left-over groups merge with each other while the
   // merged group's worst pair SD is below kOrphanSdMm and every cluster already formed is
   // kOrphanSeparation times farther from it; never with such a cluster.
+  // Group x's complete-linkage SD to every other active group, from the pair SDs.
+  auto linkFromPairs = [&](int x) {
+    for (int y = 0; y < C; ++y) {
+      if (y == x || !active[y]) continue;
+      double w = 0;
+      for (int i : members[x])
+        for (int j : members[y]) w = std::max(w, ps.d(i, j));
+      G[static_cast<std::size_t>(x) * C + y] = G[static_cast<std::size_t>(y) * C + x] = w;
+    }
+  };
   // A group of >= 4 first gives up its loose markers (withoutLooseMarkers): a thigh marker that a
   // nearly straight leg's shank group took in phase 1 deforms against it, and goes back.
   for (int g = 0; g < C; ++g) {
@@ -395,29 +412,14 @@ std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std
       members[slot] = {c};
       active[slot] = 1;
     }
-    for (int y = 0; y < C; ++y)
-      if (y != g && active[y]) {
-        double w = 0;
-        for (int i : members[g])
-          for (int j : members[y]) w = std::max(w, ps.d(i, j));
-        G[static_cast<std::size_t>(g) * C + y] = G[static_cast<std::size_t>(y) * C + g] = w;
-      }
+    linkFromPairs(g);
   }
   std::vector<std::uint8_t> orphan(C, 0);
   for (int g = 0; g < C; ++g) orphan[g] = active[g] && members[g].size() < 3;
   // A refused phase-1 merge left its pair at +inf: the left-over groups' distances are taken
-  // afresh from the pair SDs (complete linkage: the worst pair between two groups).
-  auto worstBetween = [&](int x, int y) {
-    double w = 0;
-    for (int i : members[x])
-      for (int j : members[y]) w = std::max(w, ps.d(i, j));
-    return w;
-  };
-  for (int x = 0; x < C; ++x) {
-    if (!orphan[x]) continue;
-    for (int y = 0; y < C; ++y)
-      if (y != x && active[y]) G[static_cast<std::size_t>(x) * C + y] = G[static_cast<std::size_t>(y) * C + x] = worstBetween(x, y);
-  }
+  // afresh from the pair SDs.
+  for (int x = 0; x < C; ++x)
+    if (orphan[x]) linkFromPairs(x);
   for (;;) {
     int a = -1, b = -1;
     double bestD = kOrphanSdMm;
@@ -430,22 +432,11 @@ std::vector<std::vector<int>> linkage(const PairStats& ps, const std::vector<std
     }
     if (a < 0) break;
     // Apart from the clusters already formed (the other left-over markers may be of this segment).
-    double sep = kInf;
-    for (int k = 0; k < C; ++k)
-      if (active[k] && !orphan[k] && k != a && k != b)
-        sep = std::min(sep, std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]));
-    if (sep < kOrphanSeparation * bestD) {
+    if (separation(a, b, &orphan) < kOrphanSeparation * bestD) {
       G[static_cast<std::size_t>(a) * C + b] = G[static_cast<std::size_t>(b) * C + a] = kInf;
       continue;
     }
-    for (int k = 0; k < C; ++k) {
-      if (!active[k] || k == a || k == b) continue;
-      const double v = std::max(G[static_cast<std::size_t>(a) * C + k], G[static_cast<std::size_t>(b) * C + k]);
-      G[static_cast<std::size_t>(a) * C + k] = G[static_cast<std::size_t>(k) * C + a] = v;
-    }
-    active[b] = 0;
-    members[a].insert(members[a].end(), members[b].begin(), members[b].end());
-    members[b].clear();
+    merge(a, b);
   }
   std::vector<std::vector<int>> out;
   for (int g = 0; g < C; ++g)
