@@ -25,6 +25,15 @@ const read = async (path) => {
 };
 const apply = (T, f, p) => [0, 1, 2].map((r) => T[12 * f + 3 * r] * p[0] + T[12 * f + 3 * r + 1] * p[1] + T[12 * f + 3 * r + 2] * p[2] + T[12 * f + 9 + r]);
 
+describe('the fused result in words', () => {
+  it('names the prior, where its landmarks came from, and the two weights', async () => {
+    const { describeFusion } = await import('../../web/src/lib/results.js');
+    const u = { functionalMethod: 'score', prior: 'harrington-2007', functionalWeight: 0.56, anatomicalWeight: 0.44, differenceMm: 11.4, agree: true };
+    expect(describeFusion({ ...u, priorSource: 'trial' })).toBe("functional (score) 56 %, anatomical (harrington-2007, from this trial's landmarks) 44 %; they differ by 11.4 mm (agree at the 99 % level)");
+    expect(describeFusion({ ...u, priorSource: 'static', agree: false })).toMatch(/from the static trial's landmarks\) 44 %.*\(disagree at the 99 % level\)/);
+  });
+});
+
 describe('session identity (file-name fallback)', () => {
   it('reads joint and side from the lab\'s file names', () => {
     expect(identityFromFileName('Test_func_rknee.c3d')).toEqual({ side: 'right', joint: 'knee' });

@@ -64,10 +64,11 @@ export function fusionJson(u) {
     chiSquare: u.chiSquare, chiSquare99: u.chiSquare99, agree: u.agree, differenceMm: u.differenceMm };
 }
 
-/** "functional (score) 61 %, anatomical (harrington-2007) 39 %; they differ by 8.1 mm (agree)". */
+/** "functional (score) 61 %, anatomical (harrington-2007, from this trial's landmarks) 39 %; they differ by 8.1 mm (agree ...)". */
 export function describeFusion(u) {
   const pc = (w) => `${Math.round(100 * w)} %`;
-  return `functional (${u.functionalMethod}) ${pc(u.functionalWeight)}, anatomical (${u.prior}, from the ${u.priorSource} trial) ${pc(u.anatomicalWeight)}; ` +
+  const from = u.priorSource === 'static' ? "the static trial's landmarks" : "this trial's landmarks";
+  return `functional (${u.functionalMethod}) ${pc(u.functionalWeight)}, anatomical (${u.prior}, from ${from}) ${pc(u.anatomicalWeight)}; ` +
     `they differ by ${u.differenceMm.toFixed(1)} mm${u.differenceDeg != null ? ` and ${u.differenceDeg.toFixed(1)} deg` : ''} (${u.agree ? 'agree' : 'disagree'} at the 99 % level)`;
 }
 
