@@ -251,16 +251,10 @@ void jointAndSide(const Trial& trial, const std::vector<int>& reference, const s
   if (side == Side::Unknown) side = sideOfMarkers(trial, moving);
   if (side == Side::Unknown) side = sideOfMarkers(trial, reference);
   if (side == Side::Unknown) side = sideFromFileName(q.fileName);
-  joint = q.joint;
-  if (joint == JointName::Unknown) {
-    const BodyPart pr = partOfMarkers(trial, reference), pm = partOfMarkers(trial, moving);
-    if ((pr == BodyPart::Pelvis && pm == BodyPart::Thigh) || (pr == BodyPart::Thigh && pm == BodyPart::Pelvis))
-      joint = JointName::Hip;
-    else if ((pr == BodyPart::Thigh && pm == BodyPart::Shank) || (pr == BodyPart::Shank && pm == BodyPart::Thigh))
-      joint = JointName::Knee;
-    else
-      joint = jointFromFileName(q.fileName);
-  }
+  // The joint as the analysis names it (analysis/anatomy.h); the fusion has priors for a hip and
+  // a knee only, so any other joint counts as unknown here.
+  joint = namedJoint(trial, reference, moving, q);
+  if (joint != JointName::Hip && joint != JointName::Knee) joint = JointName::Unknown;
   if (joint == JointName::Unknown) {
     // By the landmarks: pelvis landmarks and no epicondyles, a hip; epicondyles and no pelvis, a knee.
     const bool pelvis = findPelvisLandmarks(trial).ok(), knee = side != Side::Unknown && proposeLandmarks(trial, side).size() == 2;
