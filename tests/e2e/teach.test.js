@@ -183,6 +183,44 @@ describe.skipIf(!existsSync(HTML))('teaching mode from file://', () => {
     expect(await page.isEnabled('#teach-run')).toBe(true);
   });
 
+  it('shows functional, anatomical and fused error against RoM, the crossing and the weights from the core\'s study', async () => {
+    await page.selectOption('#teach-fusion-joint', 'knee');
+    await page.fill('#teach-fusion-trials', '4');
+    await page.fill('#teach-fusion-seed', '2');
+    await page.click('#teach-fusion-run');
+    await page.waitForSelector('#teach-fusion[data-state="done"]', { timeout: 180000 });
+    const rows = await page.$$eval('#teach-fusion-table tbody tr', (trs) => trs.map((tr) => ({
+      rom: Number(tr.dataset.rom), f: Number(tr.dataset.functional), a: Number(tr.dataset.anatomical), u: Number(tr.dataset.fused) })));
+    const { fusionStudyRoms, fusionStudy } = await import('../../web/src/lib/jointfit.js');
+    const roms = (await fusionStudyRoms('knee')).value;
+    expect(rows.map((r) => r.rom)).toEqual(roms);
+    // The page shows the core's numbers (the same study in Node, same seed).
+    const first = (await fusionStudy({ joint: 'knee', romDeg: roms[0], trials: 4, seed: 2 })).value;
+    expect(rows[0].f).toBeCloseTo(first.functionalMm.median, 9);
+    expect(rows[0].u).toBeCloseTo(first.fusedMm.median, 9);
+    // The lesson: the anatomy wins at the smallest RoM, SARA at the largest, the fused answer stays near the better.
+    expect(rows[0].a).toBeLessThan(rows[0].f);
+    expect(rows.at(-1).f).toBeLessThan(rows.at(-1).a);
+    for (const r of rows) expect(r.u, `${r.rom}°`).toBeLessThanOrEqual(1.5 * Math.min(r.f, r.a));
+    expect(await page.textContent('#teach-fusion-notice')).toMatch(/the epicondyle line beats SARA up to \d+° and SARA wins from \d+°/);
+    // A bad value is an explicit message; the table of the last run stays.
+    await page.fill('#teach-fusion-trials', '0');
+    await page.click('#teach-fusion-run');
+    await page.waitForSelector('#teach-fusion[data-state="error"]');
+    expect(await page.textContent('#teach-fusion-status')).toMatch(/Subjects per RoM must be a whole number from 1 to 200/);
+    expect(await page.$$eval('#teach-fusion-table tbody tr', (trs) => trs.length)).toBe(roms.length);
+    await page.locator('#teach-fusion').screenshot({ path: `${SHOTS}/teach-fusion.png` });
+    // The hip, stopped after its first RoM.
+    await page.selectOption('#teach-fusion-joint', 'hip');
+    await page.fill('#teach-fusion-trials', '3');
+    await page.click('#teach-fusion-run');
+    await page.waitForFunction(() => Number(document.getElementById('teach-fusion').dataset.roms) >= 1, null, { timeout: 60000 });
+    await page.click('#teach-fusion-cancel');
+    await page.waitForSelector('#teach-fusion[data-state="cancelled"]', { timeout: 60000 });
+    expect(await page.textContent('#teach-fusion-table thead')).toMatch(/anatomy’s weight/);
+    expect(await page.textContent('#teach-fusion-notice')).toMatch(/Harrington’s regression|SCoRE/);
+  }, 300000);
+
   it('made no network request and logged no error', () => {
     expect(requests.filter((u) => !u.startsWith('file:') && !u.startsWith('data:') && !u.startsWith('blob:'))).toEqual([]);
     expect(errors).toEqual([]);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "analysis/analysis.h"
+#include "analysis/fusion_study.h"
 #include "analysis/prior.h"
 #include "analysis/virtual_markers.h"
 #include "estimators/block_bootstrap.h"
@@ -612,6 +613,73 @@ val simulate(val options) {
   });
 }
 
+// Teaching mode's study of the fusion at one RoM (analysis/fusion_study.h): each part's error
+// quartiles over the simulated subjects, the fused p95's coverage, and every subject's errors.
+val fusionStudyAt(val options) {
+  return guarded([&] {
+    FusionStudyOptions o;
+    if (!options.isUndefined() && !options.isNull()) {
+      if (has(options, "joint") && !jointFromName(options["joint"].as<std::string>(), o.joint))
+        return error("invalid-input", "joint must be knee or hip");
+      o.romDeg = num(options, "romDeg", o.romDeg);
+      o.trials = static_cast<int>(num(options, "trials", o.trials));
+      o.frames = static_cast<int>(num(options, "frames", o.frames));
+      o.artefactMm = num(options, "artefactMm", o.artefactMm);
+      o.accuracyTrials = static_cast<int>(num(options, "accuracyTrials", o.accuracyTrials));
+      o.seed = static_cast<std::uint64_t>(num(options, "seed", static_cast<double>(o.seed)));
+    }
+    if (o.joint != JointName::Knee && o.joint != JointName::Hip) return error("invalid-input", "joint must be knee or hip");
+    if (!(o.romDeg > 0 && o.romDeg <= kFusionStudyMaxRomDeg)) return error("invalid-input", "romDeg must be above 0 and at most 120");
+    if (!(o.trials >= 1 && o.trials <= kFusionStudyMaxTrials)) return error("invalid-input", "trials must be 1 to 200");
+    if (!(o.frames >= kFusionStudyMinFrames && o.frames <= kFusionStudyMaxFrames)) return error("invalid-input", "frames must be 50 to 5000");
+    if (!(o.artefactMm >= 0 && o.artefactMm <= kFusionStudyMaxArtefactMm)) return error("invalid-input", "artefactMm must be 0 to 30");
+    if (!(o.accuracyTrials >= 2 && o.accuracyTrials <= 1000)) return error("invalid-input", "accuracyTrials must be 2 to 1000");
+    const FusionStudySummary s = fusionStudy(o);
+    auto quartiles = [](const FusionStudyQuartiles& q) {
+      val v = val::object();
+      v.set("p25", q.p25);
+      v.set("median", q.median);
+      v.set("p75", q.p75);
+      return v;
+    };
+    val scores = val::array();
+    for (const FusionStudyScore& e : s.scores) {
+      val v = val::object();
+      v.set("functionalMm", e.functionalMm);
+      v.set("anatomicalMm", e.anatomicalMm);
+      v.set("fusedMm", e.fusedMm);
+      v.set("fusedP95Mm", e.fusedP95Mm);
+      v.set("anatomicalWeight", e.anatomicalWeight);
+      v.set("agree", e.agree);
+      v.set("message", e.message);
+      scores.call<void>("push", v);
+    }
+    val out = val::object();
+    out.set("joint", std::string(jointName(o.joint)));
+    out.set("romDeg", s.romDeg);
+    out.set("trials", s.trials);
+    out.set("failures", s.failures);
+    out.set("functionalMm", quartiles(s.functionalMm));
+    out.set("anatomicalMm", quartiles(s.anatomicalMm));
+    out.set("fusedMm", quartiles(s.fusedMm));
+    out.set("coverage", s.coverage);
+    out.set("anatomicalWeight", s.anatomicalWeight);
+    out.set("disagreements", s.disagreements);
+    out.set("scores", scores);
+    return okValue(out);
+  });
+}
+
+// The RoMs teaching mode sweeps for a joint ("knee" or "hip").
+val fusionStudyRomList(std::string joint) {
+  return guarded([&] {
+    JointName j = JointName::Unknown;
+    if (!jointFromName(joint, j) || (j != JointName::Knee && j != JointName::Hip)) return error("invalid-input", "joint must be knee or hip");
+    const std::vector<double>& r = fusionStudyRoms(j);
+    return okValue(f64(r.data(), r.size()));
+  });
+}
+
 ReproductionOptions reproductionOptions(const val& o) {
   ReproductionOptions r;
   if (o.isUndefined() || o.isNull()) return r;
@@ -976,4 +1044,6 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("suggestSegmentsKept", &suggestSegmentsKept);
   emscripten::function("writeTextKept", &writeTextKept);
   emscripten::function("checkHipCentres", &hipCentreCheck);
+  emscripten::function("fusionStudy", &fusionStudyAt);
+  emscripten::function("fusionStudyRoms", &fusionStudyRomList);
 }

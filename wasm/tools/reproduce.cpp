@@ -3,9 +3,12 @@
 //                      [--layout opposite|angled] [--global-rotation DEG] [--global-translation MM]
 //                      [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]
 //                      [--planes-mm MM] [--bias]
+//   jointfit_reproduce --fusion knee|hip [--trials N] [--seed S] [--artefact-mm MM] [--frames F]
 // Writes the CSV and, beside it, the same data as figures 3 and 4 (results.svg). --bias prints,
 // instead, the mean shift of the SARA axis toward each cluster per scenario-A/B cell
-// (simulation/axis_shift.h), the errors-in-variables bias behind the layout's effect.
+// (simulation/axis_shift.h), the errors-in-variables bias behind the layout's effect. --fusion
+// prints teaching mode's study instead (analysis/fusion_study.h): the functional, anatomical and
+// fused errors per RoM on the virtual hinge (knee) or the virtual hip.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +17,7 @@
 #include <string>
 
 #include "parallel_grid.h"
+#include "analysis/fusion_study.h"
 #include "simulation/axis_shift.h"
 
 using namespace jointfit;
@@ -25,6 +29,7 @@ static int usage(const char* msg) {
                "       [--global-translation MM] [--global-rotation DEG] [--min-pair-angle DEG]\n"
                "       [--fit-start best|algebraic|sara] [--schwartz-origin joint|midpoint|reference-centroid|moving-centroid]\n"
                "       [--planes-mm MM (Eq. 3 planes, default 10)] [--bias]\n"
+               "   or: jointfit_reproduce --fusion knee|hip [--trials N] [--seed S] [--artefact-mm MM] [--frames F]\n"
                "defaults: --angle-law symmetric --layout opposite --global-translation 100 --global-rotation 0\n"
                "          --min-pair-angle 2 --fit-start best --schwartz-origin joint --planes-mm 10\n",
                msg);
@@ -36,11 +41,14 @@ int main(int argc, char** argv) {
   std::string out = "results.csv";
   int threads = 0;
   bool bias = false;
+  std::string fusion;
+  bool trialsGiven = false;
+  FusionStudyOptions study;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
     const char* v = nullptr;
-    if (a == "--trials" && (v = value())) o.trials = std::atoi(v);
+    if (a == "--trials" && (v = value())) { o.trials = std::atoi(v); trialsGiven = true; }
     else if (a == "--seed" && (v = value())) o.seed = std::strtoull(v, nullptr, 10);
     else if (a == "--out" && (v = value())) out = v;
     else if (a == "--threads" && (v = value())) threads = std::atoi(v);
@@ -55,6 +63,11 @@ int main(int argc, char** argv) {
       o.planeOffsetMm = std::strtod(v, &end);
       if (end == v || *end || !(o.planeOffsetMm > 0 && o.planeOffsetMm <= 1000)) return usage("--planes-mm must be a number in (0, 1000]");
     } else if (a == "--bias") bias = true;
+    else if (a == "--fusion" && (v = value())) {
+      fusion = v;
+      if (fusion != "knee" && fusion != "hip") return usage("--fusion must be knee or hip");
+    } else if (a == "--artefact-mm" && (v = value())) study.artefactMm = std::atof(v);
+    else if (a == "--frames" && (v = value())) study.frames = std::atoi(v);
     else if (a == "--min-pair-angle" && (v = value())) o.estimate.minPairAngleDeg = std::atof(v);
     else if (a == "--fit-start" && (v = value())) {
       if (!fitStartFromName(v, o.estimate.fitStart)) return usage("--fit-start must be best, algebraic or sara");
@@ -66,6 +79,28 @@ int main(int argc, char** argv) {
   }
   if (o.trials < 1 || o.trials > 1000000) return usage("--trials must be between 1 and 1000000");
   if (o.globalTranslationMm < 0 || o.globalRotationDeg < 0) return usage("global motion must be non-negative");
+  if (!fusion.empty()) {
+    study.joint = fusion == "hip" ? JointName::Hip : JointName::Knee;
+    study.seed = o.seed;
+    if (trialsGiven) study.trials = o.trials;
+    if (study.trials > kFusionStudyMaxTrials) return usage("--trials must be at most 200 with --fusion");
+    if (!(study.artefactMm >= 0 && study.artefactMm <= kFusionStudyMaxArtefactMm)) return usage("--artefact-mm must be 0 to 30");
+    if (study.frames < kFusionStudyMinFrames || study.frames > kFusionStudyMaxFrames) return usage("--frames must be 50 to 5000");
+    // One line per RoM: each part's error quartiles over the subjects, the fused p95's coverage.
+    std::printf("joint,rom_deg,trials,failures,functional_median_mm,functional_p25_mm,functional_p75_mm,anatomical_median_mm,"
+                "anatomical_p25_mm,anatomical_p75_mm,fused_median_mm,fused_p25_mm,fused_p75_mm,fused_p95_coverage,"
+                "anatomical_weight,disagreements\n");
+    for (double rom : fusionStudyRoms(study.joint)) {
+      study.romDeg = rom;
+      const FusionStudySummary s = fusionStudy(study);
+      std::printf("%s,%g,%d,%d,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.3f,%.3f,%d\n", fusion.c_str(), rom, s.trials, s.failures,
+                  s.functionalMm.median, s.functionalMm.p25, s.functionalMm.p75, s.anatomicalMm.median, s.anatomicalMm.p25,
+                  s.anatomicalMm.p75, s.fusedMm.median, s.fusedMm.p25, s.fusedMm.p75, s.coverage, s.anatomicalWeight,
+                  s.disagreements);
+      std::fflush(stdout);
+    }
+    return 0;
+  }
   if (bias) {
     // One line per cell: SARA's mean shift (mm, SD over trials) toward each cluster at the joint.
     std::printf("scenario,noise,rom_deg,layout,angle_law,method,trials,failures,toward_moving_mean_mm,toward_moving_sd_mm,"

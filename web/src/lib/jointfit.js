@@ -403,6 +403,27 @@ export function convert(trial, format) {
     trial.firstFrame ?? 1, format));
 }
 
+// ---- teaching mode ---------------------------------------------------------------------------
+
+/**
+ * Teaching mode's study of the fusion at one RoM (core: analysis/fusion_study.h): simulated
+ * subjects of a virtual knee (the paper's hinge with palpated epicondyles) or hip (a pelvis with
+ * Harrington's regression), each analysed with `fused` and scored against the truth. options:
+ * { joint: 'knee' | 'hip', romDeg, trials, frames, artefactMm, accuracyTrials, seed }. Value: {
+ * romDeg, trials, failures, functionalMm / anatomicalMm / fusedMm: { p25, median, p75 },
+ * coverage (share of subjects whose fused p95 covers the true error), anatomicalWeight (median),
+ * disagreements, scores: per subject }.
+ */
+export function fusionStudy(options = {}) {
+  return call((M) => M.fusionStudy(options));
+}
+
+/** The RoMs teaching mode sweeps for 'knee' or 'hip' (from the core). */
+export async function fusionStudyRoms(joint) {
+  const r = await call((M) => M.fusionStudyRoms(String(joint)));
+  return r.ok ? { ok: true, value: Array.from(r.value) } : r;
+}
+
 // ---- virtual markers ------------------------------------------------------------------------
 
 /**

@@ -3,6 +3,8 @@
 //      the true axis in a 3D view with its Eq. 3 error (the page's core worker, request liveTrial).
 //   2. The experiment — the paper's grid on a pool of workers, Figs. 3 and 4 filling in as cells
 //      finish, the paper's §3 statements beside the curves, and the CSV of `jointfit reproduce`.
+//   3. Small motion needs the anatomy — functional, anatomical and fused error against RoM on the
+//      virtual hinge and a virtual hip (fusion-study.js, the core's analysis/fusion_study.h).
 //
 // For tests and scripts the DOM carries the state: #teach-live[data-state] ('computing' | 'ready'
 // | 'error') with data-seq (answers drawn so far); #teach-grid[data-state] ('idle' | 'running' |
@@ -16,6 +18,7 @@ import { METHODS } from './methods.js';
 import { GridRunner } from '../worker/grid-runner.js';
 import { GridPlots } from './plots.js';
 import { LiveView } from './live-view.js';
+import { FusionStudy } from './fusion-study.js';
 import { indexRows, HEADLINE, STATE_WORDS } from './annotations.js';
 import { el, download } from '../app/dom.js';
 import './teach.css';
@@ -203,6 +206,7 @@ export function mountTeaching(root, { core } = {}) {
   wrap.append(el('p', { class: 'teach-intro', text: 'Why does SARA survive skin-marker artefact when the fits do not? Change the simulated trial below and watch, then run the paper’s whole experiment.' }));
   const live = buildLive(wrap);
   const grid = buildGrid(wrap);
+  const fusion = new FusionStudy(wrap, core);
 
   // ---- 1. the live trial ---------------------------------------------------------------------
   const view = new LiveView($('teach-view'));
@@ -454,6 +458,7 @@ export function mountTeaching(root, { core } = {}) {
       if (ownCore) core.dispose();
       view.dispose();
       plots.destroy();
+      fusion.dispose();
       wrap.remove();
       delete root.teaching;
     },

@@ -180,6 +180,10 @@ export interface JointfitModule {
     Outcome<{ bytes: Uint8Array; labels: string[]; missingFrames: Int32Array; frames: number }>;
   /** two hip centres of a file compared in its pelvis frame (analysis/prior.h checkHipCentres) */
   checkHipCentres(bytes: Uint8Array, fileName: string, rightLabel: string, leftLabel: string): Outcome<HipCentreCheckData>;
+  /** teaching mode's study of the fusion at one RoM (analysis/fusion_study.h) */
+  fusionStudy(options: FusionStudyOptions): Outcome<FusionStudyData>;
+  /** the RoMs teaching mode sweeps for "knee" or "hip" */
+  fusionStudyRoms(joint: string): Outcome<Float64Array>;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
   /** readFile, keeping the decoded trial in the module under `handle` (until releaseTrial) */
@@ -195,6 +199,19 @@ export interface JointfitModule {
 export default function createJointfit(options?: object): Promise<JointfitModule>;
 
 export interface Quantiles { median: number; p95: number }
+
+export interface FusionStudyOptions {
+  joint?: 'knee' | 'hip'; romDeg?: number; trials?: number; frames?: number; artefactMm?: number; accuracyTrials?: number; seed?: number;
+}
+export interface FusionStudyQuartiles { p25: number; median: number; p75: number }
+export interface FusionStudyScore {
+  functionalMm: number; anatomicalMm: number; fusedMm: number; fusedP95Mm: number; anatomicalWeight: number; agree: boolean; message: string;
+}
+export interface FusionStudyData {
+  joint: string; romDeg: number; trials: number; failures: number;
+  functionalMm: FusionStudyQuartiles; anatomicalMm: FusionStudyQuartiles; fusedMm: FusionStudyQuartiles;
+  coverage: number; anatomicalWeight: number; disagreements: number; scores: FusionStudyScore[];
+}
 
 export interface HipCentreCheckData {
   frames: number;

@@ -103,6 +103,9 @@ const simple = {
   // Teaching mode (web/src/worker/live-trial.js): one virtual-joint trial, every axis method, each
   // scored by Eq. 3 in the design frame, in one round trip.
   liveTrial: ({ options }) => liveTrial(jf, options),
+  // Teaching mode's third section: the fusion study at one RoM (analysis/fusion_study.h).
+  fusionStudy: ({ options }) => jf.fusionStudy(options),
+  fusionStudyRoms: ({ joint }) => jf.fusionStudyRoms(joint),
   ping: async () => { await jf.loadModule(); return { ok: true, value: 'ready' }; },
   warmUp,
   warmGrid,

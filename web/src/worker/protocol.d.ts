@@ -3,7 +3,7 @@
 // Buffers are transferred where the sender gives them up (readTrial's bytes, every reply's typed
 // arrays). A reply with `fatal` means the core trapped: the page replaces the worker.
 import type {
-  AnalysisData, CellRow, GridCell, JointfitError, KeptTrial, RecordingData, ReproductionOptions, SegmentSuggestionData,
+  AnalysisData, CellRow, FusionStudyData, FusionStudyOptions, GridCell, JointfitError, KeptTrial, RecordingData, ReproductionOptions, SegmentSuggestionData,
   SimulationData, SimulationOptions, TrialData,
 } from '../wasm/jointfit.d.mts';
 
@@ -42,6 +42,9 @@ export type Requests = {
   checkHipCentres: { data: { bytes: ArrayBuffer | Uint8Array; fileName: string; right: string; left: string };
     value: { frames: number; right: Float64Array; left: Float64Array; predictedRight: Float64Array; predictedLeft: Float64Array;
       mirrorMm: number; rightFromPredictionMm: number; leftFromPredictionMm: number } };
+  /** teaching mode's study of the fusion at one RoM (lib/jointfit.js fusionStudy) */
+  fusionStudy: { data: { options: FusionStudyOptions }; value: FusionStudyData };
+  fusionStudyRoms: { data: { joint: 'knee' | 'hip' }; value: number[] };
   /** teaching mode: web/src/worker/live-trial.js */
   liveTrial: {
     data: { options: SimulationOptions & { fitStart?: 'best' | 'algebraic' | 'sara'; planeOffsetMm?: number; biasTrials?: number } };
