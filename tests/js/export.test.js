@@ -30,7 +30,8 @@ describe('the fused result in words', () => {
     const { describeFusion } = await import('../../web/src/lib/results.js');
     const u = { functionalMethod: 'score', prior: 'harrington-2007', functionalWeight: 0.56, anatomicalWeight: 0.44, differenceMm: 11.4, agree: true };
     expect(describeFusion({ ...u, priorSource: 'trial' })).toBe("functional (score) 56 %, anatomical (harrington-2007, from this trial's landmarks) 44 %; they differ by 11.4 mm (agree at the 99 % level)");
-    expect(describeFusion({ ...u, priorSource: 'static', agree: false })).toMatch(/from the static trial's landmarks\) 44 %.*\(disagree at the 99 % level\)/);
+    expect(describeFusion({ ...u, priorSource: 'static', agree: false })).toMatch(/from the static trial's landmarks\) 44 %.*\(disagree at the 99 % level\)$/);
+    expect(describeFusion({ ...u, priorSource: 'trial', functionalScale: 3.24 })).toMatch(/\(agree at the 99 % level\); the functional spread widened 3\.2× for the difference$/);
   });
 });
 

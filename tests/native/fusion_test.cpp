@@ -1,7 +1,8 @@
 // analysis/fusion.h with known truth: simulated hips and knees across the range of motion, thigh
-// soft-tissue artefact of 5-7 mm, truth = the regression (Harrington 2007 / the epicondyle line)
-// plus an individual deviation with the literature's spread. The generator below shares no code
-// with the code under test (its own pelvis geometry, its own Harrington formula, std::mt19937_64).
+// soft-tissue artefact of 5-7 mm (a drift not locked to the angle, or a translation locked to
+// it), truth = the regression (Harrington 2007 / the epicondyle line) plus an individual
+// deviation with the literature's spread. The generator below shares no code with the code under
+// test (its own pelvis geometry, its own Harrington formula, std::mt19937_64).
 // Checks: in every RoM band the fused median error is <= 1.2x the better of the functional and
 // the anatomical ones; the fused p95 covers the true error in >= 80 % of trials; a wrong landmark
 // triggers the disagreement warning. JOINTFIT_FUSION_TABLE=1 prints the tables (docs/fusion.md).
@@ -65,6 +66,11 @@ struct Artefact {
   }
 };
 
+// The artefact's family: Drift, a slow translation not locked to the angle (Artefact above);
+// Locked, a translation of the cluster linear in the joint's angles (the skin lags the bone in
+// step with the motion: Cappozzo et al. 1996), which moves the functional estimate itself.
+enum class Family { Drift, Locked };
+
 struct Case {
   Trial trial;
   std::vector<int> reference, moving;
@@ -76,7 +82,7 @@ struct Case {
 // A right hip: pelvis (RASI, LASI, RPSI, LPSI, SACR: the reference cluster, rigid) in its ISB frame,
 // the thigh cluster (RTHI1..4) about the true centre, flexion +-amp, abduction +-amp/2, rotation
 // +-amp/3, thigh artefact 5-7 mm.
-Case simulatedHip(std::uint64_t seed, double ampDeg, bool wrongLandmark = false) {
+Case simulatedHip(std::uint64_t seed, double ampDeg, bool wrongLandmark = false, Family family = Family::Drift) {
   Rand r(seed);
   Case c;
   const double pw = r.u(220, 270), pd = r.u(140, 175);
@@ -97,6 +103,12 @@ Case simulatedHip(std::uint64_t seed, double ampDeg, bool wrongLandmark = false)
   c.moving = {5, 6, 7, 8};
   const Artefact sta(r, r.u(5, 7));
   const double f1 = r.u(1.5, 3.0), f2 = r.u(1.0, 2.0), ph = r.u(0, 2 * kPi);
+  // Locked: off = M w, w the three angles each scaled to RMS 1, M Gaussian with |M|_F = 5-7 mm.
+  // (Its own stream, so that the drift family's trials stay as they were.)
+  Rand lr(seed ^ 0x6c6f636b6564ULL);
+  Matrix3d lock;
+  for (int i = 0; i < 9; ++i) lock(i % 3, i / 3) = lr.n();
+  lock *= lr.u(5, 7) / lock.norm();
   for (int f = 0; f < kFrames; ++f) {
     const double s = static_cast<double>(f) / kFrames;
     const Matrix3d Rp = rot(Vector3d(0.05 * std::sin(2 * kPi * s), 0.1 * std::sin(2 * kPi * 0.7 * s), 0.05));
@@ -109,7 +121,8 @@ Case simulatedHip(std::uint64_t seed, double ampDeg, bool wrongLandmark = false)
       if (wrongLandmark && m == 0) x += Vector3d(0, -60, 40);  // RASI misplaced: the pelvis read wrong
       put(t, f, m, Rp * x + tp + 0.3 * Vector3d(r.n(), r.n(), r.n()));
     }
-    const Vector3d off = sta.at(f);
+    const Vector3d w = std::sqrt(2.0) * Vector3d(std::sin(2 * kPi * f1 * s), std::sin(2 * kPi * f2 * s + ph), std::sin(2 * kPi * 0.8 * s));
+    const Vector3d off = family == Family::Locked ? Vector3d(lock * w) : sta.at(f);
     for (int m = 0; m < 4; ++m)
       put(t, f, 5 + m, Rp * (c.centre + Rt * thigh[static_cast<std::size_t>(m)]) + tp + off + 0.5 * Vector3d(r.n(), r.n(), r.n()));
   }
@@ -120,7 +133,7 @@ Case simulatedHip(std::uint64_t seed, double ampDeg, bool wrongLandmark = false)
 // epicondyles RLFE/RMFE (bone-fixed, each off by N(0, 5.8^2) per coordinate, the line turned by a
 // transepicondylar-to-flexion-axis angle of SD 3 deg), shank cluster (RTIB1..4) flexing about the
 // true axis through [0, rom] (uniform-ish sweep), small secondary rotations.
-Case simulatedKnee(std::uint64_t seed, double romDeg, bool wrongLandmark = false) {
+Case simulatedKnee(std::uint64_t seed, double romDeg, bool wrongLandmark = false, Family family = Family::Drift) {
   Rand r(seed);
   Case c;
   c.centre = Vector3d(0, 0, 0);
@@ -143,13 +156,19 @@ Case simulatedKnee(std::uint64_t seed, double romDeg, bool wrongLandmark = false
   c.moving = {6, 7, 8, 9};
   const Artefact sta(r, r.u(5, 7));
   const double f1 = r.u(1.5, 3.0);
+  // Locked: off = amp v (flexion - its mean) / its SD, v a random unit vector, amp 5-7 mm.
+  Rand lr(seed ^ 0x6c6f636b6564ULL);  // its own stream (the drift family's trials stay as they were)
+  Vector3d lockDir;
+  for (int c = 0; c < 3; ++c) lockDir[c] = lr.n();
+  lockDir = lockDir.normalized() * lr.u(5, 7);
   for (int f = 0; f < kFrames; ++f) {
     const double s = static_cast<double>(f) / kFrames;
     const Matrix3d Rb = rot(Vector3d(0.1 * std::sin(2 * kPi * s), 0.2 * std::sin(2 * kPi * 0.6 * s), 0.05 * s));
     const Vector3d tb(500 + 100 * s, 30 * std::sin(2 * kPi * s), 500);
     const double flex = rad(romDeg) * 0.5 * (1 - std::cos(2 * kPi * f1 * s));
     const Matrix3d Q = rot(c.axis * flex) * rot(Vector3d(rad(1.0) * std::sin(2 * kPi * 1.3 * s), 0, 0));
-    const Vector3d off = sta.at(f);
+    const double flexScore = (0.5 * (1 - std::cos(2 * kPi * f1 * s)) - 0.5) / std::sqrt(0.125);
+    const Vector3d off = family == Family::Locked ? Vector3d(lockDir * flexScore) : sta.at(f);
     for (int m = 0; m < 4; ++m)
       put(t, f, m, Rb * thigh[static_cast<std::size_t>(m)] + tb + off + 0.5 * Vector3d(r.n(), r.n(), r.n()));
     put(t, f, 4, Rb * lfe + tb + off);  // skin-mounted: the same artefact as the cluster
@@ -195,11 +214,11 @@ struct Band {
   int trials = 0, warnings = 0;
 };
 
-Band runBand(bool hip, double rom, int trials, std::uint64_t seed0) {
+Band runBand(bool hip, double rom, int trials, std::uint64_t seed0, Family family) {
   std::vector<double> err[3];
   int covered = 0, n = 0, warned = 0;
   for (int k = 0; k < trials; ++k) {
-    const Case c = hip ? simulatedHip(seed0 + k, rom) : simulatedKnee(seed0 + k, rom);
+    const Case c = hip ? simulatedHip(seed0 + k, rom, false, family) : simulatedKnee(seed0 + k, rom, false, family);
     AnalysisRequest q;
     q.reference = c.reference;
     q.moving = c.moving;
@@ -244,12 +263,16 @@ int trialsPerBand() {
   return s ? std::max(5, std::atoi(s)) : 20;
 }
 
-void checkBands(bool hip, const std::vector<double>& roms) {
+// The angle-locked family runs at least 40 trials a band: there the fused answer can at best
+// follow the anatomy (the functional one is biased far beyond its stated spread), and a median of
+// 20 trials varies by about 0.5 mm, a tenth of the epicondyle line's error.
+void checkBands(bool hip, const std::vector<double>& roms, Family family = Family::Drift) {
   const bool table = std::getenv("JOINTFIT_FUSION_TABLE") != nullptr;
   if (table) std::printf("| %s | %s | anatomical median (mm) | fused median (mm) | fused p95 coverage | disagreement warnings |\n|---|---|---|---|---|---|\n",
                          hip ? "hip amplitude" : "knee RoM", hip ? "SCoRE median (mm)" : "SARA median (mm, Eq. 3)");
   for (double rom : roms) {
-    const Band b = runBand(hip, rom, trialsPerBand(), hip ? 1000 : 2000);
+    const int trials = family == Family::Locked ? std::max(40, trialsPerBand()) : trialsPerBand();
+    const Band b = runBand(hip, rom, trials, hip ? 1000 : 2000, family);
     if (table)
       std::printf("| %s%g deg | %.1f | %.1f | %.1f | %.0f %% (%d trials) | %d |\n", hip ? "+-" : "", rom, b.median[0], b.median[1],
                   b.median[2], 100 * b.coverage, b.trials, b.warnings);
@@ -273,6 +296,35 @@ TEST(Fusion, CentresByInverseCovariance) {
   EXPECT_FALSE(g.agree);  // 60^2 / 200 = 18 > 11.34
 }
 
+TEST(Fusion, WidensTheFunctionalPartWhenTheTwoDisagree) {
+  // A functional centre (SD 10 mm) 30 mm from a prior of SD 5 mm: chi-square 900/125 = 7.2,
+  // beyond the 90 % level (6.25), so the functional covariance is widened until 900/(100 s + 25)
+  // = 3: s = 2.75, and the centre moves from 6 mm (plain inverse covariances) to
+  // 30 (1/275) / (1/275 + 1/25) = 2.5 mm.
+  const Matrix3d wide = 100 * Matrix3d::Identity(), narrow = 25 * Matrix3d::Identity();
+  const CentreFusion w = fuseCentres(Vector3d(30, 0, 0), wide, Vector3d::Zero(), narrow);
+  EXPECT_NEAR(w.functionalScale, 2.75, 1e-9);
+  EXPECT_NEAR(w.centre.x(), 2.5, 1e-9);
+  EXPECT_NEAR(w.chiSquare, 7.2, 1e-9);  // the agreement test on the covariances as given
+  EXPECT_TRUE(w.agree);
+  // The functional part the more certain one: the same rule, 900/(25 s + 100) = 3, s = 8, so the
+  // centre is 30 (1/200) / (1/200 + 1/100) = 10 mm (24 mm unwidened).
+  const CentreFusion s = fuseCentres(Vector3d(30, 0, 0), narrow, Vector3d::Zero(), wide);
+  EXPECT_NEAR(s.functionalScale, 8.0, 1e-9);
+  EXPECT_NEAR(s.centre.x(), 10.0, 1e-9);
+  // A difference the covariances expect: not widened.
+  EXPECT_EQ(fuseCentres(Vector3d(10, 0, 0), wide, Vector3d::Zero(), narrow).functionalScale, 1.0);
+  // An axis: a functional line 12 mm from the prior's (in u), the same rule in 4 parameters.
+  const AxisFrame f = AxisFrame::at(Vector3d::Zero(), Vector3d::UnitZ());
+  const Eigen::Matrix4d Cf = Eigen::Vector4d(4e-3, 4e-3, 25, 25).asDiagonal(), Ca = Eigen::Vector4d(1e-3, 1e-3, 4, 4).asDiagonal();
+  const AxisFusion a = fuseAxes(f, Cf, Eigen::Vector4d(0, 0, 12, 0), Ca);
+  // chi-square 144/29 = 4.97 < 7.78: not widened; 24 mm: 576/29 = 19.9: widened to 576/(25 s + 4) = 4.
+  EXPECT_EQ(a.functionalScale, 1.0);
+  const AxisFusion b = fuseAxes(f, Cf, Eigen::Vector4d(0, 0, 24, 0), Ca);
+  EXPECT_NEAR(b.functionalScale, (576.0 / 4.0 - 4.0) / 25.0, 1e-6);
+  EXPECT_FALSE(b.agree);
+}
+
 TEST(Fusion, AxesOnTheSphere) {
   // Two lines 4 deg apart with equal covariances: the fused direction halfway on the sphere.
   const AxisFrame f = AxisFrame::at(Vector3d(1, 2, 3), Vector3d(0, 0, 1));
@@ -291,6 +343,8 @@ TEST(Fusion, AxesOnTheSphere) {
 
 TEST(Fusion, HipAcrossAmplitudes) { checkBands(true, {6, 12, 32}); }
 TEST(Fusion, KneeAcrossRangesOfMotion) { checkBands(false, {8, 15, 45}); }
+TEST(Fusion, HipAcrossAmplitudesAngleLockedArtefact) { checkBands(true, {6, 12, 32}, Family::Locked); }
+TEST(Fusion, KneeAcrossRangesOfMotionAngleLockedArtefact) { checkBands(false, {8, 15, 45}, Family::Locked); }
 
 TEST(Fusion, WrongLandmarkTriggersTheDisagreementWarning) {
   for (int hip = 0; hip < 2; ++hip) {

@@ -311,6 +311,7 @@ val resultObject(const MethodOutput& out, int atFrame) {
       }
       fu.set("functionalWeight", u.functionalWeight);
       fu.set("anatomicalWeight", u.anatomicalWeight);
+      fu.set("functionalScale", u.functionalScale);
       fu.set("functionalErrorMm", q(u.functionalErrorMm));
       fu.set("anatomicalErrorMm", q(u.anatomicalErrorMm));
       fu.set("chiSquare", u.chiSquare);

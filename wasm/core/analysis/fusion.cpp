@@ -13,6 +13,7 @@
 #include "analysis/virtual_markers.h"
 #include "estimators/geometry.h"
 #include "util/rng.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 
@@ -21,14 +22,6 @@ namespace {
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 constexpr int kErrorSamples = 4000;
 constexpr std::uint64_t kFusionSeed = 0x667573ULL;  ///< "fus"
-
-double quantileOf(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(pos), hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 /// A square root L of a covariance (L L^T = C), through its eigen-decomposition (C may be singular).
 template <int N>
@@ -46,6 +39,39 @@ Eigen::Matrix<double, N, N> information(const Eigen::Matrix<double, N, N>& C) {
   const double top = std::max(es.eigenvalues().maxCoeff(), 1e-300);
   const Eigen::Matrix<double, N, 1> l = es.eigenvalues().cwiseMax(1e-12 * top);
   return es.eigenvectors() * l.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+}
+
+/// The scale s >= 1 of the functional covariance that a disagreement of the two parts calls for
+/// (docs/fusion.md, "When the two disagree"). The anatomical spread is the literature's; the
+/// functional one is the simulated trials' second moment, and those trials cannot see what the
+/// trial does not show: skin artefact locked to the joint angle moves the functional estimate
+/// itself (a thigh translation in step with flexion is a shifted axis), and at a small RoM the
+/// functional error's heavy tail is understated in some trials. So when the difference delta is
+/// beyond the 90 % level of its chi-square (N degrees of freedom, kChiSquare90), the functional
+/// covariance is widened until delta^T (s Cf + Ca)^-1 delta = N (the chi-square's mean: no longer
+/// surprising), by bisection on log s, at most kMaxFunctionalScale. The agreement test and its
+/// warning keep s = 1. The price: a wrong landmark pulls the fused answer toward it (the warning
+/// says to check the landmarks). Chosen on three simulation families (tests/native/fusion_test.cpp
+/// drift and angle-locked, analysis/fusion_study.h): without it the angle-locked knee at 45 deg
+/// gave a fused median of 1.45x the epicondyle line's with 68 % coverage and the virtual knee at
+/// 5 deg 1.5x; with it 1.05x (98 %) and 1.04x; the drift hip at +-32 deg went from 5.2 to 5.9 mm
+/// (SCoRE 7.8).
+constexpr double kMaxFunctionalScale = 100.0;
+constexpr double kChiSquare90[5] = {0, 2.706, 4.605, 6.251, 7.779};  ///< 90 % level by degrees of freedom
+template <int N>
+double functionalScale(const Eigen::Matrix<double, N, 1>& delta, const Eigen::Matrix<double, N, N>& Cf,
+                       const Eigen::Matrix<double, N, N>& Ca) {
+  using M = Eigen::Matrix<double, N, N>;
+  auto chi2 = [&](double s) { return delta.dot(information<N>(M(s * Cf + Ca)) * delta); };
+  if (!(chi2(1.0) > kChiSquare90[N])) return 1.0;
+  const double goal = N;
+  if (chi2(kMaxFunctionalScale) >= goal) return kMaxFunctionalScale;
+  double lo = 0.0, hi = std::log(kMaxFunctionalScale);
+  for (int k = 0; k < 50; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (chi2(std::exp(mid)) > goal ? lo : hi) = mid;
+  }
+  return std::exp(0.5 * (lo + hi));
 }
 
 /// Poses per frame of `source` (frame-indexed), for carrying landmarks.
@@ -193,7 +219,7 @@ ErrorQuantiles centreErrorQuantiles(const Eigen::Matrix3d& C) {
     const Eigen::Vector3d z(rng.normal(), rng.normal(), rng.normal());
     v = (L * z).norm();
   }
-  return {quantileOf(d, 0.5), quantileOf(d, 0.95)};
+  return {interpolatedQuantile(d, 0.5), interpolatedQuantile(d, 0.95)};
 }
 
 void axisErrorQuantiles(const Eigen::Matrix4d& C, ErrorQuantiles& eq3Mm, ErrorQuantiles& angleDeg) {
@@ -208,14 +234,16 @@ void axisErrorQuantiles(const Eigen::Matrix4d& C, ErrorQuantiles& eq3Mm, ErrorQu
     d[static_cast<std::size_t>(k)] = std::sqrt(e[2] * e[2] + e[3] * e[3] + 100.0 * (ta * ta + tb * tb));
     a[static_cast<std::size_t>(k)] = std::atan(std::sqrt(ta * ta + tb * tb)) * kRadToDeg;
   }
-  eq3Mm = {quantileOf(d, 0.5), quantileOf(d, 0.95)};
-  angleDeg = {quantileOf(a, 0.5), quantileOf(a, 0.95)};
+  eq3Mm = {interpolatedQuantile(d, 0.5), interpolatedQuantile(d, 0.95)};
+  angleDeg = {interpolatedQuantile(a, 0.5), interpolatedQuantile(a, 0.95)};
 }
 
 CentreFusion fuseCentres(const Eigen::Vector3d& xf, const Eigen::Matrix3d& Cf, const Eigen::Vector3d& xa,
                          const Eigen::Matrix3d& Ca) {
   CentreFusion r;
-  const Eigen::Matrix3d Wf = information<3>(Cf), Wa = information<3>(Ca);
+  const double scale = functionalScale<3>(Eigen::Vector3d(xf - xa), Cf, Ca);
+  const Eigen::Matrix3d Wf = information<3>(Eigen::Matrix3d(scale * Cf)), Wa = information<3>(Ca);
+  r.functionalScale = scale;
   r.covariance = information<3>(Wf + Wa);
   r.centre = r.covariance * (Wf * xf + Wa * xa);
   r.functionalWeight = (r.covariance * Wf).trace() / 3.0;
@@ -230,7 +258,9 @@ CentreFusion fuseCentres(const Eigen::Vector3d& xf, const Eigen::Matrix3d& Cf, c
 
 AxisFusion fuseAxes(const AxisFrame& f, const Eigen::Matrix4d& Cf, const Eigen::Vector4d& pa, const Eigen::Matrix4d& Ca) {
   AxisFusion r;
-  const Eigen::Matrix4d Wf = information<4>(Cf), Wa = information<4>(Ca);
+  const double scale = functionalScale<4>(pa, Cf, Ca);
+  const Eigen::Matrix4d Wf = information<4>(Eigen::Matrix4d(scale * Cf)), Wa = information<4>(Ca);
+  r.functionalScale = scale;
   r.covariance = information<4>(Wf + Wa);
   r.parameters = r.covariance * (Wa * pa);  // the functional line is 0
   r.line = lineFromParameters(f, r.parameters);
@@ -302,6 +332,7 @@ Result fusedResult(const Result& fn, const CentrePrior* hip, const AxisPrior* kn
     rep.anatomicalAxis = knee->line();
     rep.functionalWeight = fu.functionalWeight;
     rep.anatomicalWeight = fu.anatomicalWeight;
+    rep.functionalScale = fu.functionalScale;
     rep.functionalErrorMm = fn.accuracy.eq3Mm;
     rep.functionalAngleDeg = fn.accuracy.angleDeg;
     axisErrorQuantiles(Ca, rep.anatomicalErrorMm, rep.anatomicalAngleDeg);
@@ -333,6 +364,7 @@ Result fusedResult(const Result& fn, const CentrePrior* hip, const AxisPrior* kn
     rep.anatomicalCentre = hip->centre;
     rep.functionalWeight = fu.functionalWeight;
     rep.anatomicalWeight = fu.anatomicalWeight;
+    rep.functionalScale = fu.functionalScale;
     rep.functionalErrorMm = fn.accuracy.centreMm;
     rep.anatomicalErrorMm = centreErrorQuantiles(hip->covariance);
     rep.chiSquare = fu.chiSquare;

@@ -20,7 +20,8 @@
 //
 // The functional part's spread is the second moment of its simulated errors
 // (AccuracySummary::centreCovariance / axisCovariance, from the expected error's trials).
-// Fusion: C = (Cf^-1 + Ca^-1)^-1, x = C (Cf^-1 xf + Ca^-1 xa). An axis is fused in the line
+// Fusion: C = (Cf^-1 + Ca^-1)^-1, x = C (Cf^-1 xf + Ca^-1 xa), with Cf widened when the two
+// disagree beyond the 90 % level of their chi-square (functionalScale in fusion.cpp). An axis is fused in the line
 // parameters of estimators/line_parameters.h about the functional line (the direction as
 // gnomonic coordinates in the tangent plane at the functional direction, the point in the plane
 // perpendicular to it through the functional point) and mapped back. Agreement: chi-square of
@@ -86,6 +87,7 @@ void axisPriorParameters(const AxisPrior& p, const AxisFrame& f, Eigen::Vector4d
 
 struct CentreFusion {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double functionalScale = 1;  ///< the functional covariance's widening for a disagreement (fusion.cpp)
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
   double functionalWeight = 0, anatomicalWeight = 0, chiSquare = 0, differenceMm = 0;
   bool agree = true;
@@ -96,6 +98,7 @@ CentreFusion fuseCentres(const Eigen::Vector3d& xf, const Eigen::Matrix3d& Cf, c
 
 struct AxisFusion {
   Line line;
+  double functionalScale = 1;  ///< the functional covariance's widening for a disagreement (fusion.cpp)
   Eigen::Vector4d parameters = Eigen::Vector4d::Zero();  ///< about the functional line
   Eigen::Matrix4d covariance = Eigen::Matrix4d::Zero();
   double functionalWeight = 0, anatomicalWeight = 0, chiSquare = 0, differenceMm = 0, differenceDeg = 0;

@@ -122,6 +122,9 @@ struct FusionReport {
   /// Each part's share of the fused answer: tr(C W_part) / dim, C the fused covariance and W the
   /// part's inverse covariance (they add up to 1).
   double functionalWeight = 0, anatomicalWeight = 0;
+  /// The factor the functional covariance was widened by because the two parts disagree (1: not
+  /// widened; analysis/fusion.cpp functionalScale).
+  double functionalScale = 1;
   /// Each part's expected error from its own covariance (centre distance or Eq. 3, mm; angle, deg).
   ErrorQuantiles functionalErrorMm, anatomicalErrorMm, functionalAngleDeg, anatomicalAngleDeg;
   /// The agreement test: chi-square of the difference by the summed covariance, its 99 % level

@@ -59,7 +59,7 @@ export function fusionJson(u) {
   const q = (e) => (e ? { median: e.median, p95: e.p95 } : null);
   const v = (a) => (a && a.point ? { point: vec(a.point), direction: vec(a.direction) } : a ? vec(a) : null);
   return { functionalMethod: u.functionalMethod, prior: u.prior, priorSource: u.priorSource, functional: v(u.functional), anatomical: v(u.anatomical),
-    functionalWeight: u.functionalWeight, anatomicalWeight: u.anatomicalWeight, functionalErrorMm: q(u.functionalErrorMm), anatomicalErrorMm: q(u.anatomicalErrorMm),
+    functionalWeight: u.functionalWeight, anatomicalWeight: u.anatomicalWeight, functionalScale: u.functionalScale ?? 1, functionalErrorMm: q(u.functionalErrorMm), anatomicalErrorMm: q(u.anatomicalErrorMm),
     ...(u.functionalAngleDeg ? { functionalAngleDeg: q(u.functionalAngleDeg), anatomicalAngleDeg: q(u.anatomicalAngleDeg), differenceDeg: u.differenceDeg } : {}),
     chiSquare: u.chiSquare, chiSquare99: u.chiSquare99, agree: u.agree, differenceMm: u.differenceMm };
 }
@@ -69,7 +69,8 @@ export function describeFusion(u) {
   const pc = (w) => `${Math.round(100 * w)} %`;
   const from = u.priorSource === 'static' ? "the static trial's landmarks" : "this trial's landmarks";
   return `functional (${u.functionalMethod}) ${pc(u.functionalWeight)}, anatomical (${u.prior}, from ${from}) ${pc(u.anatomicalWeight)}; ` +
-    `they differ by ${u.differenceMm.toFixed(1)} mm${u.differenceDeg != null ? ` and ${u.differenceDeg.toFixed(1)} deg` : ''} (${u.agree ? 'agree' : 'disagree'} at the 99 % level)`;
+    `they differ by ${u.differenceMm.toFixed(1)} mm${u.differenceDeg != null ? ` and ${u.differenceDeg.toFixed(1)} deg` : ''} (${u.agree ? 'agree' : 'disagree'} at the 99 % level)` +
+    (u.functionalScale > 1.005 ? `; the functional spread widened ${u.functionalScale.toFixed(1)}× for the difference` : '');
 }
 
 /** The verdict (core: analysis.h resultQuality): { verdict: 'good'|'fair'|'poor', reasons, advice }. */
