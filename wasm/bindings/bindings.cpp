@@ -25,6 +25,8 @@
 #include "pose/rigid_fit.h"
 #include "analysis/segments.h"
 #include "readers/recording.h"
+#include "simulation/axis_shift.h"
+#include "simulation/limits.h"
 #include "simulation/reproduction.h"
 #include "simulation/virtual_joint.h"
 #include "util/error_codes.h"
@@ -587,11 +589,18 @@ SimulationOptions simulationOptions(const val& o) {
   return s;
 }
 
+std::string simulatedFramesRange() {
+  return "frames must be between " + std::to_string(kSimulatedFramesMin) + " and " + std::to_string(kSimulatedFramesMax);
+}
+
 std::string checkSimulation(const SimulationOptions& s) {
-  if (!(s.frames >= 2 && s.frames <= 1000000)) return "frames must be between 2 and 1000000";
-  if (!(s.romDeg >= 0 && s.romDeg <= 180)) return "romDeg must be between 0 and 180";
-  if (!(s.noiseSdMm >= 0 && s.noiseSdMm <= 100)) return "noiseSdMm must be between 0 and 100";
-  if (!(s.globalTranslationMm >= 0) || !(s.globalRotationDeg >= 0)) return "global motion must be non-negative";
+  // The ranges of simulation/limits.h (web/src/generated/schema.json carries them to JavaScript).
+  if (!(s.frames >= kSimulatedFramesMin && s.frames <= kSimulatedFramesMax)) return simulatedFramesRange();
+  if (!(s.romDeg >= kSimulatedRomDegMin && s.romDeg <= kSimulatedRomDegMax))
+    return "romDeg must be between " + std::to_string(static_cast<int>(kSimulatedRomDegMin)) + " and " + std::to_string(static_cast<int>(kSimulatedRomDegMax));
+  if (!(s.noiseSdMm >= kSimulatedNoiseSdMmMin && s.noiseSdMm <= kSimulatedNoiseSdMmMax))
+    return "noiseSdMm must be between " + std::to_string(static_cast<int>(kSimulatedNoiseSdMmMin)) + " and " + std::to_string(static_cast<int>(kSimulatedNoiseSdMmMax));
+  if (!(s.globalTranslationMm >= kGlobalMotionMin) || !(s.globalRotationDeg >= kGlobalMotionMin)) return "global motion must be non-negative";
   return "";
 }
 
@@ -608,6 +617,7 @@ val simulate(val options) {
     o.set("referenceDesign", f64(sim.referenceDesign.data(), 12));
     o.set("axisDesign", line(sim.axisDesign));
     o.set("angleDeg", f64(sim.angleDeg.data(), sim.angleDeg.size()));
+    o.set("towardMoving", vec3(towardMovingCluster(s.layout, s.angleLaw, s.romDeg)));  // the bias study's direction
     return okValue(o);
   });
 }
@@ -635,7 +645,8 @@ val scoreInDesignBound(val shapeLocal, val referenceDesign, val axes, double pla
     const std::vector<double> b = emscripten::convertJSArrayToNumberVector<double>(referenceDesign);
     if (a.size() != b.size() || a.size() < 9 || a.size() % 3 != 0)
       return error("invalid-input", "the shape and the design markers need the same number (>= 3) of points");
-    if (!(planeOffsetMm > 0 && planeOffsetMm <= 1000)) return error("invalid-input", "planeOffsetMm must be in (0, 1000]");
+    if (!(planeOffsetMm > 0 && planeOffsetMm <= kPlaneOffsetMmMax))
+      return error("invalid-input", "planeOffsetMm must be in (0, " + std::to_string(static_cast<int>(kPlaneOffsetMmMax)) + "]");
     const Eigen::Map<const Eigen::Matrix3Xd> local(a.data(), 3, static_cast<Eigen::Index>(a.size() / 3));
     const Eigen::Map<const Eigen::Matrix3Xd> design(b.data(), 3, static_cast<Eigen::Index>(b.size() / 3));
     const int n = axes["length"].as<int>();
@@ -683,8 +694,8 @@ val reproduceCell(val options, int cell, int begin, int end) {
   return guarded([&] {
     const ReproductionOptions r = reproductionOptions(options);
     if (cell < 0 || cell >= static_cast<int>(reproductionGrid().size())) return error("invalid-input", "no such grid cell");
-    if (begin < 0 || end < begin || end > 10000000) return error("invalid-input", "bad trial range");
-    if (!(r.frames >= 4 && r.frames <= 100000)) return error("invalid-input", "frames must be between 4 and 100000");
+    if (begin < 0 || end < begin || end > kGridTrialsMax) return error("invalid-input", "bad trial range");
+    if (!(r.frames >= kSimulatedFramesMin && r.frames <= kSimulatedFramesMax)) return error("invalid-input", simulatedFramesRange());
     const std::vector<double> d = cellDistances(r, cell, begin, end);
     return okValue(f64(d.data(), d.size()));
   });

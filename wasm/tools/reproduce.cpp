@@ -15,6 +15,7 @@
 
 #include "parallel_grid.h"
 #include "simulation/axis_shift.h"
+#include "simulation/limits.h"
 
 using namespace jointfit;
 
@@ -53,7 +54,7 @@ int main(int argc, char** argv) {
     else if (a == "--planes-mm" && (v = value())) {
       char* end = nullptr;
       o.planeOffsetMm = std::strtod(v, &end);
-      if (end == v || *end || !(o.planeOffsetMm > 0 && o.planeOffsetMm <= 1000)) return usage("--planes-mm must be a number in (0, 1000]");
+      if (end == v || *end || !(o.planeOffsetMm > 0 && o.planeOffsetMm <= kPlaneOffsetMmMax)) return usage(("--planes-mm must be a number in (0, " + std::to_string(static_cast<int>(kPlaneOffsetMmMax)) + "]").c_str());
     } else if (a == "--bias") bias = true;
     else if (a == "--min-pair-angle" && (v = value())) o.estimate.minPairAngleDeg = std::atof(v);
     else if (a == "--fit-start" && (v = value())) {
@@ -64,7 +65,7 @@ int main(int argc, char** argv) {
     }
     else return usage(("unknown or incomplete option " + a).c_str());
   }
-  if (o.trials < 1 || o.trials > 1000000) return usage("--trials must be between 1 and 1000000");
+  if (o.trials < kReproductionTrialsMin || o.trials > kReproductionTrialsMax) return usage(("--trials must be between " + std::to_string(kReproductionTrialsMin) + " and " + std::to_string(kReproductionTrialsMax)).c_str());
   if (o.globalTranslationMm < 0 || o.globalRotationDeg < 0) return usage("global motion must be non-negative");
   if (bias) {
     // One line per cell: SARA's mean shift (mm, SD over trials) toward each cluster at the joint.
