@@ -15,10 +15,11 @@ if [ "${JOINTFIT_SKIP_WASM:-0}" != 1 ]; then
   fi
   cmake --build build-wasm -j "$JOBS"
 fi
-# The core's registries for JavaScript (web/src/generated/: the methods, the error codes and limits;
-# committed, so that vite and the tests work from a checkout). Rewritten only when they changed.
+# The core's registries for JavaScript (web/src/generated/: the methods, the error codes, limits,
+# enums, the option schema and its TypeScript unions; committed, so that vite and the tests work
+# from a checkout). Rewritten only when they changed.
 mkdir -p web/src/generated
-for what in methods error-codes limits enums; do
-  build-native/jointfit_native_registry_json "$what" > "build-native/$what.json"
-  cmp -s "build-native/$what.json" "web/src/generated/$what.json" || cp "build-native/$what.json" "web/src/generated/$what.json"
+for what in methods.json error-codes.json limits.json enums.json schema.json options.d.ts; do
+  build-native/jointfit_native_registry_json "${what%%.*}" > "build-native/$what"
+  cmp -s "build-native/$what" "web/src/generated/$what" || cp "build-native/$what" "web/src/generated/$what"
 done
