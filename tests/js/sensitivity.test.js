@@ -109,7 +109,7 @@ describe('jointfit reproduce: the open choices', () => {
     expect(law.stderr).toMatch(/--angle-law must be one of symmetric\|one-sided/);
     const planes = run('reproduce', '--trials', '1', '--planes-mm', '0');
     expect(planes.status).toBe(2);
-    expect(planes.stderr).toMatch(/--planes-mm must be at least/);
+    expect(planes.stderr).toMatch(/--planes-mm must be more than 0, got 0/);
   });
 
   it.skipIf(!existsSync('build-native/jointfit_reproduce'))('gives the native program\'s numbers for the same choices, rms_all_cm >= rms_cm, equal without failures', () => {

@@ -21,6 +21,7 @@ import { fileURLToPath } from 'node:url';
 import { existsSync, openSync, fstatSync, readSync, closeSync } from 'node:fs';
 import { OPTIONS, UsageError, parseOptions, parseTrialOverrides, JOINTS } from './options.mjs';
 import ENUMS from '../src/generated/enums.json' with { type: 'json' };
+import { defaultOf } from '../src/lib/schema.js';
 
 // The WebAssembly module is a build product (`npm run build`); nothing is built or installed here.
 if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
@@ -31,26 +32,29 @@ const jf = await import('../src/lib/jointfit.js');
 const { jsonResult, csvRow, CSV_HEADER, describeAccuracy, describeQuality } = await import('../src/lib/results.js');
 const session = await import('../src/lib/session.js');
 
+/** The core's default of a reproduce option (schema.json). */
+const R = (key) => defaultOf('reproduce', key);
+
 const USAGE = `usage:
   jointfit info FILE... [--json]
   jointfit estimate FILE... [--reference A,B,C[,..] --moving D,E,F[,..]] [--method NAME|all]
-           [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode block|frames]
-           [--accuracy K] [--artefact-prior ${ENUMS.artefactPrior.join('|')}] [--drop-non-rigid] [--side left|right] [--joint JOINT]
-           [--landmarks A[,B]] [--prior anatomical|none] [--json | --csv]
+           [--frames FIRST-LAST] [--at-frame K] [--bootstrap N] [--bootstrap-mode ${ENUMS.bootstrapMode.join('|')}]
+           [--accuracy K] [--artefact-prior ${ENUMS.artefactPrior.join('|')}] [--drop-non-rigid] [--side ${ENUMS.side.join('|')}] [--joint JOINT]
+           [--landmarks A[,B]] [--prior ${ENUMS.prior.join('|')}] [--json | --csv]
            (without --reference/--moving: the suggested segments; without --method: SCoRE for a hip
            or a ball-like motion, SARA for a knee or a hinge)
-  jointfit segments FILE [--side left|right] [--joint JOINT] [--json]
+  jointfit segments FILE [--side ${ENUMS.side.join('|')}] [--joint JOINT] [--json]
   jointfit convert FILE --to csv|trc [--out PATH]
   jointfit export FILE [--reference A,B,C --moving D,E,F] [--method NAME] --out OUT.c3d [--to c3d|trc]
-           [--onto STATIC.c3d] [--labels L1,L2,L3] [--side left|right] [--joint JOINT] [--landmarks A[,B]] [--prior anatomical|none] [--moving-copy]
+           [--onto STATIC.c3d] [--labels L1,L2,L3] [--side ${ENUMS.side.join('|')}] [--joint JOINT] [--landmarks A[,B]] [--prior ${ENUMS.prior.join('|')}] [--moving-copy]
   jointfit session FILES... [--static FILE] --out DIR [--method NAME] [--accuracy K] [--artefact-prior P] [--moving-copy] [--json]
-           [--prior anatomical|none] [--segments FILE:REF=A,B,C:MOV=D,E,F]... [--landmarks FILE:A,B]...
+           [--prior ${ENUMS.prior.join('|')}] [--segments FILE:REF=A,B,C:MOV=D,E,F]... [--landmarks FILE:A,B]...
   jointfit reproduce --trials N --seed S --out results.csv [--fit-start ${ENUMS.fitStart.join('|')}]
            [--schwartz-origin ${ENUMS.schwartzOrigin.join('|')}]
            [--layout ${ENUMS.layout.join('|')}] [--angle-law ${ENUMS.angleLaw.join('|')}] [--planes-mm MM]
            [--global-rotation DEG] [--global-translation MM] [--sensitivity]
-           defaults: --trials 1000 --seed 1 --fit-start ${ENUMS.fitStart[0]} --schwartz-origin ${ENUMS.schwartzOrigin[0]}
-           --layout ${ENUMS.layout[0]} --angle-law ${ENUMS.angleLaw[0]} --planes-mm 10 --global-rotation 0 --global-translation 100;
+           defaults: --trials ${R('trials')} --seed ${R('seed')} --fit-start ${R('fitStart')} --schwartz-origin ${R('schwartzOrigin')}
+           --layout ${R('layout')} --angle-law ${R('angleLaw')} --planes-mm ${R('planeOffsetMm')} --global-rotation ${R('globalRotationDeg')} --global-translation ${R('globalTranslationMm')};
            --sensitivity varies layout x angle law x fit start x planes (10, 80 mm), except those
            given, and writes the table of the paper's statements (markdown) to --out
   (estimate also takes --fit-start and --schwartz-origin)

@@ -3,8 +3,11 @@
 // To add an option, add one line to its command's table:
 //   { name: 'drop-non-rigid', kind: 'flag' }
 //   { name: 'accuracy', kind: 'int', min: 1 }
-//   { name: 'fit-start', kind: 'enum', values: ['algebraic', 'sara', 'best'] }
-// Kinds: flag (no value), int, number (finite decimal), string, enum (one of `values`).
+//   { name: 'fit-start', kind: 'enum', values: ENUMS.fitStart }
+//   { name: 'planes-mm', kind: 'number', ...range('reproduce', 'planeOffsetMm') }
+// Kinds: flag (no value), int, number (finite decimal), string, enum (one of `values`). An int or a
+// number may have min, max and exclusiveMin; range(call, key) takes them from the core's schema
+// (web/src/generated/schema.json), so that the CLI refuses what the core would.
 // `repeat: true`: the option may be given several times; its value is then an array.
 // `--name value` and `--name=value` are both accepted. Anything the table does not list, a
 // missing value, a malformed number or a value outside an enum is a UsageError: one line that
@@ -14,6 +17,13 @@ import { ALL_METHODS } from '../src/lib/results.js';
 // Every option value the core takes as a string, written by the core (scripts/build.sh runs
 // jointfit_native_registry_json enums): no list of them is kept here.
 import ENUMS from '../src/generated/enums.json' with { type: 'json' };
+import { optionSpec } from '../src/lib/schema.js';
+
+/** The core's bounds of option `key` of `call` (schema.json) as an option's min, max, exclusiveMin. */
+function range(call, key) {
+  const { min, max, exclusiveMin } = optionSpec(call, key);
+  return Object.fromEntries(Object.entries({ min, max, exclusiveMin }).filter(([, v]) => v != null));
+}
 
 const COMMON = [{ name: 'help', kind: 'flag' }];
 /** The joints the core names (analysis/anatomy.h jointName). */
@@ -82,16 +92,16 @@ export const OPTIONS = {
     { name: 'landmarks', kind: 'string', repeat: true },
   ],
   reproduce: [
-    { name: 'trials', kind: 'int', min: 1 },
-    { name: 'seed', kind: 'int' },
+    { name: 'trials', kind: 'int', ...range('reproduce', 'trials') },
+    { name: 'seed', kind: 'int', ...range('reproduce', 'seed') },
     { name: 'out', kind: 'string' },
     { name: 'fit-start', kind: 'enum', values: ENUMS.fitStart },
     { name: 'schwartz-origin', kind: 'enum', values: ENUMS.schwartzOrigin },
     { name: 'layout', kind: 'enum', values: ENUMS.layout },
     { name: 'angle-law', kind: 'enum', values: ENUMS.angleLaw },
-    { name: 'planes-mm', kind: 'number', min: 0.001 },
-    { name: 'global-rotation', kind: 'number', min: 0 },
-    { name: 'global-translation', kind: 'number', min: 0 },
+    { name: 'planes-mm', kind: 'number', ...range('reproduce', 'planeOffsetMm') },
+    { name: 'global-rotation', kind: 'number', ...range('reproduce', 'globalRotationDeg') },
+    { name: 'global-translation', kind: 'number', ...range('reproduce', 'globalTranslationMm') },
     { name: 'sensitivity', kind: 'flag' },
   ],
 };
@@ -133,20 +143,23 @@ function suggestion(command, name) {
   return `options of ${command}: ${[...OPTIONS[command], ...COMMON].map((o) => `--${o.name}`).join(' ')}`;
 }
 
+function checkRange(where, spec, n, value) {
+  if (spec.min != null && n < spec.min) throw new UsageError(`${where} must be at least ${spec.min}, got ${value}`);
+  if (spec.exclusiveMin != null && n <= spec.exclusiveMin) throw new UsageError(`${where} must be more than ${spec.exclusiveMin}, got ${value}`);
+  if (spec.max != null && n > spec.max) throw new UsageError(`${where} must be at most ${spec.max}, got ${value}`);
+  return n;
+}
+
 function checkValue(command, spec, value) {
   const where = `${command} --${spec.name}`;
   if (spec.kind === 'int') {
     if (!/^[+-]?\d+$/.test(value)) throw new UsageError(`${where} needs an integer, got "${value}"`);
-    const n = Number(value);
-    if (spec.min != null && n < spec.min) throw new UsageError(`${where} must be at least ${spec.min}, got ${value}`);
-    return n;
+    return checkRange(where, spec, Number(value), value);
   }
   if (spec.kind === 'number') {
     if (!/^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/.test(value) || !Number.isFinite(Number(value)))
       throw new UsageError(`${where} needs a number, got "${value}"`);
-    const n = Number(value);
-    if (spec.min != null && n < spec.min) throw new UsageError(`${where} must be at least ${spec.min}, got ${value}`);
-    return n;
+    return checkRange(where, spec, Number(value), value);
   }
   if (spec.kind === 'enum') {
     if (!spec.values.includes(value)) throw new UsageError(`${where} must be one of ${spec.values.join('|')}, got "${value}"`);

@@ -33,6 +33,7 @@ export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, SURVEY_METHODS, describe, fo
 import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS, SURVEY_METHODS, parseFrameRange } from './results.js';
 
 import { failure as fail } from './errors.js';
+import { valuesOf } from './schema.js';
 
 // Runs a bound call, turning a trap or an escaped exception into an error result.
 async function call(fn) {
@@ -200,9 +201,9 @@ export const MAX_ACCURACY_TRIALS = 10000;
  * @param trial    { frames, markers, labels, xyz, firstFrame }
  * @param request  { reference, moving (labels or indices), method ('sara' | ... | 'all' | 'auto' (follows the joint) | [..]),
  *                   frames ('F-L' | [F, L] | {first, last}, file frame numbers), atFrame (file frame),
- *                   bootstrap (resamples), bootstrapMode ('block' (default) | 'frames'),
+ *                   bootstrap (resamples), bootstrapMode (schema.json's enums.bootstrapMode, the first the default),
  *                   accuracy (simulated trials for the expected error, 0: none; see analysis/accuracy.h),
- *                   artefactPrior ('none' | 'typical' (default) | 'high': the angle-locked artefact the
+ *                   artefactPrior (enums.artefactPrior, the first the default: the angle-locked artefact the
  *                   expected error adds as a literature prior),
  *                   options (see EstimateOptions in the core),
  *                   perFrame (also return per-frame poses, residuals and angles, for plots and the viewer),
@@ -274,10 +275,9 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
   if (request.bootstrapMode != null) options.bootstrapMode = request.bootstrapMode;
   if (request.accuracy != null) options.accuracy = request.accuracy;
   if (request.artefactPrior != null) options.artefactPrior = request.artefactPrior;
-  if (options.artefactPrior != null && !['none', 'typical', 'high'].includes(options.artefactPrior))
-    return fail('invalid-input', `artefact prior "${options.artefactPrior}" is not one of none, typical, high`);
-  if (options.bootstrapMode != null && options.bootstrapMode !== 'block' && options.bootstrapMode !== 'frames')
-    return fail('invalid-input', `bootstrap mode "${options.bootstrapMode}" is not one of block, frames`);
+  for (const [key, what] of [['artefactPrior', 'artefact prior'], ['bootstrapMode', 'bootstrap mode']])
+    if (options[key] != null && !valuesOf('estimate', key).includes(options[key]))
+      return fail('invalid-input', `${what} "${options[key]}" is not one of ${valuesOf('estimate', key).join(', ')}`);
   if (options.accuracy != null && !(Number.isInteger(options.accuracy) && options.accuracy >= 0 && options.accuracy <= MAX_ACCURACY_TRIALS))
     return fail('invalid-input', `accuracy trials must be an integer from 0 to ${MAX_ACCURACY_TRIALS}, got ${options.accuracy}`);
   for (const [k, v] of Object.entries(options))
