@@ -2,9 +2,10 @@
 // (web/src/worker/live-trial.js) and teaching mode's view: applying the local -> design map the
 // core computed (jointfit.scoreInDesign, the grid's own fit and Eq. 3), the tilt of an axis, and
 // where an axis crosses the Eq. 3 planes. No WebAssembly, no DOM.
+import { defaultOf } from './schema.js';
 
-/** Ehrig et al. 2007 §2.3: the two planes sit 1 cm either side of the joint centre (the default; the live trial may choose others). */
-export const EQ3_PLANE_OFFSET_MM = 10;
+/** Ehrig et al. 2007 §2.3: the two planes sit 1 cm either side of the joint centre (the core's default; the live trial may choose others). */
+export const EQ3_PLANE_OFFSET_MM = defaultOf('reproduce', 'planeOffsetMm');
 
 const norm = (a) => Math.hypot(a[0], a[1], a[2]);
 

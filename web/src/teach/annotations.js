@@ -5,6 +5,9 @@
 // same comparison for N = 1000). Pure JavaScript, no DOM.
 
 import { METHODS } from '../lib/results.js';
+import { VALUE, VALUES } from '../lib/schema.js';
+
+const NOISE = VALUE.noise;
 
 export const ROMS = [5, 10, 20, 30, 45, 90];
 const AXES = METHODS.filter((m) => m.kind === 'axis');
@@ -55,7 +58,7 @@ function combinedLikeIndependent(s) {
     const parts = [];
     let ok = true;
     for (const rom of ROMS) {
-      const c = ix.rms(s, 'combined', rom, 'sara'), i = ix.rms(s, 'independent', rom, 'sara'), col = ix.rms(s, 'collective', rom, 'sara');
+      const c = ix.rms(s, NOISE.Combined, rom, 'sara'), i = ix.rms(s, NOISE.Independent, rom, 'sara'), col = ix.rms(s, NOISE.Collective, rom, 'sara');
       if (c === undefined || i === undefined || col === undefined) return waiting('needs the independent, collective and combined cells');
       ok &&= Math.abs(c - i) <= Math.max(0.1, 0.25 * i);
       if (rom === 5 || rom === 20) parts.push(`${rom}°: SARA combined ${f(c)} ≈ independent ${f(i)} (+ collective ${f(col)})`);
@@ -76,7 +79,7 @@ export const PANEL_NOTES = {
       check: (ix) => {
         let wins = 0, max = 0;
         for (const rom of ROMS) {
-          const o = atRom(ix, 'A', 'independent', rom);
+          const o = atRom(ix, 'A', NOISE.Independent, rom);
           if (!o) return waiting();
           if (best(o) === 'geometric') wins++;
           max = Math.max(max, o.geometric);
@@ -89,7 +92,7 @@ export const PANEL_NOTES = {
       marks: [{ type: 'bound', from: 20, to: 90, cm: 1, label: 'paper: ≈ 1 cm from 20°' }],
       check: (ix) => {
         const ms = ['sara', 'att', 'algebraic', 'mha', 'schwartz-mode'];
-        const o20 = atRom(ix, 'A', 'independent', 20, ms), o5 = atRom(ix, 'A', 'independent', 5, ms);
+        const o20 = atRom(ix, 'A', NOISE.Independent, 20, ms), o5 = atRom(ix, 'A', NOISE.Independent, 5, ms);
         if (!o20 || !o5) return waiting();
         const ok = Object.values(o20).every((v) => v <= 1.25);
         return { state: ok ? 'agrees' : 'differs', text: `at 20°: ${ms.map((m) => `${SHORT[m]} ${f(o20[m])}`).join(', ')}; at 5°: ${ms.map((m) => f(o5[m])).join(', ')}` };
@@ -101,7 +104,7 @@ export const PANEL_NOTES = {
       check: (ix) => {
         let same = 0;
         for (const rom of ROMS) {
-          const a = ix.rms('A', 'independent', rom, 'sara'), b = ix.rms('A', 'independent', rom, 'att');
+          const a = ix.rms('A', NOISE.Independent, rom, 'sara'), b = ix.rms('A', NOISE.Independent, rom, 'att');
           if (a === undefined || b === undefined) return waiting();
           if (Math.abs(a - b) <= 1e-6 * Math.abs(a)) same++;
         }
@@ -112,8 +115,8 @@ export const PANEL_NOTES = {
       quote: 'Under larger ranges of motion (at 90°), these approaches were all able to determine the AoR to within an RMS error of 0.1 cm. The cylinder axis fit was far less accurate throughout the tested RoMs.',
       marks: [{ type: 'point', rom: 90, cm: 0.1, label: 'paper: 0.1' }],
       check: (ix) => {
-        const o = atRom(ix, 'A', 'independent', 90);
-        const o5 = atRom(ix, 'A', 'independent', 5);
+        const o = atRom(ix, 'A', NOISE.Independent, 90);
+        const o5 = atRom(ix, 'A', NOISE.Independent, 5);
         if (!o || !o5) return waiting();
         const over = Object.entries(o).filter(([, v]) => v > 0.1).map(([m]) => m);
         return { state: over.length <= 1 ? 'agrees' : 'partly', text: `at 90° ${10 - over.length} of 10 methods ≤ 0.1 cm${over.length ? ` (not: ${names(over)})` : ''}; cylinder ${f(o5.cylinder)} cm at 5° but ${f(o.cylinder)} at 90°` };
@@ -125,7 +128,7 @@ export const PANEL_NOTES = {
       quote: 'When noise was applied to the complete marker set of the segment, the SARA, ATT and mean helical axis techniques produced the least errors of 0.2 cm, even for small RoMs (5°).',
       marks: [{ type: 'point', rom: 5, cm: 0.2, label: 'paper: 0.2' }],
       check: (ix) => {
-        const o = atRom(ix, 'A', 'collective', 5);
+        const o = atRom(ix, 'A', NOISE.Collective, 5);
         if (!o) return waiting();
         const three = ['sara', 'att', 'mha'];
         const others = Math.min(...Object.entries(o).filter(([m]) => !three.includes(m)).map(([, v]) => v));
@@ -136,7 +139,7 @@ export const PANEL_NOTES = {
     {
       quote: 'The cylinder axis fit and algebraic axis fit techniques produced considerably less accurate AoRs.',
       marks: [],
-      check: fitsMuchWorse('A', 'collective'),
+      check: fitsMuchWorse('A', NOISE.Collective),
     },
   ],
   'A|combined': [
@@ -154,7 +157,7 @@ export const PANEL_NOTES = {
         let wins = 0;
         const losers = [];
         for (const rom of ROMS) {
-          const o = atRom(ix, 'B', 'independent', rom);
+          const o = atRom(ix, 'B', NOISE.Independent, rom);
           if (!o) return waiting();
           const b = best(o);
           if (b === 'sara' || b === 'att' || o.sara <= 1.001 * o[b]) wins++; else losers.push(`${rom}°: ${SHORT[b]} ${f(o[b])} vs SARA ${f(o.sara)}`);
@@ -166,7 +169,7 @@ export const PANEL_NOTES = {
       quote: 'Only these and the mean helical axis method produced RMS errors of less than 6 cm at a RoM of 5°. Again the cylinder axis fit and the algebraic fit approaches failed to produce reasonable results.',
       marks: [{ type: 'bound', from: 5, to: 7, cm: 6, label: 'paper: < 6 cm only SARA/ATT/MHA' }],
       check: (ix) => {
-        const o = atRom(ix, 'B', 'independent', 5);
+        const o = atRom(ix, 'B', NOISE.Independent, 5);
         if (!o) return waiting();
         const under = Object.entries(o).filter(([, v]) => v < 6).map(([m]) => m);
         const expected = ['sara', 'att', 'mha'];
@@ -178,7 +181,7 @@ export const PANEL_NOTES = {
       quote: 'The best approaches here were able to estimate the AoR to within an RMS error of 0.1 cm at larger ranges of motion.',
       marks: [{ type: 'point', rom: 90, cm: 0.1, label: 'paper: 0.1' }],
       check: (ix) => {
-        const o = atRom(ix, 'B', 'independent', 90);
+        const o = atRom(ix, 'B', NOISE.Independent, 90);
         if (!o) return waiting();
         return { state: o.sara <= 0.1 ? 'agrees' : 'differs', text: `at 90°: SARA ${f(o.sara)}, ATT ${f(o.att)} cm` };
       },
@@ -191,7 +194,7 @@ export const PANEL_NOTES = {
       check: (ix) => {
         let max = 0, wins = 0;
         for (const rom of ROMS) {
-          const o = atRom(ix, 'B', 'collective', rom);
+          const o = atRom(ix, 'B', NOISE.Collective, rom);
           if (!o) return waiting();
           max = Math.max(max, o.sara);
           if (o.sara <= 1.001 * o[best(o)]) wins++;
@@ -202,7 +205,7 @@ export const PANEL_NOTES = {
     {
       quote: 'the cylinder and algebraic axis fit approaches were unable to compute competitive AoR estimates',
       marks: [],
-      check: fitsMuchWorse('B', 'collective'),
+      check: fitsMuchWorse('B', NOISE.Collective),
     },
   ],
   'B|combined': [
@@ -212,7 +215,7 @@ export const PANEL_NOTES = {
       check: (ix) => {
         const max = {};
         for (const rom of ROMS) {
-          const o = atRom(ix, 'B', 'combined', rom);
+          const o = atRom(ix, 'B', NOISE.Combined, rom);
           if (!o) return waiting();
           for (const [m, v] of Object.entries(o)) max[m] = Math.max(max[m] ?? 0, v);
         }
@@ -237,7 +240,7 @@ export const HEADLINE = {
   check: (ix) => {
     let n = 0, under = 0;
     for (const s of ['A', 'B'])
-      for (const noise of ['independent', 'collective', 'combined']) {
+      for (const noise of VALUES.noise) {
         const o = atRom(ix, s, noise, 90);
         if (!o) return waiting('waiting for the 90° cells');
         for (const v of Object.values(o)) { n++; if (v <= 0.1) under++; }

@@ -6,7 +6,7 @@
 // and the bias: the mean SARA axis over further trials, with an arrow from the true axis to it.
 //
 // Everything is drawn in the design frame (mm): the true axis is z through the origin, the thigh
-// cluster sits 100 mm along +y and the shank's 150 mm along −y (or +x, layout "angled"). Scenario B's random translation
+// cluster sits 100 mm along +y and the shank's 150 mm along −y (or +x with the clusters at 90°). Scenario B's random translation
 // of the whole joint is removed (the worker maps the markers through the thigh's pose), which is
 // how the transformation methods see the data too.
 //
@@ -17,6 +17,7 @@ import { Stage } from '../viewer/stage.js';
 import { CSS2DRenderer, CSS2DObject } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
 import { METHODS } from './methods.js';
 import { crossingAtZ, EQ3_PLANE_OFFSET_MM } from '../lib/design-frame.js';
+import { VALUE } from '../lib/schema.js';
 
 const AXIS_HALF_MM = 150;      // drawn length of every axis either side of the joint centre
 const VIEW_RADIUS_MM = 420;    // axes are clipped to this sphere; beyond it they are "off the view"
@@ -222,7 +223,7 @@ export class LiveView {
     this.trialGroup.clear();
     this.trial = v;
     // The shank's bone points from the axis toward its cluster: −y, or +x when the layout is angled.
-    this.shankBase = v.options?.layout === 'angled' ? Math.PI / 2 : 0;
+    this.shankBase = v.options?.layout === VALUE.layout.Angled ? Math.PI / 2 : 0;
     this.shownFrame = -1;
     const F = v.frames, M = v.markers, xyz = v.markersDesign;
     const ref = [], mov = [];

@@ -7,12 +7,14 @@ import 'uplot/dist/uPlot.min.css';
 import { METHODS } from './methods.js';
 import { ROMS, PANEL_NOTES, STATE_WORDS } from './annotations.js';
 import { el } from '../app/dom.js';
+import { VALUE, VALUES } from '../lib/schema.js';
 
 export const Y_RANGE_CM = [0.01, 100];
+const NOISE = VALUE.noise;
 const NOISE_WORDS = {
-  independent: 'independent marker noise',
-  collective: 'collective (skin) noise',
-  combined: 'combined noise',
+  [NOISE.Independent]: 'independent marker noise',
+  [NOISE.Collective]: 'collective (skin) noise',
+  [NOISE.Combined]: 'combined noise',
 };
 const fmt = (x) => (x >= 100 ? x.toExponential(1).replace('e+', 'e') : x >= 1 ? x.toFixed(2) : x.toPrecision(2));
 
@@ -84,7 +86,7 @@ export class GridPlots {
     for (const fig of figures) {
       const row = el('div', { class: 'teach-fig-row' });
       container.append(el('h3', { class: 'teach-fig-title', text: fig.title }), row);
-      for (const noise of ['independent', 'collective', 'combined']) this.panels.push(this.makePanel(row, fig.scenario, noise));
+      for (const noise of VALUES.noise) this.panels.push(this.makePanel(row, fig.scenario, noise));
     }
     this.resizer = new ResizeObserver(() => this.resize());
     this.resizer.observe(container);

@@ -18,12 +18,15 @@ import { GridPlots } from './plots.js';
 import { LiveView } from './live-view.js';
 import { indexRows, HEADLINE, STATE_WORDS } from './annotations.js';
 import { el, download } from '../app/dom.js';
+import { VALUE, VALUES, defaultOf } from '../lib/schema.js';
+import { LIVE_LIMITS, PLANES_LIMITS_MM } from '../worker/live-trial.js';
 import './teach.css';
 
 const DEBOUNCE_MS = 150;
 const PROGRESS_MS = 250;  // the experiment's progress line, at most this often
 const BIAS_TRIALS = 16;  // further trials for the live view's mean SARA axis
 const PAPER = 'Ehrig et al. 2007, J Biomech 40:2150–2157';
+const FRAMES = LIVE_LIMITS.frames;  // the live trial's frames: from the core's least to its long trial
 
 /** mm → the friendliest unit, 3 significant digits. */
 export function formatMm(mm) {
@@ -37,29 +40,40 @@ export function formatMm(mm) {
 const formatS = (s) => (s < 60 ? `${s.toFixed(1)} s` : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`);
 
 /** The open choices at `jointfit reproduce`'s defaults (README §"The paper's experiment"). */
-export const DEFAULT_CHOICES = { layout: 'opposite', angleLaw: 'symmetric', planeOffsetMm: 10, fitStart: 'best' };
+export const DEFAULT_CHOICES = Object.fromEntries(['layout', 'angleLaw', 'planeOffsetMm', 'fitStart'].map((k) => [k, defaultOf('reproduce', k)]));
+// The words for each of the core's values (schema.json's enums, keyed by their constant names).
+const { layout: LAYOUT, angleLaw: LAW, fitStart: START, noise: NOISE } = VALUE;
 const CHOICE_WORDS = {
-  layout: { opposite: 'clusters on opposite sides', angled: 'clusters at 90°' },
-  angleLaw: { symmetric: 'angles in ±RoM', 'one-sided': 'angles in [0, RoM]' },
-  fitStart: { best: 'fits from two starts', algebraic: 'fits from the algebraic start', sara: 'fits from the SARA start' },
+  layout: { [LAYOUT.Opposite]: 'clusters on opposite sides', [LAYOUT.Angled]: 'clusters at 90°' },
+  angleLaw: { [LAW.Symmetric]: 'angles in ±RoM', [LAW.OneSided]: 'angles in [0, RoM]' },
+  fitStart: { [START.Best]: 'fits from two starts', [START.Algebraic]: 'fits from the algebraic start', [START.Sara]: 'fits from the SARA start' },
 };
+/** The controls' option texts; a value without one is shown as the core spells it. */
+const CHOICE_LABELS = {
+  layout: { [LAYOUT.Opposite]: 'opposite sides (knee)', [LAYOUT.Angled]: 'at 90°' },
+  angleLaw: { [LAW.Symmetric]: '±RoM', [LAW.OneSided]: '0 to RoM' },
+  fitStart: { [START.Best]: 'best of two', [START.Sara]: 'SARA' },
+  noise: { [NOISE.Independent]: 'independent (each marker)', [NOISE.Collective]: 'collective (whole cluster)', [NOISE.Combined]: 'combined (both)' },
+};
+/** A select of the enum's values in the core's order, `value` selected. */
+const enumSelect = (id, name, value) => el('select', { id }, ...VALUES[name].map((v) => el('option', { value: v, text: CHOICE_LABELS[name][v] ?? v, selected: v === value })));
 /** "clusters at 90°, angles in [0, RoM], Eq. 3 planes ±80 mm, fits from two starts" */
 export function describeChoices(c) {
   return `${CHOICE_WORDS.layout[c.layout]}, ${CHOICE_WORDS.angleLaw[c.angleLaw]}, Eq. 3 planes ±${c.planeOffsetMm} mm, ${CHOICE_WORDS.fitStart[c.fitStart]}`;
 }
 
 const PRESETS = [
-  { label: 'Skin artefact, small RoM', hint: 'A, collective noise, 5°', set: { scenario: 'A', noise: 'collective', romDeg: 5, noiseSdMm: 1 },
+  { label: 'Skin artefact, small RoM', hint: 'A, collective noise, 5°', set: { scenario: 'A', noise: NOISE.Collective, romDeg: 5, noiseSdMm: 1 },
     notice: 'SARA, ATT and the mean helical axis stay within about 2 mm of the true axis; the cylinder and algebraic fits miss it by centimetres or more.' },
-  { label: 'Marker noise, small RoM', hint: 'A, independent noise, 5°', set: { scenario: 'A', noise: 'independent', romDeg: 5, noiseSdMm: 1 },
+  { label: 'Marker noise, small RoM', hint: 'A, independent noise, 5°', set: { scenario: 'A', noise: NOISE.Independent, romDeg: 5, noiseSdMm: 1 },
     notice: 'Every method now errs by centimetres: 5° of arc with 1 mm of noise on each marker pins the axis down poorly. The geometric fit does best here (paper: “maximum RMS error of 1.16 cm”).' },
-  { label: 'Both segments moving', hint: 'B, combined noise, 10°', set: { scenario: 'B', noise: 'combined', romDeg: 10, noiseSdMm: 1 },
+  { label: 'Both segments moving', hint: 'B, combined noise, 10°', set: { scenario: 'B', noise: NOISE.Combined, romDeg: 10, noiseSdMm: 1 },
     notice: 'With noise on both segments the fits break down (errors of metres), SARA and ATT stay within a centimetre or so: they use both segments’ poses at once.' },
-  { label: 'Large RoM', hint: 'A, independent noise, 90°', set: { scenario: 'A', noise: 'independent', romDeg: 90, noiseSdMm: 1 },
+  { label: 'Large RoM', hint: 'A, independent noise, 90°', set: { scenario: 'A', noise: NOISE.Independent, romDeg: 90, noiseSdMm: 1 },
     notice: 'With 90° of motion nearly every method lands within 1 mm of the true axis (paper: “within an RMS error of 0.1 cm”).' },
-  { label: 'Where the clusters sit (B)', hint: 'B, independent noise, 5°, clusters at 90°', set: { scenario: 'B', noise: 'independent', romDeg: 5, noiseSdMm: 1, layout: 'angled' },
+  { label: 'Where the clusters sit (B)', hint: 'B, independent noise, 5°, clusters at 90°', set: { scenario: 'B', noise: NOISE.Independent, romDeg: 5, noiseSdMm: 1, layout: LAYOUT.Angled },
     notice: 'The black arrow is the bias: the mean SARA axis over further trials is pulled toward each noisy cluster (errors in variables). In scenario A only the shank is noisy and the axis shifts toward it. In B the thigh’s noise pulls it toward the thigh too. With the clusters on opposite sides (the default, like a knee) the two pulls point opposite ways and partly cancel, so B looks easier than A; with the clusters at 90° they do not cancel and B is as hard as A. Switch the layout and scenario and watch the arrow.' },
-  { label: 'Where the Eq. 3 planes are', hint: 'A, independent noise, 45°, planes ±80 mm', set: { scenario: 'A', noise: 'independent', romDeg: 45, noiseSdMm: 1, planeOffsetMm: 80 },
+  { label: 'Where the Eq. 3 planes are', hint: 'A, independent noise, 45°, planes ±80 mm', set: { scenario: 'A', noise: NOISE.Independent, romDeg: 45, noiseSdMm: 1, planeOffsetMm: 80 },
     notice: 'Eq. 3 measures the axis where it pierces two planes; the further apart they are, the more a tilted axis counts. The cylinder fit’s axis is placed well but tilted more than the geometric fit’s. With the paper’s planes ±1 cm from the joint the two fits score alike from 30° up; with planes ±8 cm away (what the paper’s remark “6 cm ≈ 37°” implies) the cylinder fit scores several times worse — so the paper’s verdict “far less accurate throughout” depends on where the planes are.' },
 ];
 for (const p of PRESETS) p.set = { ...DEFAULT_CHOICES, ...p.set };
@@ -71,19 +85,18 @@ export function noticeFor(o) {
   if (o.noiseSdMm === 0) return 'Without noise every method finds the true axis exactly (errors of round-off size): the methods differ only in how they cope with noise.';
   if (o.romDeg >= 45) return `With ±${o.romDeg}° of motion the arcs are long, and nearly every method lands within a millimetre or two of the true axis.`;
   if (o.romDeg >= 20) return 'Between 20° and 45° most methods are within a few millimetres. Lower the RoM and watch the fitting methods fall behind first.';
-  if (o.noise === 'collective') return `Collective (skin) noise at ±${o.romDeg}°: SARA, ATT and the mean helical axis typically stay within a few millimetres; the fitting methods, the cylinder and algebraic fits above all, are centimetres or more off.`;
+  if (o.noise === NOISE.Collective) return `Collective (skin) noise at ±${o.romDeg}°: SARA, ATT and the mean helical axis typically stay within a few millimetres; the fitting methods, the cylinder and algebraic fits above all, are centimetres or more off.`;
   if (o.scenario === 'B') return 'Both segments noisy at a small RoM: the fitting methods typically break down (errors of many centimetres or metres); SARA and ATT, which use both segments’ poses, hold up best.';
   return 'Marker noise at a small RoM: every method errs by millimetres to centimetres; a new draw shows how much one trial varies. The geometric fit is typically the best here.';
 }
 
 /** The open choices as form controls, ids prefix-layout, prefix-angle-law, prefix-planes, prefix-fit-start. */
 function buildChoices(prefix, help) {
-  const select = (id, options, value) => el('select', { id }, ...options.map(([v, t]) => el('option', { value: v, text: t, selected: v === value })));
   return el('fieldset', { class: 'teach-choices' }, el('legend', { text: 'Choices the paper leaves open' }),
-    el('label', {}, 'clusters ', select(`${prefix}-layout`, [['opposite', 'opposite sides (knee)'], ['angled', 'at 90°']], DEFAULT_CHOICES.layout)),
-    el('label', {}, 'angles ', select(`${prefix}-angle-law`, [['symmetric', '±RoM'], ['one-sided', '0 to RoM']], DEFAULT_CHOICES.angleLaw)),
-    el('label', {}, 'Eq. 3 planes ±', el('input', { id: `${prefix}-planes`, type: 'number', min: '1', max: '200', step: '1', value: String(DEFAULT_CHOICES.planeOffsetMm) }), ' mm'),
-    el('label', {}, 'fit start ', select(`${prefix}-fit-start`, [['best', 'best of two'], ['algebraic', 'algebraic'], ['sara', 'SARA']], DEFAULT_CHOICES.fitStart)),
+    el('label', {}, 'clusters ', enumSelect(`${prefix}-layout`, 'layout', DEFAULT_CHOICES.layout)),
+    el('label', {}, 'angles ', enumSelect(`${prefix}-angle-law`, 'angleLaw', DEFAULT_CHOICES.angleLaw)),
+    el('label', {}, 'Eq. 3 planes ±', el('input', { id: `${prefix}-planes`, type: 'number', min: String(PLANES_LIMITS_MM[0]), max: String(PLANES_LIMITS_MM[1]), step: '1', value: String(DEFAULT_CHOICES.planeOffsetMm) }), ' mm'),
+    el('label', {}, 'fit start ', enumSelect(`${prefix}-fit-start`, 'fitStart', DEFAULT_CHOICES.fitStart)),
     help);
 }
 
@@ -91,7 +104,7 @@ function buildChoices(prefix, help) {
 function readChoices(root, prefix) {
   const $ = (id) => root.querySelector(`#${prefix}-${id}`);
   const planes = Number($('planes').value);
-  if (!Number.isFinite(planes) || planes < 1 || planes > 200) return { error: 'the Eq. 3 planes must be 1 to 200 mm from the joint' };
+  if (!Number.isFinite(planes) || planes < PLANES_LIMITS_MM[0] || planes > PLANES_LIMITS_MM[1]) return { error: `the Eq. 3 planes must be ${PLANES_LIMITS_MM[0]} to ${PLANES_LIMITS_MM[1]} mm from the joint` };
   return { choices: { layout: $('layout').value, angleLaw: $('angle-law').value, planeOffsetMm: planes, fitStart: $('fit-start').value } };
 }
 
@@ -104,16 +117,13 @@ function buildLive(root) {
       el('label', { class: 'teach-radio' }, el('input', { type: 'radio', name: 'teach-scenario', value: 'B', id: 'teach-scenario-B' }), ' B — both moving'),
       help('A: the thigh stands still and only the shank’s markers are noisy. B: both marker sets are noisy and the whole joint jumps up to ±100 mm in space every frame (drawn here in the thigh’s frame, which removes that jump).')),
     el('fieldset', {}, el('legend', { text: 'Noise' }),
-      el('label', {}, 'type ', el('select', { id: 'teach-noise' },
-        el('option', { value: 'independent', text: 'independent (each marker)' }),
-        el('option', { value: 'collective', text: 'collective (whole cluster)', selected: true }),
-        el('option', { value: 'combined', text: 'combined (both)' }))),
+      el('label', {}, 'type ', enumSelect('teach-noise', 'noise', NOISE.Collective)),
       el('label', {}, 'size ', el('input', { id: 'teach-sd', type: 'range', min: '0', max: '5', step: '0.1', value: '1' }), ' ', el('output', { id: 'teach-sd-out', text: '1.0 mm' })),
       help('Independent: every marker wobbles on its own (tracking error). Collective: all four markers of a segment shift together, as skin sliding over the bone does. The size is the SD per coordinate; the paper uses 1 mm.')),
     el('fieldset', {}, el('legend', { text: 'Motion' }),
       el('label', {}, 'RoM ', el('input', { id: 'teach-rom', type: 'range', min: '1', max: '120', step: '1', value: '5', list: 'teach-rom-ticks' }), ' ', el('output', { id: 'teach-rom-out', text: '±5°' })),
       el('datalist', { id: 'teach-rom-ticks' }, ...[5, 10, 20, 30, 45, 90].map((v) => el('option', { value: String(v) }))),
-      el('label', {}, 'frames ', num('teach-frames', { min: '10', max: '20000', step: '10', value: '200' })),
+      el('label', {}, 'frames ', num('teach-frames', { min: String(FRAMES[0]), max: String(FRAMES[1]), step: '1', value: String(defaultOf('simulate', 'frames')) })),
       help('Each frame the shank is turned to an angle drawn at random in ±RoM about the true axis. The paper’s grid uses 5, 10, 20, 30, 45 and 90°, 200 frames per trial.')),
     el('fieldset', {}, el('legend', { text: 'Random draw' }),
       el('label', {}, 'seed ', num('teach-seed', { min: '0', step: '1', value: '1' })), ' ',
@@ -237,7 +247,7 @@ export function mountTeaching(root, { core } = {}) {
     const c = readChoices(root, 'teach');
     if (c.error) return { error: c.error };
     Object.assign(o, c.choices, { biasTrials: $('teach-bias').checked ? BIAS_TRIALS : 0 });
-    if (!Number.isInteger(frames) || frames < 10 || frames > 20000) return { error: 'frames must be a whole number from 10 to 20000' };
+    if (!Number.isInteger(frames) || frames < FRAMES[0] || frames > FRAMES[1]) return { error: `frames must be a whole number from ${FRAMES[0]} to ${FRAMES[1]}` };
     if (!Number.isInteger(seed) || seed < 0) return { error: 'the seed must be a whole number ≥ 0' };
     return { options: o };
   };
@@ -276,7 +286,7 @@ export function mountTeaching(root, { core } = {}) {
     const o = v.options;
     $('teach-notice-text').textContent = noticeFor(o);
     root.querySelectorAll('[data-preset]').forEach((b) => b.classList.toggle('active', PRESETS[Number(b.dataset.preset)].notice === noticeFor(o)));
-    const span = o.angleLaw === 'one-sided' ? `[0, ${o.romDeg}°]` : `±${o.romDeg}°`;
+    const span = o.angleLaw === LAW.OneSided ? `[0, ${o.romDeg}°]` : `±${o.romDeg}°`;
     const b = v.bias;
     const biasText = b ? ` Mean SARA axis of ${b.trials - b.failed} more trials: ${formatMm(b.towardMovingMm)} toward the shank (SD ${formatMm(b.towardMovingSdMm)}), ${formatMm(b.towardReferenceMm)} toward the thigh.` : '';
     setLive('ready', `Scenario ${o.scenario}, ${o.noise} noise ${o.noiseSdMm.toFixed(1)} mm, angles in ${span} (measured range ${v.romDeg.toFixed(1)}°), ${v.frames} frames, seed ${o.seed}; ${describeChoices(o)} — computed in ${Math.round(v.elapsedMs)} ms.`);

@@ -6,12 +6,15 @@
 // The library (jointfit.js, which holds the WebAssembly module) is passed in, so this file never
 // pulls the module into the page bundle.
 import { AXIS_METHODS } from '../lib/results.js';
-import ENUMS from '../generated/enums.json' with { type: 'json' };
-import { applyRigid, angleToExactDeg } from '../lib/design-frame.js';
+import LIMITS from '../generated/limits.json' with { type: 'json' };
+import { applyRigid, angleToExactDeg, EQ3_PLANE_OFFSET_MM } from '../lib/design-frame.js';
+import { checkOption, rangeOf } from '../lib/schema.js';
 
-export const LIVE_LIMITS = { romDeg: [0.5, 180], frames: [10, 20000], noiseSdMm: [0, 20] };
-/** The open choices of the experiment (README §"The paper's experiment"), as the core spells them. */
-export const LIVE_CHOICES = { layout: ENUMS.layout, angleLaw: ENUMS.angleLaw, fitStart: ENUMS.fitStart };
+// Every option is first held to the core's own types, names and ranges (schema.json: simulate,
+// and estimate's fitStart, scoreInDesign's planeOffsetMm); the live view then keeps within
+// narrower ranges of its own: frames up to the core's long trial (limits.json), so that each
+// change of a control is answered at once.
+export const LIVE_LIMITS = { romDeg: [0.5, rangeOf('simulate', 'romDeg')[1]], frames: [rangeOf('simulate', 'frames')[0], LIMITS.longTrialFrames], noiseSdMm: [0, 20] };
 export const PLANES_LIMITS_MM = [1, 200];
 /** Further trials (seeds seed+1 …) whose SARA axes give the mean shift drawn as the bias. */
 export const BIAS_TRIALS_MAX = 50;
@@ -20,34 +23,30 @@ const fail = (code, message) => ({ ok: false, error: { code, message } });
 
 function checkOptions(o) {
   if (!o || typeof o !== 'object') return 'options missing';
-  if (!['A', 'B'].includes(o.scenario)) return `scenario must be A or B, got "${o.scenario}"`;
-  if (!['independent', 'collective', 'combined'].includes(o.noise)) return `noise must be independent, collective or combined, got "${o.noise}"`;
-  for (const [k, [lo, hi]] of Object.entries(LIVE_LIMITS)) {
-    const v = o[k];
-    if (typeof v !== 'number' || !Number.isFinite(v) || v < lo || v > hi) return `${k} must be a number in [${lo}, ${hi}], got ${v}`;
+  for (const k of ['scenario', 'noise', 'romDeg', 'frames', 'noiseSdMm', 'seed']) {
+    const bad = checkOption('simulate', k, o[k]);
+    if (bad) return bad;
   }
-  if (!Number.isInteger(o.frames)) return `frames must be a whole number, got ${o.frames}`;
-  if (!Number.isInteger(o.seed) || o.seed < 0 || o.seed > 2 ** 52) return `seed must be a whole number ≥ 0, got ${o.seed}`;
-  for (const [k, values] of Object.entries(LIVE_CHOICES))
-    if (o[k] != null && !values.includes(o[k])) return `${k} must be ${values.join(' or ')}, got "${o[k]}"`;
-  if (o.planeOffsetMm != null && !(Number.isFinite(o.planeOffsetMm) && o.planeOffsetMm >= PLANES_LIMITS_MM[0] && o.planeOffsetMm <= PLANES_LIMITS_MM[1]))
+  for (const [k, [lo, hi]] of Object.entries(LIVE_LIMITS))
+    if (o[k] < lo || o[k] > hi) return `${k} must be a number in [${lo}, ${hi}], got ${o[k]}`;
+  if (o.seed > 2 ** 52) return `seed must be a whole number ≥ 0, got ${o.seed}`;
+  for (const [call, k] of [['simulate', 'layout'], ['simulate', 'angleLaw'], ['estimate', 'fitStart'], ['scoreInDesign', 'planeOffsetMm']]) {
+    const bad = o[k] != null && checkOption(call, k, o[k]);
+    if (bad) return bad;
+  }
+  if (o.planeOffsetMm != null && !(o.planeOffsetMm >= PLANES_LIMITS_MM[0] && o.planeOffsetMm <= PLANES_LIMITS_MM[1]))
     return `planeOffsetMm must be a number in [${PLANES_LIMITS_MM.join(', ')}], got ${o.planeOffsetMm}`;
   if (o.biasTrials != null && !(Number.isInteger(o.biasTrials) && o.biasTrials >= 0 && o.biasTrials <= BIAS_TRIALS_MAX))
     return `biasTrials must be a whole number from 0 to ${BIAS_TRIALS_MAX}, got ${o.biasTrials}`;
   return null;
 }
 
-/** Unit vector (design frame) toward the moving cluster at the angle law's mean angle (simulation/axis_shift.h). */
-export function towardMovingCluster(layout, angleLaw, romDeg) {
-  const a = ((angleLaw === 'one-sided' ? romDeg / 2 : 0) * Math.PI) / 180;
-  const [x, y] = layout === 'angled' ? [1, 0] : [0, -1];
-  return [Math.cos(a) * x - Math.sin(a) * y, Math.sin(a) * x + Math.cos(a) * y, 0];
-}
-
 // The SARA axis of further trials with the same settings (seeds seed+1 … seed+n), where each
 // crosses the joint's plane z = 0: their mean is the systematic shift (errors-in-variables bias:
-// the axis moves toward the noisy cluster), their spread the trial-to-trial scatter.
-async function biasOf(jf, o, n, estimateOptions) {
+// the axis moves toward the noisy cluster), their spread the trial-to-trial scatter. u: the unit
+// vector toward the moving cluster at the angle law's mean angle, as simulate gives it (the core's
+// towardMovingCluster, simulation/axis_shift.h).
+async function biasOf(jf, o, n, estimateOptions, u) {
   const crossings = [];
   let failed = 0;
   for (let k = 1; k <= n; k++) {
@@ -67,13 +66,12 @@ async function biasOf(jf, o, n, estimateOptions) {
   }
   const m = crossings.length;
   const mean = [0, 1].map((c) => (m ? crossings.reduce((a, x) => a + x[c], 0) / m : NaN));
-  const u = towardMovingCluster(o.layout ?? 'opposite', o.angleLaw ?? 'symmetric', o.romDeg);
   const along = (x, v) => x[0] * v[0] + x[1] * v[1];
   const sd = (vals) => { const mu = vals.reduce((a, b) => a + b, 0) / vals.length; return Math.sqrt(vals.reduce((a, b) => a + (b - mu) ** 2, 0) / Math.max(1, vals.length - 1)); };
   return {
     ok: true,
     value: {
-      method: 'sara', trials: n, failed, crossings, meanCrossing: mean, towardMoving: u.slice(0, 2),
+      method: 'sara', trials: n, failed, crossings, meanCrossing: mean, towardMoving: [u[0], u[1]],
       towardMovingMm: along(mean, u), towardMovingSdMm: m > 1 ? sd(crossings.map((x) => along(x, u))) : NaN,
       towardReferenceMm: mean[1], towardReferenceSdMm: m > 1 ? sd(crossings.map((x) => x[1])) : NaN,
     },
@@ -97,11 +95,11 @@ export async function liveTrial(jf, options) {
   const t0 = performance.now();
   const bad = checkOptions(options);
   if (bad) return fail('invalid-input', bad);
-  const { fitStart, planeOffsetMm = 10, biasTrials = 0, ...simOptions } = options;
+  const { fitStart, planeOffsetMm = EQ3_PLANE_OFFSET_MM, biasTrials = 0, ...simOptions } = options;
   const estimateOptions = fitStart ? { fitStart } : {};
   const sim = await jf.simulate(simOptions);
   if (!sim.ok) return sim;
-  const { trial, reference, moving, referenceDesign, angleDeg } = sim.value;
+  const { trial, reference, moving, referenceDesign, angleDeg, towardMoving } = sim.value;
   const est = await jf.estimate(trial, { reference: Array.from(reference), moving: Array.from(moving), method: AXIS_METHODS, perFrame: true, options: estimateOptions });
   if (!est.ok) return est;
   const a = est.value;
@@ -145,7 +143,7 @@ export async function liveTrial(jf, options) {
   });
   let bias = null;
   if (biasTrials > 0) {
-    const b = await biasOf(jf, simOptions, biasTrials, estimateOptions);
+    const b = await biasOf(jf, simOptions, biasTrials, estimateOptions, towardMoving);
     if (!b.ok) return b;
     bias = b.value;
   }
