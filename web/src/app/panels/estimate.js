@@ -4,6 +4,7 @@ import { $, esc, fx, split, parseFrameRange } from '../dom.js';
 import { status, progress } from '../status.js';
 import { ALL_METHODS, AXIS_METHODS, METHOD_NAMES } from '../../lib/results.js';
 import LIMITS from '../../generated/limits.json' with { type: 'json' };
+import { defaultOf, valuesOf } from '../../lib/schema.js';
 
 /** " Right knee (side from the labels); axis points to the subject's right, centre by RLFE, RMFE." */
 function anatomyNote(x) {
@@ -23,6 +24,17 @@ export const STAGED_FRAMES = LIMITS.longTrialFrames;
 export function mountEstimate(app) {
   const { store, core } = app;
   const state = { token: 0 };
+  // The choices the core names (schema.json), in its order: the side and the joint after the
+  // markup's "automatic", the artefact prior's levels with the core's default selected.
+  for (const [id, key] of [['side-choice', 'side'], ['joint-choice', 'joint']]) {
+    const select = $(id);
+    if (select && select.options.length <= 1) for (const v of valuesOf('analyse', key)) select.append(new Option(v, v));
+  }
+  const artefact = $('artefact-prior');
+  if (artefact && !artefact.options.length) {
+    const level = defaultOf('estimate', 'artefactPrior');
+    for (const v of valuesOf('estimate', 'artefactPrior')) artefact.append(new Option(v, v, v === level, v === level));
+  }
 
   async function estimate() {
     const rec = store.recording;
@@ -34,7 +46,7 @@ export function mountEstimate(app) {
     const method = prior && $('method').value === 'fused' ? (store.suggestion?.functionalMethod ?? 'auto') : $('method').value;
     const request = { reference, moving, method, frames, fileName: rec.fileName, bootstrap: Math.max(0, Math.min(2000, Number($('bootstrap').value) || 0)),
       accuracy: Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0))),
-      artefactPrior: $('artefact-prior')?.value || 'typical', perFrame: true };
+      artefactPrior: $('artefact-prior')?.value || defaultOf('estimate', 'artefactPrior'), perFrame: true };
     // The user's side, joint and landmarks (panel 2), else the core reads them from the labels.
     if (prior) request.prior = prior;
     if ($('side-choice').value) request.side = $('side-choice').value;

@@ -8,6 +8,7 @@ import { status, busy, progress } from '../status.js';
 import { METHOD_NAMES } from '../../lib/results.js';
 import { runSession, sessionReport, sessionCsvRow, SESSION_CSV_HEADER } from '../../lib/session.js';
 import { verdictCell } from './results.js';
+import { defaultOf } from '../../lib/schema.js';
 
 const v = (a, d) => (a ? `(${a.map((x) => (x == null ? '–' : x.toFixed(d))).join(', ')})` : '–');
 
@@ -51,7 +52,7 @@ export function mountSession(app) {
     store.setSession({ files: inputs.map((f) => f.name), result: null, running: true });
     const accuracy = Math.max(0, Math.min(1000, Math.round(Number($('accuracy').value) || 0)));
     const result = await runSession(api, inputs, {
-      accuracy, artefactPrior: $('artefact-prior')?.value || 'typical', bootstrap: 0, movingCopy: $('moving-copy')?.checked, overrides: state.overrides,
+      accuracy, artefactPrior: $('artefact-prior')?.value || defaultOf('estimate', 'artefactPrior'), bootstrap: 0, movingCopy: $('moving-copy')?.checked, overrides: state.overrides,
       onProgress: (done, total, text) => { progress($('session-progress'), done, total); status(`Session: ${text} (${Math.min(done + 1, total)} of ${total})…`); },
     });
     busy(false);
