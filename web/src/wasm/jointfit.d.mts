@@ -1,5 +1,9 @@
 // Types of the jointfit WebAssembly module (wasm/bindings/bindings.cpp), kept by hand.
-// Every call returns Ok<T> or Err; none throws for bad input.
+// Every call returns Ok<T> or Err; none throws for bad input. The option values the core takes as
+// strings are the unions of ../generated/options.d.ts, written by the core (schema.json has their
+// defaults and every numeric option's range and unit).
+import type { AngleLaw, ArtefactPrior, BootstrapMode, FitStart, Joint, Layout, Noise, Prior, Scenario, SchwartzOrigin, Side } from '../generated/options.d.ts';
+export type { AngleLaw, ArtefactPrior, BootstrapMode, FitStart, Joint, Layout, Noise, Prior, Scenario, SchwartzOrigin, Side };
 
 export interface JointfitError { code: string; message: string }
 export type Ok<T> = { ok: true; value: T };
@@ -26,10 +30,10 @@ export interface RecordingData {
 export interface EstimateOptions {
   minPairAngleDeg?: number; maxPairs?: number; pairSeed?: number; maxIterations?: number;
   stackedSvd?: boolean; warnRomDeg?: number; bootstrap?: number; bootstrapSeed?: number;
-  bootstrapMode?: 'block' | 'frames'; bootstrapBlockLength?: number; accuracy?: number; accuracySeed?: number; keepNonRigid?: boolean;
-  /** the angle-locked skin artefact the expected error adds as a literature prior (default 'typical') */
-  artefactPrior?: 'none' | 'typical' | 'high';
-  fitStart?: 'best' | 'algebraic' | 'sara'; schwartzOrigin?: 'joint' | 'midpoint' | 'reference-centroid' | 'moving-centroid';
+  bootstrapMode?: BootstrapMode; bootstrapBlockLength?: number; accuracy?: number; accuracySeed?: number; keepNonRigid?: boolean;
+  /** the angle-locked skin artefact the expected error adds as a literature prior (default: schema.json's) */
+  artefactPrior?: ArtefactPrior;
+  fitStart?: FitStart; schwartzOrigin?: SchwartzOrigin;
 }
 export interface AnalyseRequest {
   reference: number[]; moving: number[]; methods: string[];
@@ -41,7 +45,9 @@ export interface AnalyseRequest {
   /** re-run without the markers that are not rigid with their segment (where >= 3 remain) */
   dropNonRigid?: boolean;
   /** analysis/anatomy.h: side and joint (else from the labels / fileName), 1-2 landmark marker indices */
-  side?: 'left' | 'right'; joint?: JointNameData; landmarks?: number[]; fileName?: string;
+  side?: Side; joint?: JointNameData; landmarks?: number[]; fileName?: string;
+  /** the anatomical prior of the fused method (analysis/fusion.h), and a static trial whose landmarks give it */
+  prior?: Prior; priorTrial?: { bytes: Uint8Array; fileName?: string };
 }
 export interface Line { point: Float64Array; direction: Float64Array }
 export interface SegmentPosesData {
@@ -64,7 +70,7 @@ export interface MethodResult {
   /** the verdict (core: analysis.h resultQuality): from the expected error and blocking findings */
   quality?: { verdict: 'good' | 'fair' | 'poor'; reasons: string[]; advice: string };
   jointReading?: { kind: 'hinge' | 'ball' | 'unclear'; ratio: number; expectedHingeRatio: number; hingeUpperRatio: number; noiseDeg: number; words: string };
-  side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
+  side: Side | null; sideSource: 'user' | 'labels' | 'file-name' | null;
   joint: JointNameData | null; jointSource: 'user' | 'labels' | 'file-name' | null;
   /** axes: 'subject-right' or 'largest-component' (the old rule; directionNote says why); null for centres */
   directionConvention: 'subject-right' | 'largest-component' | null;
@@ -75,11 +81,11 @@ export interface MethodResult {
   centre?: { lab: Float64Array; frame: number; reference: Float64Array; moving: Float64Array };
   singularValues?: Float64Array; residualRmsMm?: number; axisMismatchDeg?: number;
   pairsUsed?: number; iterations?: number;
-  bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number; mode: 'block' | 'frames'; blockLength: number };
+  bootstrap?: { resamples: number; failed: number; coneHalfAngleDeg: number; pointSpreadMm: number; mode: BootstrapMode; blockLength: number };
   /** simulated accuracy (options.accuracy > 0): eq3Mm and angleDeg for axes, centreMm for centres */
   accuracy?: { trials: number; failed: number; eq3Mm?: Quantiles; angleDeg?: Quantiles; centreMm?: Quantiles;
     /** the parts of the quantiles above (combined in quadrature): the trial's measured noise, and the literature prior */
-    artefactPrior: 'none' | 'typical' | 'high';
+    artefactPrior: ArtefactPrior;
     observedEq3Mm?: Quantiles; observedAngleDeg?: Quantiles; observedCentreMm?: Quantiles;
     priorEq3Mm?: Quantiles; priorAngleDeg?: Quantiles; priorCentreMm?: Quantiles;
     /** the prior's angle-locked cluster translation (mm) and rotation (deg), SD, reference and moving */
@@ -88,7 +94,7 @@ export interface MethodResult {
     slidingMm: number; collectiveSplit: 'equal' | 'reference' | 'moving'; biasCorrectionMm: number;
     noise: { independentSdMm: Float64Array; independentPhi: Float64Array; collectiveSdMm: number; collectivePhi: number; rotationSdDeg?: number; rotationPhi?: number } };
   /** Geometric and cylinder fits: every start tried. */
-  fitStarts?: { from: 'algebraic' | 'sara'; cost: number; iterations: number; converged: boolean; kept: boolean }[];
+  fitStarts?: { from: Exclude<FitStart, 'best'>; cost: number; iterations: number; converged: boolean; kept: boolean }[];
 }
 export interface AnalysisData {
   poses: { reference: SegmentPosesData; moving: SegmentPosesData };
@@ -111,32 +117,34 @@ export interface MarkerMotion {
   angleR2: number; frames: number; distancesOnly: boolean; relativeTo: string[];
 }
 export interface SimulationOptions {
-  scenario?: 'A' | 'B'; noise?: 'independent' | 'collective' | 'combined'; romDeg?: number; frames?: number;
-  noiseSdMm?: number; angleLaw?: 'symmetric' | 'one-sided'; layout?: 'opposite' | 'angled';
+  scenario?: Scenario; noise?: Noise; romDeg?: number; frames?: number;
+  noiseSdMm?: number; angleLaw?: AngleLaw; layout?: Layout;
   globalTranslationMm?: number; globalRotationDeg?: number; ball?: boolean; seed?: number;
 }
 export interface SimulationData {
   trial: TrialData; reference: Int32Array; moving: Int32Array; referenceDesign: Float64Array;
   axisDesign: Line; angleDeg: Float64Array;
+  /** unit vector (design frame) toward the moving cluster at the angle law's mean angle (simulation/axis_shift.h) */
+  towardMoving: Float64Array;
 }
 export interface ReproductionOptions extends EstimateOptions {
-  trials?: number; seed?: number; frames?: number; noiseSdMm?: number; angleLaw?: 'symmetric' | 'one-sided';
-  layout?: 'opposite' | 'angled'; globalTranslationMm?: number; globalRotationDeg?: number;
+  trials?: number; seed?: number; frames?: number; noiseSdMm?: number; angleLaw?: AngleLaw;
+  layout?: Layout; globalTranslationMm?: number; globalRotationDeg?: number;
   /** Eq. 3 planes at ±this from the joint centre (mm; default 10) */
   planeOffsetMm?: number;
 }
-export interface GridCell { scenario: 'A' | 'B'; noise: string; romDeg: number }
+export interface GridCell { scenario: Scenario; noise: Noise; romDeg: number }
 export interface CellRow { scenario: string; noise: string; romDeg: number; method: string; rmsCm: number;
   /** Eq. 4 over all trials, failures as infinite distances (Infinity if any failed) */ rmsAllCm: number;
   /** median over all trials, failures as infinite distances */ medianCm: number; trials: number; failures: number }
-export type JointNameData = 'knee' | 'hip' | 'ankle' | 'shoulder' | 'elbow' | 'wrist';
+export type JointNameData = Joint;
 export interface Cluster { markers: Int32Array; rigidityMm: number; visibleFraction: number; subject: string;
   /** the body part its labels name (analysis/anatomy.h), its side, and whether it is a label group */
   part: 'pelvis' | 'thigh' | 'shank' | 'foot' | 'trunk' | 'head' | 'upper-arm' | 'forearm' | 'hand' | 'other';
-  side: 'left' | 'right' | null; labelled: boolean }
+  side: Side | null; labelled: boolean }
 export interface SegmentSuggestionData {
   message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
-  side: 'left' | 'right' | null; sideSource: 'user' | 'labels' | 'file-name' | null;
+  side: Side | null; sideSource: 'user' | 'labels' | 'file-name' | null;
   joint: JointNameData | null; jointSource: 'user' | 'labels' | 'file-name' | null;
   /** 'score' for a hip or a ball-like motion, 'sara' for a knee, a hinge or an unclear motion */
   defaultMethod: 'score' | 'sara' | null;
@@ -157,7 +165,7 @@ export interface MethodInfo {
   id: string; kind: 'axis' | 'centre'; family: 'transformation' | 'fit'; needsMarkers: boolean;
   name: string; short: string; colour: string;
 }
-export interface SegmentOptions { fileName?: string; side?: 'left' | 'right'; joint?: JointNameData }
+export interface SegmentOptions { fileName?: string; side?: Side; joint?: JointNameData }
 
 export interface JointfitModule {
   methods(): MethodInfo[];

@@ -3,7 +3,7 @@
 // Buffers are transferred where the sender gives them up (readTrial's bytes, every reply's typed
 // arrays). A reply with `fatal` means the core trapped: the page replaces the worker.
 import type {
-  AnalysisData, CellRow, GridCell, JointfitError, KeptTrial, RecordingData, ReproductionOptions, SegmentSuggestionData,
+  AnalysisData, BootstrapMode, CellRow, FitStart, GridCell, JointfitError, KeptTrial, RecordingData, ReproductionOptions, SegmentSuggestionData,
   SimulationData, SimulationOptions, TrialData,
 } from '../wasm/jointfit.d.mts';
 
@@ -12,7 +12,7 @@ export interface EstimateRequest {
   reference: (string | number)[]; moving: (string | number)[];
   method: string | string[];            // a method, 'all' | 'axes' | 'centres', or a list
   frames?: string | [number, number];   // 'FIRST-LAST' in the file's frame numbers
-  atFrame?: number; bootstrap?: number; bootstrapMode?: 'block' | 'frames';
+  atFrame?: number; bootstrap?: number; bootstrapMode?: BootstrapMode;
   accuracy?: number;                    // simulated trials for the expected error (0: none)
   perFrame?: boolean; options?: Record<string, number | boolean | string>;
 }
@@ -44,7 +44,7 @@ export type Requests = {
       mirrorMm: number; rightFromPredictionMm: number; leftFromPredictionMm: number } };
   /** teaching mode: web/src/worker/live-trial.js */
   liveTrial: {
-    data: { options: SimulationOptions & { fitStart?: 'best' | 'algebraic' | 'sara'; planeOffsetMm?: number; biasTrials?: number } };
+    data: { options: SimulationOptions & { fitStart?: FitStart; planeOffsetMm?: number; biasTrials?: number } };
     value: unknown;
   };
 };
