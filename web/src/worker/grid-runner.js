@@ -9,6 +9,7 @@
 //
 // No WebAssembly on this side: the workers hold the module.
 import { CoreWorker } from './core-worker.js';
+import { checkOption } from '../lib/schema.js';
 
 const CANCELLED = { ok: false, error: { code: 'cancelled', message: 'cancelled' } };
 
@@ -81,8 +82,11 @@ export class GridRunner {
    */
   async run(options, { onCell = () => {}, onProgress = () => {} } = {}) {
     const { trials, seed, chunk: chunkOption, ...rest } = options ?? {};
-    if (!Number.isInteger(trials) || trials < 1) return { ok: false, error: { code: 'invalid-input', message: `trials must be a whole number ≥ 1, got ${trials}` } };
-    if (!Number.isInteger(seed) || seed < 0) return { ok: false, error: { code: 'invalid-input', message: `seed must be a whole number ≥ 0, got ${seed}` } };
+    // The core's types and ranges (schema.json's reproduce).
+    for (const [key, value] of [['trials', trials], ['seed', seed]]) {
+      const bad = checkOption('reproduce', key, value);
+      if (bad) return { ok: false, error: { code: 'invalid-input', message: bad } };
+    }
     if (this.running) return { ok: false, error: { code: 'busy', message: 'a grid is already running' } };
     this.running = true;
     const generation = ++this.generation;
