@@ -19,6 +19,7 @@
 #include "parallel_grid.h"
 #include "analysis/fusion_study.h"
 #include "simulation/axis_shift.h"
+#include "simulation/limits.h"
 
 using namespace jointfit;
 
@@ -61,7 +62,7 @@ int main(int argc, char** argv) {
     else if (a == "--planes-mm" && (v = value())) {
       char* end = nullptr;
       o.planeOffsetMm = std::strtod(v, &end);
-      if (end == v || *end || !(o.planeOffsetMm > 0 && o.planeOffsetMm <= 1000)) return usage("--planes-mm must be a number in (0, 1000]");
+      if (end == v || *end || !(o.planeOffsetMm > 0 && o.planeOffsetMm <= kPlaneOffsetMmMax)) return usage(("--planes-mm must be a number in (0, " + std::to_string(static_cast<int>(kPlaneOffsetMmMax)) + "]").c_str());
     } else if (a == "--bias") bias = true;
     else if (a == "--fusion" && (v = value())) {
       fusion = v;
@@ -77,7 +78,7 @@ int main(int argc, char** argv) {
     }
     else return usage(("unknown or incomplete option " + a).c_str());
   }
-  if (o.trials < 1 || o.trials > 1000000) return usage("--trials must be between 1 and 1000000");
+  if (o.trials < kReproductionTrialsMin || o.trials > kReproductionTrialsMax) return usage(("--trials must be between " + std::to_string(kReproductionTrialsMin) + " and " + std::to_string(kReproductionTrialsMax)).c_str());
   if (o.globalTranslationMm < 0 || o.globalRotationDeg < 0) return usage("global motion must be non-negative");
   if (!fusion.empty()) {
     study.joint = fusion == "hip" ? JointName::Hip : JointName::Knee;
