@@ -7,6 +7,7 @@ import { describe, it, expect } from 'vitest';
 import { existsSync } from 'node:fs';
 import { spawnSync } from 'node:child_process';
 import * as jf from '../../web/src/lib/jointfit.js';
+import { defaultOf, rangeOf } from '../../web/src/lib/schema.js';
 import { fusionNotice } from '../../web/src/teach/fusion-notice.js';
 
 const REPRODUCE = 'build-native/jointfit_reproduce';
@@ -46,6 +47,18 @@ describe('fusion study binding', () => {
     close(r.value.functionalMm.median, row.functional_median_mm);
     close(r.value.anatomicalMm.median, row.anatomical_median_mm);
     close(r.value.fusedMm.median, row.fused_median_mm);
+  });
+
+  it('takes the schema\'s defaults and refuses just beyond its ranges', async () => {
+    const r = await jf.fusionStudy({ trials: 1, accuracyTrials: 2, frames: rangeOf('fusionStudy', 'frames')[0] });
+    expect(r.ok, r.error?.message).toBe(true);
+    expect(r.value.joint).toBe(defaultOf('fusionStudy', 'joint'));
+    expect(r.value.romDeg).toBe(defaultOf('fusionStudy', 'romDeg'));
+    for (const key of ['trials', 'frames', 'accuracyTrials', 'artefactMm']) {
+      const [lo, hi] = rangeOf('fusionStudy', key);
+      for (const v of [lo - 1, hi + 1]) expect((await jf.fusionStudy({ [key]: v })).ok, `${key} ${v}`).toBe(false);
+    }
+    expect((await jf.fusionStudy({ romDeg: rangeOf('fusionStudy', 'romDeg')[1] + 1 })).ok).toBe(false);
   });
 
   it('rejects bad options with the reason', async () => {

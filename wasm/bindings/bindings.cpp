@@ -644,7 +644,8 @@ val fusionStudyAt(val options) {
     if (!(o.trials >= 1 && o.trials <= kFusionStudyMaxTrials)) return error("invalid-input", "trials must be 1 to 200");
     if (!(o.frames >= kFusionStudyMinFrames && o.frames <= kFusionStudyMaxFrames)) return error("invalid-input", "frames must be 50 to 5000");
     if (!(o.artefactMm >= 0 && o.artefactMm <= kFusionStudyMaxArtefactMm)) return error("invalid-input", "artefactMm must be 0 to 30");
-    if (!(o.accuracyTrials >= 2 && o.accuracyTrials <= 1000)) return error("invalid-input", "accuracyTrials must be 2 to 1000");
+    if (!(o.accuracyTrials >= kFusionStudyMinAccuracyTrials && o.accuracyTrials <= kFusionStudyMaxAccuracyTrials))
+      return error("invalid-input", "accuracyTrials must be 2 to 1000");
     const FusionStudySummary s = fusionStudy(o);
     auto quartiles = [](const FusionStudyQuartiles& q) {
       val v = val::object();

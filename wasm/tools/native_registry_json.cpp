@@ -35,6 +35,7 @@
 #include "analysis/analysis.h"
 #include "analysis/anatomy.h"
 #include "analysis/fusion.h"
+#include "analysis/fusion_study.h"
 #include "estimators/block_bootstrap.h"
 #include "estimators/estimators.h"
 #include "pose/pose.h"
@@ -263,6 +264,16 @@ void schema() {
   };
   reproduce.insert(reproduce.end(), estimate.begin(), estimate.end());
   printCall("reproduce", reproduce, false);
+  const FusionStudyOptions fs;
+  printCall("fusionStudy", {
+      {"joint", choice("joint", jointName(fs.joint))},
+      {"romDeg", real(fs.romDeg).exclusiveMin(0).max(kFusionStudyMaxRomDeg).unit("deg")},
+      {"trials", integer(fs.trials).min(1).max(kFusionStudyMaxTrials).unit("subjects")},
+      {"frames", integer(fs.frames).min(kFusionStudyMinFrames).max(kFusionStudyMaxFrames).unit("frames")},
+      {"artefactMm", real(fs.artefactMm).min(0).max(kFusionStudyMaxArtefactMm).unit("mm")},
+      {"accuracyTrials", integer(fs.accuracyTrials).min(kFusionStudyMinAccuracyTrials).max(kFusionStudyMaxAccuracyTrials).unit("trials")},
+      {"seed", seed(fs.seed)},
+  }, false);
   printCall("scoreInDesign", {{"planeOffsetMm", real(rep.planeOffsetMm).exclusiveMin(0).max(kPlaneOffsetMmMax).unit("mm")}}, true);
   std::printf("  }\n}\n");
 }

@@ -48,6 +48,7 @@ struct FusionStudyOptions {
 constexpr int kFusionStudyMaxTrials = 200;
 constexpr int kFusionStudyMinFrames = 50, kFusionStudyMaxFrames = 5000;
 constexpr double kFusionStudyMaxArtefactMm = 30, kFusionStudyMaxRomDeg = 120;
+constexpr int kFusionStudyMinAccuracyTrials = 2, kFusionStudyMaxAccuracyTrials = 1000;
 
 /// One simulated subject and its truth, in the reference segment's design frame.
 struct FusionStudyTrial {

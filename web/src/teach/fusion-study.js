@@ -14,6 +14,7 @@ import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { el } from '../app/dom.js';
 import { fusionNotice } from './fusion-notice.js';
+import { defaultOf, rangeOf, checkOption } from '../lib/schema.js';
 
 const PARTS = [
   { key: 'functionalMm', colour: '#d0342c', words: { knee: 'functional (SARA)', hip: 'functional (SCoRE)' } },
@@ -22,6 +23,9 @@ const PARTS = [
 ];
 const JOINT_WORDS = { knee: 'the virtual hinge (a knee: thigh and shank, palpated epicondyles)', hip: 'a virtual hip (pelvis markers and a thigh cluster)' };
 const ERROR_WORDS = { knee: 'Eq. 3 error (mm)', hip: 'centre error (mm)' };
+// The core's defaults and ranges (analysis/fusion_study.h, through the schema).
+const [TRIALS_MIN, TRIALS_MAX] = rangeOf('fusionStudy', 'trials');
+const [, ARTEFACT_MAX] = rangeOf('fusionStudy', 'artefactMm');
 const fmt = (x) => (!Number.isFinite(x) ? '–' : x >= 100 ? x.toFixed(0) : x >= 10 ? x.toFixed(1) : x.toFixed(2));
 
 function buildSection(root) {
@@ -32,9 +36,9 @@ function buildSection(root) {
     el('div', { class: 'teach-run' },
       el('label', {}, 'joint ', el('select', { id: 'teach-fusion-joint' },
         el('option', { value: 'knee', text: 'knee: the virtual hinge', selected: true }), el('option', { value: 'hip', text: 'hip: a virtual hip' }))),
-      el('label', {}, 'thigh skin artefact ', el('input', { id: 'teach-fusion-artefact', type: 'range', min: '0', max: '15', step: '0.5', value: '6' }), ' ',
-        el('output', { id: 'teach-fusion-artefact-out', text: '6.0 mm' })),
-      el('label', {}, 'subjects per RoM ', el('input', { id: 'teach-fusion-trials', type: 'number', min: '1', max: '200', step: '1', value: '8' })),
+      el('label', {}, 'thigh skin artefact ', el('input', { id: 'teach-fusion-artefact', type: 'range', min: '0', max: String(Math.min(ARTEFACT_MAX, 15)), step: '0.5', value: String(defaultOf('fusionStudy', 'artefactMm')) }), ' ',
+        el('output', { id: 'teach-fusion-artefact-out', text: `${defaultOf('fusionStudy', 'artefactMm').toFixed(1)} mm` })),
+      el('label', {}, 'subjects per RoM ', el('input', { id: 'teach-fusion-trials', type: 'number', min: String(TRIALS_MIN), max: String(TRIALS_MAX), step: '1', value: String(defaultOf('fusionStudy', 'trials')) })),
       el('label', {}, 'seed ', el('input', { id: 'teach-fusion-seed', type: 'number', min: '0', step: '1', value: '1' })),
       el('button', { type: 'button', id: 'teach-fusion-run', class: 'primary', text: 'Run' }),
       el('button', { type: 'button', id: 'teach-fusion-cancel', disabled: true, text: 'Stop' }),
@@ -160,8 +164,9 @@ export class FusionStudy {
     const joint = this.$('teach-fusion-joint').value;
     const trials = Number(this.$('teach-fusion-trials').value), seed = Number(this.$('teach-fusion-seed').value);
     const artefactMm = Number(this.$('teach-fusion-artefact').value);
-    if (!Number.isInteger(trials) || trials < 1 || trials > 200) { this.setState('error', 'Subjects per RoM must be a whole number from 1 to 200.'); return; }
-    if (!Number.isInteger(seed) || seed < 0) { this.setState('error', 'The seed must be a whole number ≥ 0.'); return; }
+    const bad = checkOption('fusionStudy', 'trials', trials) && `Subjects per RoM must be a whole number from ${TRIALS_MIN} to ${TRIALS_MAX}.`;
+    if (bad) { this.setState('error', bad); return; }
+    if (checkOption('fusionStudy', 'seed', seed)) { this.setState('error', 'The seed must be a whole number ≥ 0.'); return; }
     const roms = await this.core.call('fusionStudyRoms', { joint });
     if (!roms.ok) { this.setState('error', `Not run: ${roms.error.message} [${roms.error.code}]`); return; }
     this.running = true;
