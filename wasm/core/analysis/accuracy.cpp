@@ -527,131 +527,166 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
   return trial;
 }
 
-AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
-                                  const JointData& data, Method method, const Result& r, const EstimateOptions& o,
-                                  const PoseOptions& pose, const std::function<void(int, int)>& onTrial,
-                                  const std::vector<SlidingMarker>& sliding) {
-  AccuracySummary out;
-  out.trials = std::max(0, o.accuracy);
-  const int n = data.size();
-  if (out.trials == 0 || !r.ok() || n < 2) return out;
-  // Truth and motion (see the header): the real reference poses and relative rotations, the
-  // relative translation that keeps the estimated point fixed in both segments.
-  Eigen::Vector3d pRef = r.isAxis ? r.axisRef.point : r.centreRef;
+namespace {
+
+/// What the stages of simulatedAccuracy share: the real estimate and its data, the virtual
+/// joint that is the truth (moved by the bias correction), the noise being built, and how each
+/// virtual trial is estimated (the same method, `inner`: the options without bootstrap,
+/// accuracy or residuals).
+struct Simulation {
+  const JointData& data;
+  const Result& r;
+  Method method;
+  const EstimateOptions& o;
+  const PoseOptions& pose;
+  EstimateOptions inner;
+  bool withMarkers = false;
   VirtualJoint joint;
-  joint.shapeRef = reference.shapeLocal;
-  joint.shapeMov = moving.shapeLocal;
-  std::vector<Eigen::Matrix3d> realQ(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) realQ[i] = data.Q(i);
-  SwingTwist realSt;
-  if (r.isAxis) realSt = swingTwist(realQ, r.axisRef.direction);
-  for (int i = 0; i < n; ++i) {
-    joint.R.push_back(data.R[i]);
-    joint.t.push_back(data.t[i]);
-    // Axes: the twist and the swing that follows it; the rest of the swing is artefact (below).
-    const Eigen::Matrix3d Q =
-        r.isAxis ? Eigen::Matrix3d(expRotation(realSt.fit[i]) * Eigen::AngleAxisd(realSt.theta[i], r.axisRef.direction.normalized()))
-                 : realQ[i];
-    joint.Q.push_back(Q);
-  }
-  // The relative translation that keeps the truth point p fixed in both segments.
-  auto placeTruth = [&](const Eigen::Vector3d& p) {
-    Eigen::Vector3d pMov = Eigen::Vector3d::Zero();
-    for (int i = 0; i < n; ++i) pMov += data.Q(i).transpose() * (p - data.q(i));
-    pMov /= n;
-    joint.q.resize(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) joint.q[i] = p - joint.Q[i] * pMov;
-  };
-  placeTruth(pRef);
-  // Independent noise per segment, from the cluster fit residuals.
   MarkerNoise noise;
-  independentNoise(trial, reference, data.frames, noise.markerSdMm[0], noise.independentPhi[0]);
-  independentNoise(trial, moving, data.frames, noise.markerSdMm[1], noise.independentPhi[1]);
-  {
-    // Scale so that the virtual fit residuals match the real ones (the N / (N - 2) correction is
-    // exact only for isotropic noise).
-    const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, 0x7363616cULL, kPilotStream), false, pose);
-    if (v.ok) {
-      const double realMs[2] = {meanSquareFitResidual(reference, data.frames), meanSquareFitResidual(moving, data.frames)};
-      std::vector<int> all(static_cast<std::size_t>(n));
-      for (int i = 0; i < n; ++i) all[i] = i;
-      const double virtualMs[2] = {meanSquareFitResidual(v.ref, all), meanSquareFitResidual(v.mov, all)};
-      for (int s = 0; s < 2; ++s)
-        if (virtualMs[s] > 0)
-          for (auto& sd : noise.markerSdMm[s]) sd *= std::sqrt(realMs[s] / virtualMs[s]);
-    }
+  Eigen::Vector3d pRef = Eigen::Vector3d::Zero();  ///< the truth point (reference coordinates)
+  std::vector<Eigen::Matrix3d> realQ;              ///< the real relative rotations
+  SwingTwist realSt;                               ///< axes: their swing and twist about the axis
+
+  Simulation(const JointData& d, const Result& res, Method m, const EstimateOptions& opts, const PoseOptions& po)
+      : data(d), r(res), method(m), o(opts), pose(po), inner(opts), withMarkers(needsMarkers(m)) {
+    inner.bootstrap = 0;
+    inner.accuracy = 0;
+    inner.residuals = false;  // the virtual trials' residuals are formed here (jointResiduals), from the axis
+  }
+};
+
+/// Truth and motion (see the header): the real reference poses and relative rotations; for
+/// axes, the twist and the swing that follows it (the rest of the swing is artefact, below).
+void buildTruth(Simulation& sim, const SegmentPoses& reference, const SegmentPoses& moving) {
+  const JointData& data = sim.data;
+  const Result& r = sim.r;
+  const int n = data.size();
+  sim.pRef = r.isAxis ? r.axisRef.point : r.centreRef;
+  sim.joint.shapeRef = reference.shapeLocal;
+  sim.joint.shapeMov = moving.shapeLocal;
+  sim.realQ.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) sim.realQ[i] = data.Q(i);
+  if (r.isAxis) sim.realSt = swingTwist(sim.realQ, r.axisRef.direction);
+  for (int i = 0; i < n; ++i) {
+    sim.joint.R.push_back(data.R[i]);
+    sim.joint.t.push_back(data.t[i]);
+    const Eigen::Matrix3d Q =
+        r.isAxis ? Eigen::Matrix3d(expRotation(sim.realSt.fit[i]) * Eigen::AngleAxisd(sim.realSt.theta[i], r.axisRef.direction.normalized()))
+                 : sim.realQ[i];
+    sim.joint.Q.push_back(Q);
+  }
+}
+
+/// The relative translation that keeps the truth point p fixed in both segments.
+void placeTruth(Simulation& sim, const Eigen::Vector3d& p) {
+  const JointData& data = sim.data;
+  const int n = data.size();
+  Eigen::Vector3d pMov = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) pMov += data.Q(i).transpose() * (p - data.q(i));
+  pMov /= n;
+  sim.joint.q.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) sim.joint.q[i] = p - sim.joint.Q[i] * pMov;
+}
+
+/// Independent noise per segment, from the cluster fit residuals, scaled so that the virtual
+/// fit residuals match the real ones (the N / (N - 2) correction is exact only for isotropic
+/// noise).
+void independentNoiseOf(Simulation& sim, const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving) {
+  MarkerNoise& noise = sim.noise;
+  const int n = sim.data.size();
+  independentNoise(trial, reference, sim.data.frames, noise.markerSdMm[0], noise.independentPhi[0]);
+  independentNoise(trial, moving, sim.data.frames, noise.markerSdMm[1], noise.independentPhi[1]);
+  const VirtualRun v = runVirtual(sim.joint, noise, mixSeed(sim.o.accuracySeed, 0x7363616cULL, kPilotStream), false, sim.pose);
+  if (v.ok) {
+    const double realMs[2] = {meanSquareFitResidual(reference, sim.data.frames), meanSquareFitResidual(moving, sim.data.frames)};
+    std::vector<int> all(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) all[i] = i;
+    const double virtualMs[2] = {meanSquareFitResidual(v.ref, all), meanSquareFitResidual(v.mov, all)};
+    for (int s = 0; s < 2; ++s)
+      if (virtualMs[s] > 0)
+        for (auto& sd : noise.markerSdMm[s]) sd *= std::sqrt(realMs[s] / virtualMs[s]);
   }
   noise.independentSdMm[0] = rmsSd(noise.markerSdMm[0]);
   noise.independentSdMm[1] = rmsSd(noise.markerSdMm[1]);
-  // Collective noise. The residuals of the real trial are taken at its own estimate, which has
-  // absorbed the part of the artefact that looks like a shifted axis (most of it when the
-  // artefact is slow); so every virtual trial's residuals are taken at ITS own estimate by the
-  // same method too, and compared like with like:
-  //   1. pilots with the independent noise only: the spectra it alone leaves in the residuals;
-  //   2. first guess: the real spectra's excess over the pilots';
-  //   3. calibration trials with that guess: each bin is rescaled by (real - pilots) / (calibration
-  //      - pilots), so that the virtual residuals at their own estimates match the real ones.
-  EstimateOptions inner = o;
-  inner.bootstrap = 0;
-  inner.accuracy = 0;
-  inner.residuals = false;  // the virtual trials' residuals are formed here (jointResiduals), from the axis
-  const bool withMarkers = needsMarkers(method);
-  const std::vector<double> realSpectrum = smooth3(meanPeriodogram(jointResiduals(data, r), {}));
-  const std::vector<double> realRotSpectrum =
-      r.isAxis ? smooth3(meanPeriodogram(realSt.residual, {realSt.e1, realSt.e2})) : std::vector<double>{};
-  // Mean residual spectra of `count` virtual trials with `noise`, each at its own estimate.
-  auto virtualSpectra = [&](std::uint64_t stream, std::vector<double>& S, std::vector<double>& SR) {
-    S.assign(realSpectrum.size(), 0.0);
-    SR.assign(realRotSpectrum.size(), 0.0);
-    int used = 0;
-    for (int k = 0; k < kPilotTrials; ++k) {
-      const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), stream), withMarkers, pose);
-      if (!v.ok) continue;
-      const Result e = runMethod(method, v.data, allFrames(v.data), inner);
-      if (!e.ok()) continue;
-      const std::vector<double> ps = meanPeriodogram(jointResiduals(v.data, e), {});
-      if (ps.size() != S.size()) continue;  // frames lost in this trial: not comparable
-      std::vector<double> pr;
-      if (r.isAxis) {
-        std::vector<Eigen::Matrix3d> Qv(static_cast<std::size_t>(v.data.size()));
-        for (int i = 0; i < v.data.size(); ++i) Qv[i] = v.data.Q(i);
-        const SwingTwist st = swingTwist(Qv, e.axisRef.direction);
-        pr = meanPeriodogram(st.residual, {st.e1, st.e2});
-        if (pr.size() != SR.size()) continue;
-      }
-      for (std::size_t j = 0; j < ps.size(); ++j) S[j] += ps[j];
-      for (std::size_t j = 0; j < pr.size(); ++j) SR[j] += pr[j];
-      ++used;
+}
+
+/// Mean residual spectra (joint residual S; for axes, the rotation about the axis SR) of
+/// kPilotTrials virtual trials with the noise so far, each at its own estimate by the same
+/// method; sized like the real ones (realSize, realRotSize). False when no trial gave them.
+bool virtualSpectra(const Simulation& sim, std::uint64_t stream, std::size_t realSize, std::size_t realRotSize,
+                    std::vector<double>& S, std::vector<double>& SR) {
+  S.assign(realSize, 0.0);
+  SR.assign(realRotSize, 0.0);
+  int used = 0;
+  for (int k = 0; k < kPilotTrials; ++k) {
+    const VirtualRun v =
+        runVirtual(sim.joint, sim.noise, mixSeed(sim.o.accuracySeed, static_cast<std::uint64_t>(k), stream), sim.withMarkers, sim.pose);
+    if (!v.ok) continue;
+    const Result e = runMethod(sim.method, v.data, allFrames(v.data), sim.inner);
+    if (!e.ok()) continue;
+    const std::vector<double> ps = meanPeriodogram(jointResiduals(v.data, e), {});
+    if (ps.size() != S.size()) continue;  // frames lost in this trial: not comparable
+    std::vector<double> pr;
+    if (sim.r.isAxis) {
+      std::vector<Eigen::Matrix3d> Qv(static_cast<std::size_t>(v.data.size()));
+      for (int i = 0; i < v.data.size(); ++i) Qv[i] = v.data.Q(i);
+      const SwingTwist st = swingTwist(Qv, e.axisRef.direction);
+      pr = meanPeriodogram(st.residual, {st.e1, st.e2});
+      if (pr.size() != SR.size()) continue;
     }
-    for (double& x : S) x /= std::max(1, used);
-    for (double& x : SR) x /= std::max(1, used);
-    S = smooth3(S);
-    SR = smooth3(SR);
-    return used > 0;
-  };
+    for (std::size_t j = 0; j < ps.size(); ++j) S[j] += ps[j];
+    for (std::size_t j = 0; j < pr.size(); ++j) SR[j] += pr[j];
+    ++used;
+  }
+  for (double& x : S) x /= std::max(1, used);
+  for (double& x : SR) x /= std::max(1, used);
+  S = smooth3(S);
+  SR = smooth3(SR);
+  return used > 0;
+}
+
+/// share x the excess of spectrum a over b, bin by bin (none where b is larger).
+std::vector<double> excess(const std::vector<double>& a, const std::vector<double>& b, double share) {
+  std::vector<double> e(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) e[k] = share * std::max(0.0, a[k] - b[k]);
+  return e;
+}
+
+/// Each bin of S scaled by (real - pilot) / (calibration - pilot), at most kMaxCalibrationGain.
+void rescale(std::vector<double>& S, const std::vector<double>& real, const std::vector<double>& pilot,
+             const std::vector<double>& cal) {
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    const double want = real[k] - pilot[k], got = cal[k] - pilot[k];
+    if (S[k] > 0 && got > 0) S[k] *= std::min(kMaxCalibrationGain, std::max(0.0, want / got));
+  }
+}
+
+/// Collective noise. The residuals of the real trial are taken at its own estimate, which has
+/// absorbed the part of the artefact that looks like a shifted axis (most of it when the
+/// artefact is slow); so every virtual trial's residuals are taken at ITS own estimate by the
+/// same method too, and compared like with like:
+///   1. pilots with the independent noise only: the spectra it alone leaves in the residuals;
+///   2. first guess: the real spectra's excess over the pilots';
+///   3. calibration trials with that guess: each bin is rescaled by (real - pilots) / (calibration
+///      - pilots), so that the virtual residuals at their own estimates match the real ones.
+/// The spectra go into the noise, their summaries (SD, lag-1 correlation) into it and out.
+void collectiveNoiseOf(Simulation& sim, AccuracySummary& out) {
+  const Result& r = sim.r;
+  MarkerNoise& noise = sim.noise;
+  const std::vector<double> realSpectrum = smooth3(meanPeriodogram(jointResiduals(sim.data, r), {}));
+  const std::vector<double> realRotSpectrum =
+      r.isAxis ? smooth3(meanPeriodogram(sim.realSt.residual, {sim.realSt.e1, sim.realSt.e2})) : std::vector<double>{};
   std::vector<double> pilotS, pilotSR;
-  virtualSpectra(kPilotStream, pilotS, pilotSR);
-  auto excess = [](const std::vector<double>& a, const std::vector<double>& b, double share) {
-    std::vector<double> e(a.size());
-    for (std::size_t k = 0; k < a.size(); ++k) e[k] = share * std::max(0.0, a[k] - b[k]);
-    return e;
-  };
+  virtualSpectra(sim, kPilotStream, realSpectrum.size(), realRotSpectrum.size(), pilotS, pilotSR);
   // The joint residual sees the sum of the two clusters' offsets: half the excess to each.
   noise.collectiveSpectrum = excess(realSpectrum, pilotS, 0.5);
   if (r.isAxis) {
     noise.rotationSpectrum = excess(realRotSpectrum, pilotSR, 1.0);
     noise.rotationAxisRef = r.axisRef.direction;
-    noise.rotationCentreRef = pRef;
+    noise.rotationCentreRef = sim.pRef;
   }
   std::vector<double> calS, calSR;
-  if (virtualSpectra(kCalibrationStream, calS, calSR)) {
-    auto rescale = [](std::vector<double>& S, const std::vector<double>& real, const std::vector<double>& pilot,
-                      const std::vector<double>& cal) {
-      for (std::size_t k = 0; k < S.size(); ++k) {
-        const double want = real[k] - pilot[k], got = cal[k] - pilot[k];
-        if (S[k] > 0 && got > 0) S[k] *= std::min(kMaxCalibrationGain, std::max(0.0, want / got));
-      }
-    };
+  if (virtualSpectra(sim, kCalibrationStream, realSpectrum.size(), realRotSpectrum.size(), calS, calSR)) {
     rescale(noise.collectiveSpectrum, realSpectrum, pilotS, calS);
     if (r.isAxis) rescale(noise.rotationSpectrum, realRotSpectrum, pilotSR, calSR);
   }
@@ -672,8 +707,13 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   out.independentPhi[1] = noise.independentPhi[1];
   out.collectiveSdMm = collectiveSd;
   out.collectivePhi = collectivePhi;
-  // Markers named non-rigid that stay in: they slide by their measured motion, following the angle.
-  const std::vector<Eigen::Vector3d> angles = angleSeries(realQ);
+}
+
+/// Markers named non-rigid that stay in: they slide by their measured motion, following the
+/// angle (angles: angleSeries of the real relative rotations).
+void slidingMarkersOf(Simulation& sim, AccuracySummary& out, const SegmentPoses& reference, const SegmentPoses& moving,
+                      const std::vector<SlidingMarker>& sliding, const std::vector<Eigen::Vector3d>& angles) {
+  MarkerNoise& noise = sim.noise;
   for (const SlidingMarker& sm : sliding) {
     for (int s = 0; s < 2; ++s) {
       const std::vector<int>& ms = s ? moving.markers : reference.markers;
@@ -686,66 +726,81 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
     }
   }
   if (!noise.slideMm.empty()) noise.angleSeries = angles;
-  // The worse of the extreme splits of the collective offsets, and the bias correction (header).
-  {
-    const int M = std::max(4, std::min(16, out.trials / 4));
-    auto pass = [&](double gRef, double gMov, std::vector<double>& err, std::vector<Eigen::Vector3d>& shift) {
-      MarkerNoise nz = noise;
-      nz.collectiveGain[0] = gRef;
-      nz.collectiveGain[1] = gMov;
-      for (int k = 0; k < M; ++k) {
-        Eigen::Vector3d d;
-        double e = 0;
-        if (scoreVirtual(joint, nz, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kSplitStream), withMarkers, pose,
-                         method, inner, r.isAxis, pRef, r.axisRef.direction, e, d)) {
-          err.push_back(e);
-          shift.push_back(d);
-        }
-      }
-    };
-    std::vector<double> errA, errB;
-    std::vector<Eigen::Vector3d> shiftA, shiftB;
-    pass(std::sqrt(2.0), 0.0, errA, shiftA);
-    const bool split = collectiveSd > 0;
-    if (split) pass(0.0, std::sqrt(2.0), errB, shiftB);
-    auto meanSquare = [](const std::vector<double>& v) {
-      double m = 0;
-      for (double x : v) m += x * x / std::max<std::size_t>(1, v.size());
-      return m;
-    };
-    const bool movingWorse = split && meanSquare(errB) > meanSquare(errA);
-    if (split) {
-      noise.collectiveGain[0] = movingWorse ? 0.0 : std::sqrt(2.0);
-      noise.collectiveGain[1] = movingWorse ? std::sqrt(2.0) : 0.0;
-      out.collectiveSplit = movingWorse ? "moving" : "reference";
-    }
-    const std::vector<Eigen::Vector3d>& sh = movingWorse ? shiftB : shiftA;
-    if (sh.size() >= 3) {
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const auto& d : sh) mean += d / static_cast<double>(sh.size());
-      double var = 0;
-      for (const auto& d : sh) var += (d - mean).squaredNorm() / static_cast<double>(sh.size() - 1);
-      if (mean.norm() > 2.0 * std::sqrt(var / static_cast<double>(sh.size()))) {
-        pRef -= mean;
-        placeTruth(pRef);
-        out.biasCorrectionMm = mean.norm();
-      }
+}
+
+/// M virtual trials with the collective offsets split gRef : gMov between the clusters, scored
+/// against the truth: their errors and the shifts of their estimates' points.
+void splitTrials(const Simulation& sim, int M, double gRef, double gMov, std::vector<double>& err,
+                 std::vector<Eigen::Vector3d>& shift) {
+  MarkerNoise nz = sim.noise;
+  nz.collectiveGain[0] = gRef;
+  nz.collectiveGain[1] = gMov;
+  for (int k = 0; k < M; ++k) {
+    Eigen::Vector3d d;
+    double e = 0;
+    if (scoreVirtual(sim.joint, nz, mixSeed(sim.o.accuracySeed, static_cast<std::uint64_t>(k), kSplitStream), sim.withMarkers,
+                     sim.pose, sim.method, sim.inner, sim.r.isAxis, sim.pRef, sim.r.axisRef.direction, e, d)) {
+      err.push_back(e);
+      shift.push_back(d);
     }
   }
-  // The K virtual trials, each re-estimated with the same method and options.
+}
+
+/// The worse of the extreme splits of the collective offsets (all on the reference cluster, or
+/// all on the moving one), kept in the noise; and the bias correction (header): when the
+/// estimates of that split's trials are shifted from the truth beyond their spread, the truth
+/// point is moved back by the mean shift.
+void splitAndBias(Simulation& sim, AccuracySummary& out) {
+  MarkerNoise& noise = sim.noise;
+  const int M = std::max(4, std::min(16, out.trials / 4));
+  std::vector<double> errA, errB;
+  std::vector<Eigen::Vector3d> shiftA, shiftB;
+  splitTrials(sim, M, std::sqrt(2.0), 0.0, errA, shiftA);
+  const bool split = out.collectiveSdMm > 0;
+  if (split) splitTrials(sim, M, 0.0, std::sqrt(2.0), errB, shiftB);
+  auto meanSquare = [](const std::vector<double>& v) {
+    double m = 0;
+    for (double x : v) m += x * x / std::max<std::size_t>(1, v.size());
+    return m;
+  };
+  const bool movingWorse = split && meanSquare(errB) > meanSquare(errA);
+  if (split) {
+    noise.collectiveGain[0] = movingWorse ? 0.0 : std::sqrt(2.0);
+    noise.collectiveGain[1] = movingWorse ? std::sqrt(2.0) : 0.0;
+    out.collectiveSplit = movingWorse ? "moving" : "reference";
+  }
+  const std::vector<Eigen::Vector3d>& sh = movingWorse ? shiftB : shiftA;
+  if (sh.size() >= 3) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& d : sh) mean += d / static_cast<double>(sh.size());
+    double var = 0;
+    for (const auto& d : sh) var += (d - mean).squaredNorm() / static_cast<double>(sh.size() - 1);
+    if (mean.norm() > 2.0 * std::sqrt(var / static_cast<double>(sh.size()))) {
+      sim.pRef -= mean;
+      placeTruth(sim, sim.pRef);
+      out.biasCorrectionMm = mean.norm();
+    }
+  }
+}
+
+/// The K = out.trials virtual trials, each re-estimated with the same method and options and
+/// scored against the truth: Eq. (3) distance and angle for axes, the distance for centres,
+/// their quantiles, and the error covariances (centre: estimate - truth; axis: line parameters).
+void scoreTrials(const Simulation& sim, AccuracySummary& out, const std::function<void(int, int)>& onTrial) {
+  const Result& r = sim.r;
+  const Eigen::Vector3d& pRef = sim.pRef;
   const Line truth{pRef, r.isAxis ? r.axisRef.direction.normalized() : Eigen::Vector3d::UnitZ()};
   std::vector<double> eq3, angle, centre;
-  // The error vectors for the covariances (centre: estimate - truth; axis: line parameters).
   const AxisFrame truthFrame = AxisFrame::at(pRef, truth.direction);
   Eigen::Matrix3d centreM2 = Eigen::Matrix3d::Zero();
   Eigen::Matrix4d axisM2 = Eigen::Matrix4d::Zero();
   int scored = 0;
   for (int k = 0; k < out.trials; ++k) {
     if (onTrial) onTrial(k, out.trials);
-    const VirtualRun v = runVirtual(joint, noise, mixSeed(o.accuracySeed, static_cast<std::uint64_t>(k), kAccuracyStream),
-                                    withMarkers, pose);
+    const VirtualRun v = runVirtual(sim.joint, sim.noise, mixSeed(sim.o.accuracySeed, static_cast<std::uint64_t>(k), kAccuracyStream),
+                                    sim.withMarkers, sim.pose);
     if (!v.ok) { ++out.failed; continue; }
-    const Result e = runMethod(method, v.data, allFrames(v.data), inner);
+    const Result e = runMethod(sim.method, v.data, allFrames(v.data), sim.inner);
     if (!e.ok()) { ++out.failed; continue; }
     if (r.isAxis) {
       Line l;
@@ -774,7 +829,29 @@ AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& refere
   out.eq3Mm = quantiles(eq3);
   out.angleDeg = quantiles(angle);
   out.centreMm = quantiles(centre);
-  lockedPrior(out, trial, reference, moving, joint, noise, angles, o, withMarkers, pose, method, inner, r, pRef);
+}
+
+}  // namespace
+
+AccuracySummary simulatedAccuracy(const Trial& trial, const SegmentPoses& reference, const SegmentPoses& moving,
+                                  const JointData& data, Method method, const Result& r, const EstimateOptions& o,
+                                  const PoseOptions& pose, const std::function<void(int, int)>& onTrial,
+                                  const std::vector<SlidingMarker>& sliding) {
+  AccuracySummary out;
+  out.trials = std::max(0, o.accuracy);
+  const int n = data.size();
+  if (out.trials == 0 || !r.ok() || n < 2) return out;
+  Simulation sim(data, r, method, o, pose);
+  buildTruth(sim, reference, moving);
+  placeTruth(sim, sim.pRef);
+  independentNoiseOf(sim, trial, reference, moving);
+  collectiveNoiseOf(sim, out);
+  const std::vector<Eigen::Vector3d> angles = angleSeries(sim.realQ);
+  slidingMarkersOf(sim, out, reference, moving, sliding, angles);
+  splitAndBias(sim, out);
+  scoreTrials(sim, out, onTrial);
+  lockedPrior(out, trial, reference, moving, sim.joint, sim.noise, angles, o, sim.withMarkers, pose, method, sim.inner, r,
+              sim.pRef);
   return out;
 }
 
