@@ -114,6 +114,201 @@ Quality resultQuality(const Result& r, const Analysis& a, const EstimateOptions&
   return q;
 }
 
+namespace {
+
+// Per-marker rigidity against the joint angle, and the segments' near-collinearity: a's
+// rigidity assessments, its non-rigid markers, collinear segments and their warnings.
+void checkSegments(const Trial& trial, const AnalysisRequest& q, int first, int last, Analysis& a) {
+  std::vector<double> angle(static_cast<std::size_t>(trial.frames), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t k = 0; k < a.motion.angleDeg.size() && k < a.data.frames.size(); ++k)
+    angle[static_cast<std::size_t>(a.data.frames[k])] = a.motion.angleDeg[k];
+  MarkerRigidityOptions ro = q.rigidity;
+  ro.pose = q.pose;
+  a.referenceRigidity = assessMarkerRigidity(trial, q.reference, first, last, &angle, ro);
+  a.movingRigidity = assessMarkerRigidity(trial, q.moving, first, last, &angle, ro);
+  // A segment's skin deforms as a whole (a pelvis, a thigh): a marker whose distances to the
+  // others vary no more than theirs do among themselves moves with the segment, even where the
+  // per-marker test's noise (from a three-marker core) is too small for that deformation.
+  for (ClusterRigidity* cr : {&a.referenceRigidity, &a.movingRigidity})
+    keepMarkersThatDeformWithTheSegment(trial, first, last, *cr);
+  for (int s = 0; s < 2; ++s) {
+    const ClusterRigidity& cr = s ? a.movingRigidity : a.referenceRigidity;
+    for (const MarkerMotion& m : cr.markers)
+      if (!m.rigid) {
+        a.nonRigidMarkers.push_back({s == 1, m});
+        a.segmentWarnings.push_back(nonRigidWarning(trial, m));
+      }
+  }
+  for (int s = 0; s < 2; ++s) {
+    const SegmentPoses& p = s ? a.moving : a.reference;
+    if (!(p.lineRotationSdDeg > q.pose.warnLineRotationSdDeg) || p.lineRotationRatio < q.pose.minLineRotationRatio) continue;
+    // A segment with a non-rigid marker: its noise is that marker's motion, and the warning
+    // above already says what to do.
+    if (!(s ? a.movingRigidity : a.referenceRigidity).nonRigid.empty()) continue;
+    a.collinearSegments.push_back(s == 1);
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "the %s segment is nearly collinear for its noise (markers %.1f mm RMS off their common line, "
+                  "%.2f mm noise): its rotation about that line is uncertain by +-%.1f deg per frame, which tilts "
+                  "the estimate; add a marker away from that line",
+                  s ? "moving" : "reference", p.offLineMm, p.noiseMm, p.lineRotationSdDeg);
+    a.segmentWarnings.push_back(buf);
+  }
+}
+
+// q.dropNonRigid: the analysis again without a's non-rigid markers, in each segment that keeps
+// at least 3 markers without them. True, with the analysis to give in `b` (or a's failure),
+// when it was run; else false, and a's warnings say which segments could not drop theirs.
+bool withoutNonRigid(const Trial& trial, const AnalysisRequest& q, Analysis& a, Analysis& b) {
+  AnalysisRequest again = q;
+  again.dropNonRigid = false;
+  std::vector<NonRigidMarker> dropped;
+  std::vector<std::string> kept;
+  for (int s = 0; s < 2; ++s) {
+    std::vector<int>& seg = s ? again.moving : again.reference;
+    std::vector<int> reduced;
+    for (int m : seg) {
+      const bool bad = std::any_of(a.nonRigidMarkers.begin(), a.nonRigidMarkers.end(),
+                                   [&](const NonRigidMarker& n) { return n.moving == (s == 1) && n.motion.marker == m; });
+      if (!bad) reduced.push_back(m);
+    }
+    if (reduced.size() == seg.size()) continue;
+    if (reduced.size() >= 3) {
+      for (const NonRigidMarker& n : a.nonRigidMarkers) if (n.moving == (s == 1)) dropped.push_back(n);
+      seg = reduced;
+    } else {
+      kept.push_back(std::string("not dropped: the ") + (s ? "moving" : "reference") + " segment would keep only " +
+                     std::to_string(reduced.size()) + " of its " + std::to_string(seg.size()) +
+                     " markers (a segment needs 3); add markers that are rigid with it");
+    }
+  }
+  if (dropped.empty()) {
+    a.segmentWarnings.insert(a.segmentWarnings.end(), kept.begin(), kept.end());
+    return false;
+  }
+  b = analyse(trial, again);
+  if (b.status != Status::Ok) {
+    a.status = b.status;
+    a.message = "after dropping the non-rigid markers: " + b.message;
+    b = std::move(a);
+    return true;
+  }
+  b.droppedMarkers = dropped;
+  b.segmentWarnings.insert(b.segmentWarnings.end(), kept.begin(), kept.end());
+  for (MethodOutput& o : b.outputs) o.result.warnings.insert(o.result.warnings.end(), kept.begin(), kept.end());
+  return true;
+}
+
+// Where a method's output is reported: its progress steps (step, step + 1 for the expected
+// error, of total), and the frame of the lab result (index i into the joint data, and the
+// midpoint of the two segments' origins there, for the lab axis).
+struct OutputContext {
+  const Trial& trial;
+  const AnalysisRequest& q;
+  const Analysis& a;
+  const JointMotion& described;
+  int step, total;
+  int i;
+  Eigen::Vector3d midpoint;
+};
+
+// The result's lab axis or centre at the context's frame.
+void labResultAt(const OutputContext& c, MethodOutput& out) {
+  if (!out.result.ok()) return;
+  if (out.result.isAxis) out.labAxis = labAxisAt(out.result, c.a.data, c.i, c.midpoint);
+  else out.labCentre = labCentreAt(out.result, c.a.data, c.i);
+}
+
+// Method::Fused: the functional part (SARA for a knee, SCoRE for a hip) with its expected
+// error, the anatomical prediction, and the two fused (analysis/fusion.h).
+MethodOutput fusedOutput(const OutputContext& c) {
+  const Trial& trial = c.trial;
+  const AnalysisRequest& q = c.q;
+  const Analysis& a = c.a;
+  MethodOutput out;
+  Side side = Side::Unknown;
+  JointName joint = JointName::Unknown;
+  jointAndSide(trial, q.reference, q.moving, q.anatomy, side, joint);
+  Result& r = out.result;
+  r.method = Method::Fused;
+  if (!q.prior.use) {
+    r.status = Status::InvalidInput;
+    r.message = "the anatomical prior is off (--prior none)";
+  } else if (joint == JointName::Unknown) {
+    r.status = Status::InvalidInput;
+    r.message = "the joint (hip or knee) is not known: give --joint, or label the segments";
+  } else {
+    const Method fm = joint == JointName::Hip ? Method::Score : Method::Sara;
+    Result fn;
+    bool have = false;
+    for (const MethodOutput& o : a.outputs)
+      if (o.result.method == fm && o.result.ok() && o.result.accuracy.covarianceTrials >= 2) { fn = o.result; have = true; break; }
+    if (!have) {
+      fn = estimate(fm, a.data, c.described, q.estimate);
+      fn.warnings.insert(fn.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
+      if (fn.ok()) {
+        EstimateOptions eo = q.estimate;
+        if (eo.accuracy <= 0) eo.accuracy = kFusionAccuracyTrials;
+        if (q.progress)
+          q.progress(c.step, c.total, std::string("fused: expected error of ") + methodName(fm) + " (" +
+                                          std::to_string(eo.accuracy) + " simulated trials)");
+        fn.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, fm, fn, eo, q.pose);
+      }
+    }
+    // The static trial's landmarks when one is given (a session), else this trial's own; a
+    // static trial without them falls back to this trial's, and says so.
+    if (joint == JointName::Hip) {
+      CentrePrior hp = hipPrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+      if (!hp.ok && q.prior.staticTrial) {
+        const std::string why = hp.message;
+        hp = hipPrior(trial, a.reference, a.data, side, nullptr);
+        if (hp.ok) fn.warnings.push_back("the static trial gave no hip prior (" + why + "): this trial's pelvis markers did");
+      }
+      r = fusedResult(fn, &hp, nullptr, a.data);
+    } else {
+      AxisPrior kp = kneePrior(trial, a.reference, a.data, side, q.prior.staticTrial);
+      if (!kp.ok && q.prior.staticTrial) {
+        const std::string why = kp.message;
+        kp = kneePrior(trial, a.reference, a.data, side, nullptr);
+        if (kp.ok) fn.warnings.push_back("the static trial gave no knee prior (" + why + "): this trial's epicondyles did");
+      }
+      r = fusedResult(fn, nullptr, &kp, a.data);
+    }
+  }
+  labResultAt(c, out);
+  return out;
+}
+
+// Method m's estimate, after the segments' warnings, with its expected error when asked for.
+MethodOutput methodOutput(const OutputContext& c, Method m) {
+  const AnalysisRequest& q = c.q;
+  const Analysis& a = c.a;
+  MethodOutput out;
+  out.result = estimate(m, a.data, c.described, q.estimate);
+  out.result.warnings.insert(out.result.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
+  if (q.estimate.accuracy > 0 && out.result.ok()) {
+    if (q.progress)
+      q.progress(c.step + 1, c.total, std::string(methodName(m)) + ": expected error (" +
+                                          std::to_string(q.estimate.accuracy) + " simulated trials)");
+    // On a long trial the simulated trials take minutes: their count is reported as they run
+    // (the first, then about every 5 % of them), within the same progress step.
+    std::function<void(int, int)> onTrial;
+    if (q.progress && a.data.size() > kLongTrialFrames)
+      onTrial = [&](int done, int total) {
+        if (done == 0 || done % std::max(1, total / 20) != 0) return;
+        q.progress(c.step + 1, c.total, std::string(methodName(m)) + ": expected error (" + std::to_string(done) + " of " +
+                                            std::to_string(total) + " simulated trials)");
+      };
+    std::vector<SlidingMarker> sliding;
+    for (const NonRigidMarker& nr : a.nonRigidMarkers) sliding.push_back({nr.motion.marker, nr.motion.motionMm});
+    out.result.accuracy = simulatedAccuracy(c.trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose, onTrial, sliding);
+  }
+  labResultAt(c, out);
+  return out;
+}
+
+}  // namespace
+
 Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
   Analysis a;
   auto fail = [&](Status s, std::string msg) {
@@ -150,76 +345,10 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
                                             " has no pose of both segments, so no lab result can be given there");
     a.atIndex = static_cast<int>(it - a.data.frames.begin());
   }
-  // Per-marker rigidity against the joint angle, and the segments' near-collinearity.
-  {
-    std::vector<double> angle(static_cast<std::size_t>(trial.frames), std::numeric_limits<double>::quiet_NaN());
-    for (std::size_t k = 0; k < a.motion.angleDeg.size() && k < a.data.frames.size(); ++k)
-      angle[static_cast<std::size_t>(a.data.frames[k])] = a.motion.angleDeg[k];
-    MarkerRigidityOptions ro = q.rigidity;
-    ro.pose = q.pose;
-    a.referenceRigidity = assessMarkerRigidity(trial, q.reference, first, last, &angle, ro);
-    a.movingRigidity = assessMarkerRigidity(trial, q.moving, first, last, &angle, ro);
-    // A segment's skin deforms as a whole (a pelvis, a thigh): a marker whose distances to the
-    // others vary no more than theirs do among themselves moves with the segment, even where the
-    // per-marker test's noise (from a three-marker core) is too small for that deformation.
-    for (ClusterRigidity* cr : {&a.referenceRigidity, &a.movingRigidity})
-      keepMarkersThatDeformWithTheSegment(trial, first, last, *cr);
-    for (int s = 0; s < 2; ++s) {
-      const ClusterRigidity& cr = s ? a.movingRigidity : a.referenceRigidity;
-      for (const MarkerMotion& m : cr.markers)
-        if (!m.rigid) {
-          a.nonRigidMarkers.push_back({s == 1, m});
-          a.segmentWarnings.push_back(nonRigidWarning(trial, m));
-        }
-    }
-    for (int s = 0; s < 2; ++s) {
-      const SegmentPoses& p = s ? a.moving : a.reference;
-      if (!(p.lineRotationSdDeg > q.pose.warnLineRotationSdDeg) || p.lineRotationRatio < q.pose.minLineRotationRatio) continue;
-      // A segment with a non-rigid marker: its noise is that marker's motion, and the warning
-      // above already says what to do.
-      if (!(s ? a.movingRigidity : a.referenceRigidity).nonRigid.empty()) continue;
-      a.collinearSegments.push_back(s == 1);
-      char buf[400];
-      std::snprintf(buf, sizeof buf,
-                    "the %s segment is nearly collinear for its noise (markers %.1f mm RMS off their common line, "
-                    "%.2f mm noise): its rotation about that line is uncertain by +-%.1f deg per frame, which tilts "
-                    "the estimate; add a marker away from that line",
-                    s ? "moving" : "reference", p.offLineMm, p.noiseMm, p.lineRotationSdDeg);
-      a.segmentWarnings.push_back(buf);
-    }
-  }
+  checkSegments(trial, q, first, last, a);
   if (q.dropNonRigid && !a.nonRigidMarkers.empty()) {
-    AnalysisRequest again = q;
-    again.dropNonRigid = false;
-    std::vector<NonRigidMarker> dropped;
-    std::vector<std::string> kept;
-    for (int s = 0; s < 2; ++s) {
-      std::vector<int>& seg = s ? again.moving : again.reference;
-      std::vector<int> reduced;
-      for (int m : seg) {
-        const bool bad = std::any_of(a.nonRigidMarkers.begin(), a.nonRigidMarkers.end(),
-                                     [&](const NonRigidMarker& n) { return n.moving == (s == 1) && n.motion.marker == m; });
-        if (!bad) reduced.push_back(m);
-      }
-      if (reduced.size() == seg.size()) continue;
-      if (reduced.size() >= 3) {
-        for (const NonRigidMarker& n : a.nonRigidMarkers) if (n.moving == (s == 1)) dropped.push_back(n);
-        seg = reduced;
-      } else {
-        kept.push_back(std::string("not dropped: the ") + (s ? "moving" : "reference") + " segment would keep only " +
-                       std::to_string(reduced.size()) + " of its " + std::to_string(seg.size()) +
-                       " markers (a segment needs 3); add markers that are rigid with it");
-      }
-    }
-    if (!dropped.empty()) {
-      Analysis b = analyse(trial, again);
-      if (b.status != Status::Ok) return fail(b.status, "after dropping the non-rigid markers: " + b.message);
-      b.droppedMarkers = dropped;
-      b.segmentWarnings.insert(b.segmentWarnings.end(), kept.begin(), kept.end());
-      for (MethodOutput& o : b.outputs) o.result.warnings.insert(o.result.warnings.end(), kept.begin(), kept.end());
-      return b;
-    }
-    a.segmentWarnings.insert(a.segmentWarnings.end(), kept.begin(), kept.end());
+    Analysis b;
+    if (withoutNonRigid(trial, q, a, b)) return b;
   }
   a.atFrame = a.data.frames[a.atIndex];
   const int i = a.atIndex;
@@ -234,91 +363,9 @@ Analysis analyse(const Trial& trial, const AnalysisRequest& q) {
     described.reading = readJoint(a.data, allFrames(a.data), relative, 400, named == JointName::Hip ? 0.0 : kHingeAllowance);
   for (std::size_t k = 0; k < q.methods.size(); ++k) {
     const Method m = q.methods[k];
-    if (q.progress) q.progress(steps * static_cast<int>(k), totalSteps, methodName(m));
-    MethodOutput out;
-    if (m == Method::Fused) {
-      // The functional part (SARA for a knee, SCoRE for a hip) with its expected error, the
-      // anatomical prediction, and the two fused (analysis/fusion.h).
-      Side side = Side::Unknown;
-      JointName joint = JointName::Unknown;
-      jointAndSide(trial, q.reference, q.moving, q.anatomy, side, joint);
-      Result& r = out.result;
-      r.method = Method::Fused;
-      if (!q.prior.use) {
-        r.status = Status::InvalidInput;
-        r.message = "the anatomical prior is off (--prior none)";
-      } else if (joint == JointName::Unknown) {
-        r.status = Status::InvalidInput;
-        r.message = "the joint (hip or knee) is not known: give --joint, or label the segments";
-      } else {
-        const Method fm = joint == JointName::Hip ? Method::Score : Method::Sara;
-        Result fn;
-        bool have = false;
-        for (const MethodOutput& o : a.outputs)
-          if (o.result.method == fm && o.result.ok() && o.result.accuracy.covarianceTrials >= 2) { fn = o.result; have = true; break; }
-        if (!have) {
-          fn = estimate(fm, a.data, described, q.estimate);
-          fn.warnings.insert(fn.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
-          if (fn.ok()) {
-            EstimateOptions eo = q.estimate;
-            if (eo.accuracy <= 0) eo.accuracy = kFusionAccuracyTrials;
-            if (q.progress)
-              q.progress(steps * static_cast<int>(k), totalSteps, std::string("fused: expected error of ") + methodName(fm) + " (" +
-                                                                     std::to_string(eo.accuracy) + " simulated trials)");
-            fn.accuracy = simulatedAccuracy(trial, a.reference, a.moving, a.data, fm, fn, eo, q.pose);
-          }
-        }
-        // The static trial's landmarks when one is given (a session), else this trial's own; a
-        // static trial without them falls back to this trial's, and says so.
-        if (joint == JointName::Hip) {
-          CentrePrior hp = hipPrior(trial, a.reference, a.data, side, q.prior.staticTrial);
-          if (!hp.ok && q.prior.staticTrial) {
-            const std::string why = hp.message;
-            hp = hipPrior(trial, a.reference, a.data, side, nullptr);
-            if (hp.ok) fn.warnings.push_back("the static trial gave no hip prior (" + why + "): this trial's pelvis markers did");
-          }
-          r = fusedResult(fn, &hp, nullptr, a.data);
-        } else {
-          AxisPrior kp = kneePrior(trial, a.reference, a.data, side, q.prior.staticTrial);
-          if (!kp.ok && q.prior.staticTrial) {
-            const std::string why = kp.message;
-            kp = kneePrior(trial, a.reference, a.data, side, nullptr);
-            if (kp.ok) fn.warnings.push_back("the static trial gave no knee prior (" + why + "): this trial's epicondyles did");
-          }
-          r = fusedResult(fn, nullptr, &kp, a.data);
-        }
-      }
-      if (r.ok()) {
-        if (r.isAxis) out.labAxis = labAxisAt(r, a.data, i, midpoint);
-        else out.labCentre = labCentreAt(r, a.data, i);
-      }
-      a.outputs.push_back(std::move(out));
-      continue;
-    }
-    out.result = estimate(m, a.data, described, q.estimate);
-    out.result.warnings.insert(out.result.warnings.begin(), a.segmentWarnings.begin(), a.segmentWarnings.end());
-    if (q.estimate.accuracy > 0 && out.result.ok()) {
-      if (q.progress)
-        q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +
-                                                                   std::to_string(q.estimate.accuracy) + " simulated trials)");
-      // On a long trial the simulated trials take minutes: their count is reported as they run
-      // (the first, then about every 5 % of them), within the same progress step.
-      std::function<void(int, int)> onTrial;
-      if (q.progress && a.data.size() > kLongTrialFrames)
-        onTrial = [&, k](int done, int total) {
-          if (done == 0 || done % std::max(1, total / 20) != 0) return;
-          q.progress(steps * static_cast<int>(k) + 1, totalSteps, std::string(methodName(m)) + ": expected error (" +
-                                                                     std::to_string(done) + " of " + std::to_string(total) + " simulated trials)");
-        };
-      std::vector<SlidingMarker> sliding;
-      for (const NonRigidMarker& nr : a.nonRigidMarkers) sliding.push_back({nr.motion.marker, nr.motion.motionMm});
-      out.result.accuracy =
-          simulatedAccuracy(trial, a.reference, a.moving, a.data, m, out.result, q.estimate, q.pose, onTrial, sliding);
-    }
-    if (out.result.ok()) {
-      if (out.result.isAxis) out.labAxis = labAxisAt(out.result, a.data, i, midpoint);
-      else out.labCentre = labCentreAt(out.result, a.data, i);
-    }
+    const OutputContext c{trial, q, a, described, steps * static_cast<int>(k), totalSteps, i, midpoint};
+    if (q.progress) q.progress(c.step, totalSteps, methodName(m));
+    MethodOutput out = m == Method::Fused ? fusedOutput(c) : methodOutput(c, m);
     a.outputs.push_back(std::move(out));
   }
   a.anatomy = applyAnatomy(trial, q.reference, q.moving, q.anatomy, a);
