@@ -375,28 +375,47 @@ void partialFramePose(PoseWork& w, int f, std::uint64_t m, int n, Eigen::Matrix3
 // The fast path's frames two at a time (fitFrames in two lanes), from frame f on, f advanced
 // past them. False when a frame with a marker missing ends it.
 bool fullFramesInLanes(PoseWork& w, int& f) {
-  Eigen::Matrix3d* const poseR = w.out.R.writable();
-  Eigen::Vector3d* const poseT = w.out.t.writable();
-  Eigen::Quaterniond* const poseQ = w.out.q.writable();
+  // (Everything the loop reads is read once, here: its stores, of bytes among them, could
+  // otherwise alias it. keepResiduals' stores are written out in the same order.)
+  SegmentPoses& out = w.out;
+  Eigen::Matrix3d* const poseR = out.R.writable();
+  Eigen::Vector3d* const poseT = out.t.writable();
+  Eigen::Quaterniond* const poseQ = out.q.writable();
+  double* const rmsOut = out.rmsResidualMm.data();
+  double* const largestOut = out.maxResidualMm.data();
+  int* const worstOut = out.worstMarker.data();
+  FrameIssue* const issueOut = out.issue.data();
+  std::uint8_t* const visibleOut = out.visibleCount.data();
+  std::vector<double>& maxima = w.maxima;
   F64x2* const lab = w.lab.of<F64x2>();
-  const int K = w.K;
-  for (; f + 1 <= w.last; f += 2) {
-    const double* rows[2] = {w.rowOf(f), w.rowOf(f + 1)};
+  const CentredShape& centred = w.centred;
+  const Eigen::Matrix3Xd& shape = w.shape;
+  Eigen::Matrix3Xd& labN = w.labN;
+  const int K = w.K, last = w.last;
+  const int* const markers = w.markers.data();
+  const bool fast = w.options.fastRotation;
+  const double* const xyz = w.trial.xyz.data();
+  const std::size_t rowStride = w.rowStride;
+  for (; f + 1 <= last; f += 2) {
+    const double* rows[2] = {xyz + static_cast<std::size_t>(f) * rowStride, xyz + static_cast<std::size_t>(f + 1) * rowStride};
     F64x2 cb[3], R[9], unit[4];
     bool ok[2];
-    if (!qcp_kernels::fitFrames(w.centred, w.markers.data(), rows, lab, cb, R, ok, true, w.options.fastRotation, unit))
-      return false;
+    if (!qcp_kernels::fitFrames(centred, markers, rows, lab, cb, R, ok, true, fast, unit)) return false;
     for (int i = 0; i < 2; ++i) {
-      qcp_kernels::lanePose(R, cb, lab, ok[i], i, w.centred, w.shape, w.labN, poseR[f + i], poseT[f + i]);
+      qcp_kernels::lanePose(R, cb, lab, ok[i], i, centred, shape, labN, poseR[f + i], poseT[f + i]);
       poseQ[f + i] = quaternionOf(ok[i], laneOf(unit[0], i), laneOf(unit[1], i), laneOf(unit[2], i), laneOf(unit[3], i),
                                   poseR[f + i]);
     }
     F64x2 ss, worst, worstK;
-    qcp_kernels::fitResiduals(R, cb, lab, w.centred, ss, worst, worstK);
+    qcp_kernels::fitResiduals(R, cb, lab, centred, ss, worst, worstK);
     const F64x2 rms = lanes::sqrt(ss / F64x2::splat(static_cast<double>(K))), largest = lanes::sqrt(worst);
     for (int i = 0; i < 2; ++i) {
-      w.out.visibleCount[f + i] = static_cast<std::uint8_t>(K);
-      keepResiduals(w, f + i, laneOf(rms, i), laneOf(largest, i), static_cast<int>(laneOf(worstK, i)));
+      visibleOut[f + i] = static_cast<std::uint8_t>(K);
+      rmsOut[f + i] = laneOf(rms, i);
+      largestOut[f + i] = laneOf(largest, i);
+      worstOut[f + i] = static_cast<int>(laneOf(worstK, i));
+      issueOut[f + i] = FrameIssue::None;
+      maxima.push_back(laneOf(largest, i));
     }
   }
   return true;

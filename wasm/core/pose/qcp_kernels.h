@@ -89,10 +89,17 @@ struct FrameMarkers {
 /// caller fits that frame with umeyama: lanePose); both false without fastRotation. With
 /// testVisible, false (and nothing fitted) when a marker is missing in a frame. unit (may be
 /// null): QCP's unit quaternions (w, x, y, z).
+///
+/// Not inlined: as a function of its own, fitFrames gets QCP (rigid_fit.cpp) inlined into it by
+/// the wasm build's link-time optimisation, its H, R and quaternions kept out of memory;
+/// inlined into its two callers, it calls QCP instead, about 5 % slower per frame in wasm.
 template <class V>
-inline bool fitFrames(const CentredShape& shape, const int* markers, const double* const* rows, V* lab, V* cb, V* R,
-                      bool* ok, bool testVisible, bool fastRotation, V* unit = nullptr) {
+__attribute__((noinline)) bool fitFrames(const CentredShape& shape, const int* markers, const double* const* rows, V* lab,
+                                         V* cb, V* R, bool* ok, bool testVisible, bool fastRotation, V* unit = nullptr) {
+  // (The shape's size and columns are read once: the stores below could otherwise alias them.)
   const int K = shape.K;
+  const double *const ax = shape.ax, *const ay = shape.ay, *const az = shape.az;
+  const double ss = shape.ss;
   const auto b = [](double x) { return lanes::broadcast<V>(x); };
   const V zero = b(0.0);
   V cx = zero, cy = zero, cz = zero;
@@ -115,7 +122,7 @@ inline bool fitFrames(const CentredShape& shape, const int* markers, const doubl
   for (V& e : h) e = zero;
   for (int k = 0; k < K; ++k) {
     const V ux = lab[3 * k] - cb[0], uy = lab[3 * k + 1] - cb[1], uz = lab[3 * k + 2] - cb[2];
-    const V xa = b(shape.ax[k]), ya = b(shape.ay[k]), za = b(shape.az[k]);
+    const V xa = b(ax[k]), ya = b(ay[k]), za = b(az[k]);
     h[0] += xa * ux; h[1] += xa * uy; h[2] += xa * uz;
     h[3] += ya * ux; h[4] += ya * uy; h[5] += ya * uz;
     h[6] += za * ux; h[7] += za * uy; h[8] += za * uz;
@@ -123,7 +130,7 @@ inline bool fitFrames(const CentredShape& shape, const int* markers, const doubl
   }
   ok[0] = ok[1] = false;
   if (!fastRotation) return true;
-  const V E0 = b(0.5) * (b(shape.ss) + g);
+  const V E0 = b(0.5) * (b(ss) + g);
   if constexpr (std::is_same_v<V, double>) ok[0] = qcpRotation(h, E0, R, unit);
   else qcpRotation(h, E0, R, ok, unit);
   return true;
@@ -156,19 +163,22 @@ template <class V, class Keep>
 inline void localCoordinates(const V* R, const V* cb, const V* lab, const CentredShape& shape, const Eigen::Matrix3Xd& sh,
                              Keep keep, V& worst, V* sums) {
   const auto b = [](double x) { return lanes::broadcast<V>(x); };
-  const V zero = b(0.0);
-  worst = zero;
-  for (int k = 0; k < shape.K; ++k) {
+  const int K = shape.K;
+  const double* const a = sh.data();  // column k at 3 k
+  const V zero = b(0.0), mx = b(shape.mean.x()), my = b(shape.mean.y()), mz = b(shape.mean.z());
+  V far = zero;
+  for (int k = 0; k < K; ++k) {
     const V ux = lab[3 * k] - cb[0], uy = lab[3 * k + 1] - cb[1], uz = lab[3 * k + 2] - cb[2];
-    const V lx = R[0] * ux + R[3] * uy + R[6] * uz + b(shape.mean.x());
-    const V ly = R[1] * ux + R[4] * uy + R[7] * uz + b(shape.mean.y());
-    const V lz = R[2] * ux + R[5] * uy + R[8] * uz + b(shape.mean.z());
-    const V dx = lx - b(sh(0, k)), dy = ly - b(sh(1, k)), dz = lz - b(sh(2, k));
-    worst = lanes::max(worst, dx * dx + dy * dy + dz * dz);
+    const V lx = R[0] * ux + R[3] * uy + R[6] * uz + mx;
+    const V ly = R[1] * ux + R[4] * uy + R[7] * uz + my;
+    const V lz = R[2] * ux + R[5] * uy + R[8] * uz + mz;
+    const V dx = lx - b(a[3 * k]), dy = ly - b(a[3 * k + 1]), dz = lz - b(a[3 * k + 2]);
+    far = lanes::max(far, dx * dx + dy * dy + dz * dz);
     sums[3 * k] += lanes::select(keep, lx, zero);
     sums[3 * k + 1] += lanes::select(keep, ly, zero);
     sums[3 * k + 2] += lanes::select(keep, lz, zero);
   }
+  worst = far;
 }
 
 /// The residuals of fitFrames' frames (R, cb; their markers in lab): R a_k + t - b_k =
@@ -177,20 +187,23 @@ inline void localCoordinates(const V* R, const V* cb, const V* lab, const Centre
 template <class V>
 inline void fitResiduals(const V* R, const V* cb, const V* lab, const CentredShape& shape, V& ss, V& worst, V& worstK) {
   const auto b = [](double x) { return lanes::broadcast<V>(x); };
-  ss = b(0.0);
-  worst = b(-1.0);
-  worstK = b(-1.0);
-  for (int k = 0; k < shape.K; ++k) {
-    const V xa = b(shape.ax[k]), ya = b(shape.ay[k]), za = b(shape.az[k]);
+  const int K = shape.K;
+  const double *const ax = shape.ax, *const ay = shape.ay, *const az = shape.az;
+  V sum = b(0.0), largest = b(-1.0), at = b(-1.0);
+  for (int k = 0; k < K; ++k) {
+    const V xa = b(ax[k]), ya = b(ay[k]), za = b(az[k]);
     const V rx = R[0] * xa + R[1] * ya + R[2] * za - (lab[3 * k] - cb[0]);
     const V ry = R[3] * xa + R[4] * ya + R[5] * za - (lab[3 * k + 1] - cb[1]);
     const V rz = R[6] * xa + R[7] * ya + R[8] * za - (lab[3 * k + 2] - cb[2]);
     const V r2 = rx * rx + ry * ry + rz * rz;
-    ss += r2;
-    const auto larger = lanes::greater(r2, worst);
-    worst = lanes::select(larger, r2, worst);
-    worstK = lanes::select(larger, b(static_cast<double>(k)), worstK);
+    sum += r2;
+    const auto larger = lanes::greater(r2, largest);
+    largest = lanes::select(larger, r2, largest);
+    at = lanes::select(larger, b(static_cast<double>(k)), at);
   }
+  ss = sum;
+  worst = largest;
+  worstK = at;
 }
 
 }  // namespace qcp_kernels
