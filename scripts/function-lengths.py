@@ -12,8 +12,8 @@ when none is), for tests/js/house.test.js.
 The scan is brace counting, not a parser: comments, string and character literals (raw strings
 too) are blanked first, keeping the line breaks; a '{' at namespace or class scope opens a
 function body when the text since the last ';', '{' or '}' holds a ')' and is not a namespace,
-struct, class, enum or union head. Preprocessor lines are ignored (a '#if' around braces is
-counted as written).
+struct, class, enum or union head (template parameter lists and attributes set aside).
+Preprocessor lines are ignored (a '#if' around braces is counted as written).
 """
 import json
 import os
@@ -43,6 +43,26 @@ def strip(src):
 HEAD_NOT_FUNCTION = re.compile(r'\b(namespace|struct|class|enum|union)\b')
 
 
+def without_prefixes(head):
+    """The head without its template parameter lists and attributes (balanced brackets), so
+    that `template <class V>` reads as no class head and `__attribute__((x))` as no name."""
+    out, i = [], 0
+    pattern = re.compile(r'\btemplate\s*<|\b__attribute__\s*\(')
+    while True:
+        m = pattern.search(head, i)
+        if not m:
+            out.append(head[i:])
+            return ''.join(out)
+        out.append(head[i:m.start()])
+        open_, close = ('<', '>') if m.group(0).endswith('<') else ('(', ')')
+        depth, j = 1, m.end()
+        while j < len(head) and depth:
+            depth += {open_: 1, close: -1}.get(head[j], 0)
+            j += 1
+        out.append(' ')
+        i = j
+
+
 def name_of(head):
     """The function's name, from the text before its body: the name before the first '('."""
     text = ' '.join(head.split())
@@ -62,7 +82,7 @@ def functions(path):
         if c == '\n':
             line += 1
         elif c == '{':
-            head = src[last:i]
+            head = without_prefixes(src[last:i])
             inside = any(s[0] for s in stack)
             is_fn = not inside and ')' in head and not HEAD_NOT_FUNCTION.search(head)
             stack.append((is_fn or inside, is_fn, line, name_of(head)))
