@@ -139,6 +139,14 @@ describe('jointfit CLI', () => {
     expect(x.plausibility).toEqual([]);
     const plain = JSON.parse(run('estimate', bundledFile('c3d/Test_func_lhip.c3d'), '--json', '--prior', 'none').stdout.trim().split('\n')[0]);
     expect(plain.method).toBe('score');
+    expect(x.fusion.functionalWeight + x.fusion.anatomicalWeight).toBeCloseTo(1, 9);
+    expect(x.fusion.functionalScale).toBeGreaterThanOrEqual(1);
+    // The text output says what was fused and with what weights.
+    const text = run('estimate', bundledFile('c3d/Test_func_lhip.c3d'));
+    const parts = /\n {2}fused: functional \(score\) (\d+) %, anatomical \(harrington-2007, from this trial's landmarks\) (\d+) %; they differ by [\d.]+ mm \((agree|disagree) at the 99 % level\)/.exec(text.stdout);
+    expect(parts, text.stdout).not.toBeNull();
+    expect(Number(parts[1])).toBe(Math.round(100 * x.fusion.functionalWeight));
+    expect(Number(parts[2])).toBe(Math.round(100 * x.fusion.anatomicalWeight));
     expect(r.stderr).toMatch(/suggested segments --reference \S*LASI\S* --moving (?=.*LTHI)(?!.*LTIB)/);
     expect(x.joint).toBe('hip');
     // One of the two alone is a usage error; a file with no joint in it says so.

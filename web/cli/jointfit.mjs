@@ -29,7 +29,7 @@ if (!existsSync(new URL('../src/wasm/jointfit.mjs', import.meta.url))) {
   process.exit(2);
 }
 const jf = await import('../src/lib/jointfit.js');
-const { jsonResult, csvRow, CSV_HEADER, describeAccuracy, describeQuality } = await import('../src/lib/results.js');
+const { jsonResult, csvRow, CSV_HEADER, describeAccuracy, describeQuality, describeFusion } = await import('../src/lib/results.js');
 const session = await import('../src/lib/session.js');
 
 /** The core's default of a reproduce option (schema.json). */
@@ -240,6 +240,7 @@ async function main(argv) {
             const anat = [x.side, x.joint].filter(Boolean).join(' ') + (x.directionConvention === 'subject-right' ? ", axis to the subject's right"
               : x.directionConvention ? ', axis by its largest component' : '') + (x.centreLandmarks?.length ? `, centre by ${x.centreLandmarks.join(',')}` : '');
             process.stdout.write(`${x.file}  ${x.method}${x.defaultMethodReason ? ` (default for ${x.defaultMethodReason})` : ''}: ${where}${anat ? ` [${anat.replace(/^, /, '')}]` : ''}; RoM ${fmt(x.romDeg, 1)} deg, ${x.framesUsed} frames, residual ${fmt(x.residualRmsMm, 2)} mm${sv}${bs}${blocks}${acc}\n` +
+              (x.fusion ? `  fused: ${describeFusion(x.fusion)}\n` : '') +
               (x.quality ? `  quality: ${describeQuality(x.quality)}\n` : '') +
               x.warnings.map((w) => `  warning: ${w}\n`).join(''));
           }
