@@ -302,17 +302,26 @@ JointName namedJoint(const Trial& trial, const std::vector<int>& reference, cons
   return j;
 }
 
+Side namedSide(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
+               const AnatomyRequest& q, std::string* source) {
+  std::string src;
+  Side s = q.side;
+  if (s != Side::Unknown) src = "user";
+  else {
+    s = sideOfMarkers(trial, moving);
+    if (s == Side::Unknown) s = sideOfMarkers(trial, reference);
+    if (s != Side::Unknown) src = "labels";
+    else if ((s = sideFromFileName(q.fileName)) != Side::Unknown) src = "file-name";
+  }
+  if (source) *source = src;
+  return s;
+}
+
 AnatomyApplied applyAnatomy(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
                             const AnatomyRequest& q, Analysis& a) {
   AnatomyApplied ap;
   // ---- side and joint ----
-  if (q.side != Side::Unknown) { ap.side = q.side; ap.sideSource = "user"; }
-  else {
-    Side s = sideOfMarkers(trial, moving);
-    if (s == Side::Unknown) s = sideOfMarkers(trial, reference);
-    if (s != Side::Unknown) { ap.side = s; ap.sideSource = "labels"; }
-    else if ((s = sideFromFileName(q.fileName)) != Side::Unknown) { ap.side = s; ap.sideSource = "file-name"; }
-  }
+  ap.side = namedSide(trial, reference, moving, q, &ap.sideSource);
   ap.joint = namedJoint(trial, reference, moving, q, &ap.jointSource);
   // ---- landmarks: given, else a proposed lateral/medial pair (knee only) ----
   std::vector<int> landmarks = q.landmarks;

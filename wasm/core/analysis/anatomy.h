@@ -123,6 +123,11 @@ struct AnatomyApplied {
 
 constexpr double kMinLateralCosine = 0.17;  ///< cos 80 deg: an axis closer to perpendicular is not signed by side
 
+/// The side the user or the segments' labels (the moving segment's first) or the file name give
+/// (source: "user", "labels", "file-name", "" when none), as applyAnatomy reads it.
+Side namedSide(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
+               const AnatomyRequest& request, std::string* source = nullptr);
+
 /// The joint the user or the segments' labels or the file name name (source: "user", "labels",
 /// "file-name", "" when none), as applyAnatomy reads it.
 JointName namedJoint(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,

@@ -277,10 +277,7 @@ AxisFusion fuseAxes(const AxisFrame& f, const Eigen::Matrix4d& Cf, const Eigen::
 
 void jointAndSide(const Trial& trial, const std::vector<int>& reference, const std::vector<int>& moving,
                   const AnatomyRequest& q, Side& side, JointName& joint) {
-  side = q.side;
-  if (side == Side::Unknown) side = sideOfMarkers(trial, moving);
-  if (side == Side::Unknown) side = sideOfMarkers(trial, reference);
-  if (side == Side::Unknown) side = sideFromFileName(q.fileName);
+  side = namedSide(trial, reference, moving, q);  // the analysis' one rule (analysis/anatomy.h)
   // The joint as the analysis names it (analysis/anatomy.h); the fusion has priors for a hip and
   // a knee only, so any other joint counts as unknown here.
   joint = namedJoint(trial, reference, moving, q);
