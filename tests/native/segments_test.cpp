@@ -777,3 +777,14 @@ TEST(Segments, ExtendedFunctionalTrialsGetTheirJointSideAndMethod) {
   checkFunctional({"text/RightBigCircle1.csv", {"RAsis", "LAsis", "RPsi", "LPsi"},
                    {"RThigh1", "RThigh2", "RThigh3", "RKneeOut", "RKneeIn"}, Side::Right, JointName::Hip, "score"});
 }
+
+TEST(Segments, FunctionalMethodFollowsTheJointThenTheMotion) {
+  EXPECT_EQ(functionalMethodFor(JointName::Hip, true, JointKind::Hinge).method, "score");
+  EXPECT_EQ(functionalMethodFor(JointName::Hip, true, JointKind::Hinge).reason, "hip");
+  EXPECT_EQ(functionalMethodFor(JointName::Elbow, false, JointKind::Ball).method, "sara");
+  EXPECT_EQ(functionalMethodFor(JointName::Unknown, true, JointKind::Ball).method, "score");
+  EXPECT_EQ(functionalMethodFor(JointName::Unknown, true, JointKind::Ball).reason, "ball-like motion");
+  EXPECT_EQ(functionalMethodFor(JointName::Unknown, true, JointKind::Hinge).reason, "hinge-like motion");
+  EXPECT_EQ(functionalMethodFor(JointName::Unknown, false, JointKind::Ball).method, "sara");  // no reading: no ball
+  EXPECT_EQ(functionalMethodFor(JointName::Unknown, true, JointKind::Unclear).reason, "no joint named and the motion is not ball-like");
+}

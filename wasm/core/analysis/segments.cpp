@@ -882,7 +882,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
       // No joint named: the hinge-or-ball reading of the pair's motion (joint_reading.h).
       const JointData pair = makeJointData(sub, work[bestRef].poses, work[bestMov].poses, false);
       const JointReading reading = readJoint(pair, allFrames(pair));
-      out.defaultMethod = reading.valid && reading.kind == JointKind::Ball ? "score" : "sara";
+      out.defaultMethod = functionalMethodFor(out.joint, reading.valid, reading.kind).method;
     }
     if (out.joint != JointName::Hip && out.side != Side::Unknown) out.landmarks = proposeLandmarks(trial, out.side);
     // A hip with its pelvis landmarks, or a knee with its epicondyles: the functional estimate
@@ -932,6 +932,14 @@ std::string defaultMethodFor(JointName joint) {
     case JointName::Elbow: return "sara";   // hinge-like joints: an axis
     default: return "";
   }
+}
+
+MethodChoice functionalMethodFor(JointName joint, bool readingValid, JointKind kind) {
+  const std::string named = defaultMethodFor(joint);
+  if (!named.empty()) return {named, jointName(joint)};
+  if (readingValid && kind == JointKind::Ball) return {"score", "ball-like motion"};
+  if (readingValid && kind == JointKind::Hinge) return {"sara", "hinge-like motion"};
+  return {"sara", "no joint named and the motion is not ball-like"};
 }
 
 }  // namespace jointfit

@@ -104,6 +104,7 @@
 #include <vector>
 
 #include "analysis/anatomy.h"
+#include "estimators/result.h"
 #include "trial/trial.h"
 
 namespace jointfit {
@@ -162,6 +163,15 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
 /// The default method of a named joint: "score" for a ball-like joint (hip, shoulder, wrist),
 /// "sara" for a hinge-like one (knee, ankle, elbow), "" for an unknown joint.
 std::string defaultMethodFor(JointName joint);
+
+/// The functional method when none is asked for: defaultMethodFor(joint) for a named joint, else
+/// by the hinge-or-ball reading of the motion (joint_reading.h; readingValid false: no reading):
+/// "score" for a ball-like motion, "sara" otherwise. reason: the joint's name, or the motion's.
+struct MethodChoice {
+  std::string method;
+  std::string reason;
+};
+MethodChoice functionalMethodFor(JointName joint, bool readingValid, JointKind kind);
 
 /// The subject prefix of a label ("Daphnee:RSHO" -> "Daphnee"), or "".
 std::string labelSubject(const std::string& label);
