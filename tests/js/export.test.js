@@ -8,7 +8,7 @@ import { mkdtempSync, readFileSync, existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import * as jf from '../../web/src/lib/jointfit.js';
-import { identityFromFileName, trialIdentity, defaultMethodFor, sessionCsvRow, SESSION_CSV_HEADER } from '../../web/src/lib/session.js';
+import { trialIdentity, suggestedMethod, sessionCsvRow, SESSION_CSV_HEADER } from '../../web/src/lib/session.js';
 import { bundledFile } from './support/data.js';
 
 const KNEE = bundledFile('c3d/right_knee.c3d');
@@ -36,24 +36,43 @@ describe('the fused result in words', () => {
 });
 
 describe('session identity (file-name fallback)', () => {
-  it('reads joint and side from the lab\'s file names', () => {
-    expect(identityFromFileName('Test_func_rknee.c3d')).toEqual({ side: 'right', joint: 'knee' });
-    expect(identityFromFileName('/x/y/Test_func_lhip.c3d')).toEqual({ side: 'left', joint: 'hip' });
-    expect(identityFromFileName('right_knee.c3d')).toEqual({ side: 'right', joint: 'knee' });
-    expect(identityFromFileName('LHip_functional.csv')).toEqual({ side: 'left', joint: 'hip' });
-    expect(identityFromFileName('anatomical_posture.c3d')).toEqual({ side: null, joint: null });
+  it('reads joint and side from the lab\'s file names by the core\'s rule', async () => {
+    const named = async (n) => { const r = await jf.identityFromFileName(n); expect(r.ok, r.error?.message).toBe(true); return r.value; };
+    expect(await named('Test_func_rknee.c3d')).toEqual({ side: 'right', joint: 'knee' });
+    expect(await named('/x/y/Test_func_lhip.c3d')).toEqual({ side: 'left', joint: 'hip' });
+    expect(await named('right_knee.c3d')).toEqual({ side: 'right', joint: 'knee' });
+    expect(await named('LHip_functional.csv')).toEqual({ side: 'left', joint: 'hip' });
+    expect(await named('anatomical_posture.c3d')).toEqual({ side: null, joint: null });
+    expect(await named('left_elbow_flexion.c3d')).toEqual({ side: 'left', joint: 'elbow' });
+    // A name with two joints names none (the JavaScript copy this replaced said knee).
+    expect(await named('Test_func_rknee_hip.c3d')).toEqual({ side: 'right', joint: null });
+    expect(await named('knee_and_hip.c3d')).toEqual({ side: null, joint: null });
+    expect(await named('parkhip.c3d')).toEqual({ side: null, joint: 'hip' });  // "khip": the k is no side
+    const bad = await jf.identityFromFileName(42);
+    expect(bad.ok).toBe(false);
+    expect(bad.error.code).toBe('invalid-input');
   });
   it('prefers the result\'s side and joint, then the suggestion\'s, then the name', () => {
-    expect(trialIdentity('Test_func_rknee.c3d', { side: 'left', joint: 'knee' }, null)).toMatchObject({ side: 'left', sideSource: 'result' });
-    expect(trialIdentity('Test_func_rknee.c3d', null, { side: 'left', joint: 'hip' })).toMatchObject({ side: 'left', joint: 'hip', jointSource: 'suggestion' });
-    expect(trialIdentity('Test_func_rknee.c3d', null, null)).toMatchObject({ side: 'right', joint: 'knee', sideSource: 'file name' });
-    // The core's suggestion names the method; without one the library's 'auto' applies the same rule.
-    expect(defaultMethodFor('hip')).toBe('auto');
-    expect(defaultMethodFor('knee', { defaultMethod: 'score' })).toBe('score');
-    expect(defaultMethodFor('knee', { defaultMethod: 'att' })).toBe('att');
+    const byName = { side: 'right', joint: 'knee' };
+    expect(trialIdentity(byName, { side: 'left', joint: 'knee' }, null)).toMatchObject({ side: 'left', sideSource: 'result' });
+    expect(trialIdentity(byName, null, { side: 'left', joint: 'hip' })).toMatchObject({ side: 'left', joint: 'hip', jointSource: 'suggestion' });
+    expect(trialIdentity(byName, null, null)).toMatchObject({ side: 'right', joint: 'knee', sideSource: 'file name' });
+    expect(trialIdentity(null, null, null)).toEqual({ side: null, joint: null, sideSource: null, jointSource: null });
+    // The core's suggestion names the method; without one the library's 'auto' asks the core.
+    expect(suggestedMethod(null)).toBe('auto');
+    expect(suggestedMethod({ defaultMethod: 'score' })).toBe('score');
+    expect(suggestedMethod({ defaultMethod: 'att' })).toBe('att');
     // --prior none: the functional method instead of the fused default.
-    expect(defaultMethodFor('hip', { defaultMethod: 'fused', functionalMethod: 'score' })).toBe('fused');
-    expect(defaultMethodFor('hip', { defaultMethod: 'fused', functionalMethod: 'score' }, 'none')).toBe('score');
+    expect(suggestedMethod({ defaultMethod: 'fused', functionalMethod: 'score' })).toBe('fused');
+    expect(suggestedMethod({ defaultMethod: 'fused', functionalMethod: 'score' }, 'none')).toBe('score');
+  });
+  it('names a trial it cannot read by the core\'s reading of its file name', async () => {
+    const { runSession } = await import('../../web/src/lib/session.js');
+    const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers,
+      identityFromFileName: jf.identityFromFileName, virtualLabels: jf.virtualLabels };
+    const junk = new Uint8Array(0);  // 'empty': read fails, the name is all there is
+    const r = await runSession(api, [{ name: 'Test_func_lknee_hip.c3d', bytes: junk }, { name: 'Test_func_rhip.c3d', bytes: junk }]);
+    expect(r.rows.map((x) => [x.side, x.joint, x.status])).toEqual([['left', null, 'failed'], ['right', 'hip', 'failed']]);
   });
   it('writes a session row as one CSV line with the header\'s columns', () => {
     const line = sessionCsvRow({ side: 'right', joint: 'knee', file: 'a,b.c3d', method: 'sara', kind: 'axis', status: 'ok', point: [1, 2, 3], direction: [0, 1, 0],

@@ -10,7 +10,8 @@ import { join } from 'node:path';
 import { CoreWorker } from '../../web/src/worker/client.js';
 import { GridRunner, planChunks, defaultChunk } from '../../web/src/worker/grid-runner.js';
 import { applyRigid } from '../../web/src/lib/design-frame.js';
-import { reproductionCsv, AXIS_METHODS } from '../../web/src/lib/results.js';
+import { AXIS_METHODS } from '../../web/src/lib/results.js';
+import { reproductionCsv } from '../../web/src/lib/jointfit.js';
 import { spawnNodeCoreWorker } from '../../web/cli/node-worker.mjs';
 import * as jf from '../../web/src/lib/jointfit.js';
 
@@ -83,7 +84,7 @@ describe('the grid on a pool of core workers', () => {
     });
     expect(r.ok).toBe(true);
     expect(r.value.length).toBe(36 * AXIS_METHODS.length);
-    expect(reproductionCsv(r.value)).toBe(cliCsv());
+    expect((await reproductionCsv(r.value)).value).toBe(cliCsv());
     expect(cells.length).toBe(36);
     expect(cells.every(([, n]) => n === AXIS_METHODS.length)).toBe(true);
     expect(cells.map(([c]) => c).sort((a, b) => a - b)).toEqual([...Array(36).keys()]);
@@ -100,7 +101,7 @@ describe('the grid on a pool of core workers', () => {
     expect(posts).toEqual(['warmGrid', 'warmGrid']);
     const r = await g.run({ trials: TRIALS, seed: SEED });
     expect(r.ok).toBe(true);
-    expect(reproductionCsv(r.value)).toBe(cliCsv());
+    expect((await reproductionCsv(r.value)).value).toBe(cliCsv());
     expect(posts.filter((t) => t === 'warmGrid').length).toBe(2);
     // Cancelling replaces the workers with cold ones: the next warm() warms those.
     g.cancel();
@@ -113,7 +114,7 @@ describe('the grid on a pool of core workers', () => {
     const one = await runner({ workers: 1 }).run({ trials: 3, seed: 11, chunk: 3 });
     const two = await runner({ workers: 2 }).run({ trials: 3, seed: 11, chunk: 1 });
     expect(one.ok && two.ok).toBe(true);
-    expect(reproductionCsv(two.value)).toBe(reproductionCsv(one.value));
+    expect((await reproductionCsv(two.value)).value).toBe((await reproductionCsv(one.value)).value);
   });
 
   it('stops at once on cancel(), reports "cancelled", and runs again afterwards', async () => {

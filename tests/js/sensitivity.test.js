@@ -54,7 +54,7 @@ describe('jointfit reproduce --sensitivity', () => {
     }
   });
 
-  it('agrees with the cells it summarises: every verdict is the check of those cells', () => {
+  it('agrees with the cells it summarises: every verdict is the check of those cells', async () => {
     const matrix = parseVerdictMatrix(md);
     const parsed = parseCellsCsv(cells);
     expect(parsed).toHaveLength(4);
@@ -74,7 +74,7 @@ describe('jointfit reproduce --sensitivity', () => {
       else expect(cols[3]).toMatch(new RegExp(`\\(${holds}\\)$|/`));
     });
     // Round trip of the cells file.
-    expect(cellsCsv(parsed)).toBe(cells);
+    expect(await cellsCsv(parsed)).toBe(cells);
   });
 
   it('holds, for each variant, the grid `jointfit reproduce` computes with that variant\'s options', () => {

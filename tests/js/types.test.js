@@ -17,7 +17,7 @@ describe('type declarations', () => {
     const dts = readFileSync('web/src/wasm/jointfit.d.mts', 'utf8');
     const declared = [...dts.matchAll(/^\s+(\w+)\(/gm)].map((m) => m[1]);
     for (const name of ['methods', 'errorCodes', 'readFile', 'analyse', 'simulate', 'scoreInDesign', 'reproductionGrid', 'reproduceCell', 'summariseCell', 'writeText', 'suggestSegments', 'memoryInUse', 'writeVirtualMarkers',
-      'openTrial', 'releaseTrial', 'analyseKept', 'suggestSegmentsKept', 'writeTextKept']) {
+      'openTrial', 'releaseTrial', 'analyseKept', 'suggestSegmentsKept', 'writeTextKept', 'identityFromFileName', 'defaultMethod', 'virtualLabels', 'reproductionCsv']) {
       expect(typeof M[name]).toBe('function');
       expect(declared).toContain(name);
     }

@@ -1034,6 +1034,136 @@ val hipCentreCheck(val bytes, std::string fileName, std::string rightLabel, std:
 // Bytes of the wasm heap in use by malloc (for the leak test and the memory benchmarks).
 double memoryInUse() { return static_cast<double>(mallinfo().uordblks); }
 
+// ---- the core's rules for the JavaScript side (no copy of them is kept there) ------------------
+
+std::string jsType(const val& v) { return v.typeOf().as<std::string>(); }
+bool isNumberValue(const val& v) { return jsType(v) == "number"; }
+// A field of an options object that must be a string when given ("" when absent or null).
+std::string optionalString(const val& o, const char* k, const std::string& what) {
+  if (!has(o, k)) return "";
+  if (!o[k].isString()) throw std::invalid_argument(what + ": " + k + " must be a string");
+  return o[k].as<std::string>();
+}
+
+// analysis/anatomy.h sideFromFileName / jointFromFileName: { side, joint }, null where the name
+// says none (a name naming two joints, "knee_and_hip", names none).
+val identityFromFileName(val name) {
+  return guarded([&] {
+    if (!name.isString()) return error("invalid-input", "identityFromFileName needs the file name as a string");
+    const std::string n = name.as<std::string>();
+    const auto orNull = [](const char* x) { return *x ? val(std::string(x)) : val::null(); };
+    val o = val::object();
+    o.set("side", orNull(sideName(sideFromFileName(n))));
+    o.set("joint", orNull(jointName(jointFromFileName(n))));
+    return okValue(o);
+  });
+}
+
+// analysis/segments.h functionalMethodFor: the method when none is asked for, from the joint
+// (null: none named) and the hinge-or-ball reading's kind (null: no reading).
+// { joint, jointKind } -> { method, reason }.
+val defaultMethodBound(val query) {
+  return guarded([&] {
+    if (query.isUndefined() || query.isNull() || jsType(query) != "object")
+      return error("invalid-input", "defaultMethod needs { joint, jointKind }");
+    JointName joint = JointName::Unknown;
+    const std::string j = optionalString(query, "joint", "defaultMethod");
+    if (!j.empty() && !jointFromName(j, joint))
+      return error("invalid-input", "joint must be knee, hip, ankle, shoulder, elbow or wrist");
+    const std::string k = optionalString(query, "jointKind", "defaultMethod");
+    bool readingValid = false;
+    JointKind kind = JointKind::Unclear;
+    if (!k.empty()) {
+      for (JointKind x : {JointKind::Hinge, JointKind::Ball, JointKind::Unclear})
+        if (k == jointKindName(x)) { kind = x; readingValid = true; }
+      if (!readingValid) return error("invalid-input", "jointKind must be hinge, ball or unclear");
+    }
+    const MethodChoice c = functionalMethodFor(joint, readingValid, kind);
+    val o = val::object();
+    o.set("method", c.method);
+    o.set("reason", c.reason);
+    return okValue(o);
+  });
+}
+
+// analysis/virtual_markers.h: the labels virtual markers get (defaultVirtualLabels, or the given
+// ones, checked; with movingCopy the moving segment's copies after them).
+// { kind: 'axis' | 'centre', side, joint, labels, movingCopy } -> [labels].
+val virtualLabels(val query) {
+  return guarded([&] {
+    if (query.isUndefined() || query.isNull() || jsType(query) != "object")
+      return error("invalid-input", "virtualLabels needs { kind, side, joint }");
+    const std::string kind = optionalString(query, "kind", "virtualLabels");
+    if (kind != "axis" && kind != "centre") return error("invalid-input", "kind must be axis or centre");
+    JointGeometry g;
+    g.isAxis = kind == "axis";
+    g.side = optionalString(query, "side", "virtualLabels");
+    g.joint = optionalString(query, "joint", "virtualLabels");
+    Side side = Side::Unknown;
+    JointName joint = JointName::Unknown;
+    if (!g.side.empty() && !sideFromName(g.side, side)) return error("invalid-input", "side must be left or right");
+    if (!g.joint.empty() && !jointFromName(g.joint, joint))
+      return error("invalid-input", "joint must be knee, hip, ankle, shoulder, elbow or wrist");
+    VirtualMarkerOptions o;
+    if (has(query, "labels")) {
+      const val l = query["labels"];
+      if (!l.isArray()) return error("invalid-input", "labels must be an array of strings");
+      const int n = l["length"].as<int>();
+      for (int i = 0; i < n; ++i) {
+        if (!l[i].isString()) return error("invalid-input", "labels must be an array of strings");
+        o.labels.push_back(l[i].as<std::string>());
+      }
+    }
+    if (has(query, "movingCopy")) {
+      if (jsType(query["movingCopy"]) != "boolean") return error("invalid-input", "movingCopy must be true or false");
+      o.movingCopy = query["movingCopy"].as<bool>();
+    }
+    std::string message;
+    const std::vector<VirtualMarker> markers = virtualMarkers(g, o, message);
+    if (!message.empty()) return error("invalid-input", message);
+    std::vector<std::string> labels;
+    for (const VirtualMarker& m : markers) labels.push_back(m.label);
+    return okValue(strings(labels));
+  });
+}
+
+// simulation/reproduction.h reproductionCsv: the grid's rows (summariseCell's, in any order) as
+// the reproduce CSV, byte for byte what the native program writes.
+val reproductionCsvBound(val rows) {
+  return guarded([&] {
+    if (!rows.isArray()) return error("invalid-input", "reproductionCsv needs an array of rows");
+    std::vector<CellSummary> list;
+    const int n = rows["length"].as<int>();
+    for (int i = 0; i < n; ++i) {
+      const val r = rows[i];
+      const std::string at = "reproductionCsv: row " + std::to_string(i) + ": ";
+      if (r.isUndefined() || r.isNull() || jsType(r) != "object") return error("invalid-input", at + "not an object");
+      CellSummary s{};
+      if (!r["scenario"].isString() || !scenarioFromName(r["scenario"].as<std::string>(), s.cell.scenario))
+        return error("invalid-input", at + "scenario must be A or B");
+      if (!r["noise"].isString() || !noiseFromName(r["noise"].as<std::string>(), s.cell.noise))
+        return error("invalid-input", at + "noise must be independent, collective or combined");
+      if (!r["method"].isString() || !methodFromName(r["method"].as<std::string>(), s.method))
+        return error("invalid-input", at + "unknown method");
+      for (const char* k : {"romDeg", "rmsCm", "rmsAllCm", "medianCm", "trials", "failures"})
+        if (!isNumberValue(r[k])) return error("invalid-input", at + k + " must be a number");
+      s.cell.romDeg = r["romDeg"].as<double>();
+      s.rmsCm = r["rmsCm"].as<double>();
+      s.rmsAllCm = r["rmsAllCm"].as<double>();
+      s.medianCm = r["medianCm"].as<double>();
+      const double trials = r["trials"].as<double>(), failures = r["failures"].as<double>();
+      const double most = std::numeric_limits<int>::max();
+      if (!(trials >= 0 && trials <= most && trials == static_cast<int>(trials)) ||
+          !(failures >= 0 && failures <= trials && failures == static_cast<int>(failures)))
+        return error("invalid-input", at + "trials and failures must be whole numbers, 0 <= failures <= trials");
+      s.trials = static_cast<int>(trials);
+      s.failures = static_cast<int>(failures);
+      list.push_back(s);
+    }
+    return okValue(val(reproductionCsv(list)));
+  });
+}
+
 }  // namespace
 
 EMSCRIPTEN_BINDINGS(jointfit) {
@@ -1059,4 +1189,8 @@ EMSCRIPTEN_BINDINGS(jointfit) {
   emscripten::function("checkHipCentres", &hipCentreCheck);
   emscripten::function("fusionStudy", &fusionStudyAt);
   emscripten::function("fusionStudyRoms", &fusionStudyRomList);
+  emscripten::function("identityFromFileName", &identityFromFileName);
+  emscripten::function("defaultMethod", &defaultMethodBound);
+  emscripten::function("virtualLabels", &virtualLabels);
+  emscripten::function("reproductionCsv", &reproductionCsvBound);
 }

@@ -130,7 +130,7 @@ async function estimateFile(path, opts) {
     ({ referenceLabels: reference, movingLabels: moving } = s.value);
   }
   const r = await jf.estimate(rec.value.trial, {
-    reference, moving, method: opts.method ?? (opts.prior === 'none' ? suggested?.functionalMethod : suggested?.defaultMethod) ?? 'auto',
+    reference, moving, method: opts.method ?? session.suggestedMethod(suggested, opts.prior),
     side: opts.side, joint: opts.joint, landmarks: opts.landmarks != null ? split(opts.landmarks) : undefined, fileName: basename(path),
     prior: opts.prior,
     frames: opts.frames, atFrame: opts['at-frame'] != null ? Number(opts['at-frame']) : undefined,
@@ -299,15 +299,15 @@ async function main(argv) {
         sug = s.value;
       }
       const reference = opts.reference ? split(opts.reference) : sug.referenceLabels, moving = opts.moving ? split(opts.moving) : sug.movingLabels;
-      const guess = session.trialIdentity(file, null, sug);
-      const method = opts.method ?? session.defaultMethodFor(opts.joint ?? guess.joint, sug, opts.prior);
+      const method = opts.method ?? session.suggestedMethod(sug, opts.prior);
       const landmarks = opts.landmarks != null ? split(opts.landmarks) : undefined;
       const r = await jf.estimate(trial, { reference, moving, method, frames: opts.frames, perFrame: true, fileName: basename(file), side: opts.side, joint: opts.joint, landmarks,
         prior: opts.prior, dropNonRigid: Boolean(opts['drop-non-rigid']) });
       if (!r.ok) { process.stderr.write(`${file}: ${r.error.message} [${r.error.code}]\n`); return 1; }
       const x = r.value.results[0];
       if (x.status !== 'ok') { process.stderr.write(`${file}: ${x.method}: ${x.message} [${x.status}]\n`); return 1; }
-      const identity = session.trialIdentity(file, x, sug);
+      const named = await jf.identityFromFileName(basename(file));
+      const identity = session.trialIdentity(named.ok ? named.value : null, x, sug);
       if (opts.side) identity.side = opts.side;
       if (opts.joint) identity.joint = opts.joint;
       let target = { path: file, bytes: bytes.value };
@@ -341,7 +341,7 @@ async function main(argv) {
       for (const name of Object.keys(parseTrialOverrides(opts.segments, opts.landmarks)))
         if (!inputs.some((f) => f.name === name)) throw new UsageError(`session: --segments/--landmarks name ${name}, which is not one of the FILES`);
       const api = { readTrial: jf.readTrial, detectSegments: jf.detectSegments, estimate: jf.estimate, writeVirtualMarkers: jf.writeVirtualMarkers,
-        checkHipCentres: jf.checkHipCentres };
+        identityFromFileName: jf.identityFromFileName, virtualLabels: jf.virtualLabels, checkHipCentres: jf.checkHipCentres };
       const result = await session.runSession(api, inputs, {
         static: opts.static ? basename(opts.static) : undefined, method: opts.method, accuracy: opts.accuracy ?? 0, artefactPrior: opts['artefact-prior'], movingCopy: Boolean(opts['moving-copy']),
         overrides: parseTrialOverrides(opts.segments, opts.landmarks), prior: opts.prior,
@@ -377,8 +377,9 @@ async function main(argv) {
         process.stderr.write(`\r[${'#'.repeat(k)}${'.'.repeat(w - k)}] ${done}/${total} cells`);
       });
       process.stderr.write(`\nreproduced in ${((performance.now() - t0) / 1000).toFixed(1)} s\n`);
-      const csv = jf.reproductionCsv(rows);
-      if (opts.out) await writeFile(opts.out, csv); else process.stdout.write(csv);
+      const csv = await jf.reproductionCsv(rows);
+      if (!csv.ok) { process.stderr.write(`${csv.error.message} [${csv.error.code}]\n`); return 1; }
+      if (opts.out) await writeFile(opts.out, csv.value); else process.stdout.write(csv.value);
       return 0;
     }
     default:

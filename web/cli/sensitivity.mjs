@@ -10,7 +10,7 @@
 import { writeFile } from 'node:fs/promises';
 import { cpus } from 'node:os';
 import { PANEL_NOTES, HEADLINE, indexRows } from '../src/teach/annotations.js';
-import { reproductionCsv } from '../src/lib/results.js';
+import { reproductionCsv } from '../src/lib/jointfit.js';
 import ENUMS from '../src/generated/enums.json' with { type: 'json' };
 
 /** The open choices varied, in table order, with the values tried and how each is spelled. */
@@ -149,11 +149,13 @@ export function parseVerdictMatrix(markdown) {
 }
 
 /** The cells of every variant as one CSV: layout,angle_law,fit_start,planes_mm, then the reproduce CSV's columns. */
-export function cellsCsv(results) {
+export async function cellsCsv(results) {
   let header = null;
   const body = [];
   for (const { variant, rows } of results) {
-    const [h, ...lines] = reproductionCsv(rows).trimEnd().split('\n');
+    const csv = await reproductionCsv(rows);
+    if (!csv.ok) throw new Error(`${csv.error.message} [${csv.error.code}]`);
+    const [h, ...lines] = csv.value.trimEnd().split('\n');
     header = h;
     for (const l of lines) body.push(`${DIMENSIONS.map((d) => variant[d.key]).join(',')},${l}`);
   }
@@ -205,7 +207,7 @@ export async function runSensitivity(opts, { trials, seed, base }) {
   const extra = ['schwartz-origin', 'global-rotation', 'global-translation'].filter((k) => opts[k] != null).map((k) => `--${k} ${opts[k]}`);
   const command = ['jointfit reproduce --sensitivity', `--trials ${trials}`, `--seed ${seed}`, ...fixed, ...extra, `--out ${out}`].join(' ');
   await writeFile(out, sensitivityMarkdown(results, { trials, seed, command, cellsFile: cellsFile.replace(/^.*\//, ''), seconds }) + '\n');
-  await writeFile(cellsFile, cellsCsv(results));
+  await writeFile(cellsFile, await cellsCsv(results));
   process.stderr.write(`wrote ${out} and ${cellsFile}\n`);
   return 0;
 }

@@ -29,7 +29,7 @@ export function loadModule() {
   return modulePromise;
 }
 
-export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, SURVEY_METHODS, describe, formatG, reproductionCsv } from './results.js';
+export { AXIS_METHODS, CENTRE_METHODS, ALL_METHODS, SURVEY_METHODS, describe } from './results.js';
 import { ALL_METHODS, AXIS_METHODS, CENTRE_METHODS, SURVEY_METHODS, parseFrameRange } from './results.js';
 
 import { failure as fail } from './errors.js';
@@ -183,14 +183,34 @@ function parseFrames(trial, frames) {
 }
 
 /**
- * The default method for a joint ('hip' | 'knee' | null) and the hinge-or-ball reading's kind:
- * { method: 'score' | 'sara', reason } (the same rule as the core's segment suggestion).
+ * The method when none is asked for, by the core's rule (analysis/segments.h functionalMethodFor,
+ * the segment suggestion's too): SCoRE for a hip, shoulder or wrist, SARA for a knee, ankle or
+ * elbow; with no joint named, SCoRE for a ball-like motion, else SARA. joint: a joint's name or
+ * null; jointKind: the hinge-or-ball reading's kind ('hinge' | 'ball' | 'unclear') or null.
+ * Value: { method, reason }.
  */
-export function defaultMethodFor(joint, readingKind) {
-  if (joint === 'hip' || joint === 'shoulder' || joint === 'wrist') return { method: 'score', reason: joint };
-  if (joint === 'knee' || joint === 'ankle' || joint === 'elbow') return { method: 'sara', reason: joint };
-  if (readingKind === 'ball') return { method: 'score', reason: 'ball-like motion' };
-  return { method: 'sara', reason: readingKind === 'hinge' ? 'hinge-like motion' : 'no joint named and the motion is not ball-like' };
+export function defaultMethod(joint, jointKind = null) {
+  return call((M) => M.defaultMethod({ joint: joint ?? null, jointKind: jointKind ?? null }));
+}
+
+/**
+ * Side and joint named by a file name, by the core's rule (analysis/anatomy.h sideFromFileName,
+ * jointFromFileName): "Test_func_rknee.c3d" -> { side: 'right', joint: 'knee' }; null where the
+ * name says none, and for the joint when it names two ("knee_and_hip.c3d").
+ */
+export function identityFromFileName(fileName) {
+  return call((M) => M.identityFromFileName(fileName));
+}
+
+/**
+ * The labels virtual markers get (core: analysis/virtual_markers.h defaultVirtualLabels): side
+ * letter + joint letter + JC / AX_LAT / AX_MED (RKJC, RKAX_LAT, RKAX_MED; RHJC), the neutral JC1
+ * for a joint of unknown kind; `labels` instead, checked (3 for an axis, 1 for a centre); with
+ * movingCopy the moving segment's copies after them. query: { kind: 'axis' | 'centre', side,
+ * joint, labels, movingCopy }. Value: the labels, in the order writeVirtualMarkers writes them.
+ */
+export function virtualLabels(query) {
+  return call((M) => M.virtualLabels(query));
 }
 
 /** Most simulated trials one estimate may ask for (the expected error; about 100 is the default use). */
@@ -227,9 +247,10 @@ export async function estimate(trial, request = {}, onProgress = undefined) {
       side: request.side, joint: request.joint, fileName: request.fileName, options: request.options, dropNonRigid: request.dropNonRigid });
     if (!probe.ok) return probe;
     const x = probe.value.results[0];
-    const pick = defaultMethodFor(x.joint, x.jointReading?.kind);
-    const r = await estimate(trial, { ...request, method: pick.method });
-    if (r.ok) for (const res of r.value.results) res.defaultMethodReason = pick.reason;
+    const pick = await defaultMethod(x.joint, x.jointReading?.kind);
+    if (!pick.ok) return pick;
+    const r = await estimate(trial, { ...request, method: pick.value.method });
+    if (r.ok) for (const res of r.value.results) res.defaultMethodReason = pick.value.reason;
     return r;
   }
   if (methods === 'all') methods = SURVEY_METHODS;  // the survey's and the centres: fused on request
@@ -370,6 +391,14 @@ export function reproduceCell(options, cell, begin, end) {
 /** One row per method for a cell from all its trials' distances. */
 export function summariseCell(cell, distances, trials) {
   return call((M) => M.summariseCell(cell, distances, trials));
+}
+
+/**
+ * The reproduction CSV of summariseCell's rows, byte for byte as the native program writes it
+ * (core: simulation/reproduction.h reproductionCsv). Value: the text.
+ */
+export function reproductionCsv(rows) {
+  return call((M) => M.reproductionCsv(rows));
 }
 
 /**

@@ -170,30 +170,6 @@ export function hingeReading(result) {
   return `${j.kind === 'hinge' ? 'Hinge' : j.kind === 'ball' ? 'Ball joint' : 'Unclear'}: ${j.words}.`;
 }
 
-/** printf("%.Ng") for finite numbers, "nan"/"inf" like glibc otherwise. */
-export function formatG(x, precision = 6) {
-  if (Number.isNaN(x)) return 'nan';
-  if (!Number.isFinite(x)) return x > 0 ? 'inf' : '-inf';
-  if (x === 0) return '0';
-  const e = Number(x.toExponential(precision - 1).split('e')[1]);
-  if (e < -4 || e >= precision) {
-    let [mant, ex] = x.toExponential(precision - 1).split('e');
-    if (mant.includes('.')) mant = mant.replace(/0+$/, '').replace(/\.$/, '');
-    const n = Number(ex);
-    return `${mant}e${n < 0 ? '-' : '+'}${String(Math.abs(n)).padStart(2, '0')}`;
-  }
-  let s = x.toFixed(Math.max(0, precision - 1 - e));
-  if (s.includes('.')) s = s.replace(/0+$/, '').replace(/\.$/, '');
-  return s;
-}
-
-/** The reproduction CSV, byte for byte as the native program writes it. */
-export function reproductionCsv(rows) {
-  const g = (x) => formatG(x, 6);
-  return 'scenario,noise,rom_deg,method,rms_cm,n_trials,failures,rms_all_cm,median_cm\n' +
-    rows.map((r) => `${r.scenario},${r.noise},${formatG(r.romDeg, 6)},${r.method},${g(r.rmsCm)},${r.trials},${r.failures},${g(r.rmsAllCm)},${g(r.medianCm)}\n`).join('');
-}
-
 /** A plain summary of a recording, as `jointfit info` prints it. */
 export function describe(recording) {
   const t = recording.trial;

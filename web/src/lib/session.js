@@ -4,32 +4,20 @@
 // one row per joint, and go as virtual markers into the static trial. The same code serves the
 // CLI (`jointfit session`, calling the library) and the page (calling the worker): `api` is
 // { readTrial(bytes, name), detectSegments(trial), estimate(trial, request),
-//   writeVirtualMarkers(bytes, name, joints, format) }, each returning { ok, value | error }.
+//   writeVirtualMarkers(bytes, name, joints, format), identityFromFileName(name), virtualLabels(query),
+//   checkHipCentres(bytes, name, right, left) (optional) }, each returning { ok, value | error }.
 import { describeAccuracy } from './results.js';
-
-/**
- * Joint and side from a file name, the session's fallback when neither the result nor the
- * suggestion names them: "Test_func_rknee.c3d" -> right knee, "right_knee.c3d" -> right knee,
- * "LHip_functional.csv" -> left hip. Unknown parts are null.
- */
-export function identityFromFileName(name) {
-  const base = String(name ?? '').replace(/^.*[\\/]/, '').toLowerCase();
-  const m = /(?:^|[^a-z])(?:func_?)?(r|l|right|left)[ _-]?(knee|hip)(?:[^a-z]|$)/.exec(base) ?? /(right|left|^r|^l)[ _-]?(knee|hip)/.exec(base);
-  if (m) return { side: m[1].startsWith('r') ? 'right' : 'left', joint: m[2] };
-  const joint = /knee/.test(base) ? 'knee' : /hip/.test(base) ? 'hip' : null;
-  const side = /(^|[^a-z])(right|r)([^a-z]|$)/.test(base) ? 'right' : /(^|[^a-z])(left|l)([^a-z]|$)/.test(base) ? 'left' : null;
-  return { side, joint };
-}
 
 /** A static (anatomical, standing) trial by its name. */
 export const isStaticName = (name) => /static|anatomical|posture|standing|neutral/i.test(String(name ?? ''));
 
 /**
  * The joint and side of a trial: the result's (after the segment suggestion names them), else
- * the suggestion's, else the file name's; `source` says which.
+ * the suggestion's, else the file name's (`byName`: the core's reading of it, the library's
+ * identityFromFileName value, or null); `source` says which.
  */
-export function trialIdentity(fileName, result, suggestion) {
-  const byName = identityFromFileName(fileName);
+export function trialIdentity(byName, result, suggestion) {
+  byName = byName ?? {};
   const pick = (k) => (result?.[k] ? [result[k], 'result'] : suggestion?.[k] ? [suggestion[k], 'suggestion'] : byName[k] ? [byName[k], 'file name'] : [null, null]);
   const [side, sideSource] = pick('side');
   const [joint, jointSource] = pick('joint');
@@ -37,12 +25,12 @@ export function trialIdentity(fileName, result, suggestion) {
 }
 
 /**
- * The method for a trial when none is asked for: the core's suggestion names it ('fused' for a hip
- * or knee whose landmarks are found, else SCoRE for a hip or ball-like motion, SARA for a knee;
- * with prior 'none' the functional one); without a suggestion, 'auto' lets the library's estimate
- * apply the same rule after one cheap SARA pass. `joint` is unused and kept for the callers.
+ * The method for a trial when none is asked for: the core's suggestion names it (defaultMethod:
+ * 'fused' for a hip or knee whose landmarks are found, else the functional one; with prior 'none'
+ * its functionalMethod); without a suggestion, 'auto' lets the library's estimate ask the core
+ * after one cheap SARA pass.
  */
-export function defaultMethodFor(joint, suggestion, prior = 'anatomical') {
+export function suggestedMethod(suggestion, prior = 'anatomical') {
   return (prior === 'none' ? suggestion?.functionalMethod : suggestion?.defaultMethod) ?? 'auto';
 }
 
@@ -149,17 +137,19 @@ export async function runSession(api, files, options = {}) {
     progress(i, total, `${f.name}: reading`);
     const t = { file: f.name, bytes: f.bytes };
     trials.push(t);
+    const named = await api.identityFromFileName(f.name);
+    const byName = named.ok ? named.value : null;
     const rec = await api.readTrial(f.bytes.slice(0), f.name);
-    if (!rec.ok) { t.error = `${rec.error.message} [${rec.error.code}]`; t.identity = trialIdentity(f.name); continue; }
+    if (!rec.ok) { t.error = `${rec.error.message} [${rec.error.code}]`; t.identity = trialIdentity(byName); continue; }
     t.recording = rec.value;
     progress(i, total, `${f.name}: finding the segments`);
     const s = await api.detectSegments(rec.value.trial, { fileName: f.name });
     const sug = s.ok ? s.value : null;
     const own = options.overrides?.[f.name] ?? {};  // the user's corrections of this trial
     t.suggestion = sug;
-    t.identity = trialIdentity(f.name, null, sug);
+    t.identity = trialIdentity(byName, null, sug);
     if (!sug && !own.reference) { t.error = s.error.code === 'no-suggestion' ? `no segments suggested: ${s.error.message}` : `${s.error.message} [${s.error.code}]`; continue; }
-    t.method = options.method ?? (own.reference ? 'auto' : defaultMethodFor(t.identity.joint, sug, options.prior));
+    t.method = options.method ?? (own.reference ? 'auto' : suggestedMethod(sug, options.prior));
     t.request = { reference: own.reference ?? sug.referenceLabels, moving: own.moving ?? sug.movingLabels, method: t.method, fileName: f.name, perFrame: true,
       bootstrap: options.bootstrap ?? 0, accuracy: options.accuracy ?? 0, ...(own.landmarks ? { landmarks: own.landmarks } : {}),
       ...(options.prior ? { prior: options.prior } : {}),
@@ -173,7 +163,7 @@ export async function runSession(api, files, options = {}) {
     if (!r.ok) { t.error = `${r.error.message} [${r.error.code}]`; continue; }
     t.analysis = r.value;
     t.result = r.value.results.find((x) => x.status === 'ok') ?? r.value.results[0];
-    t.identity = trialIdentity(f.name, t.result, sug);
+    t.identity = trialIdentity(byName, t.result, sug);
   }
   // Virtual-marker labels: the defaults (RKJC, ...) unless given; a second trial of the same joint
   // gets its file's position as a suffix so that no label repeats.
@@ -185,7 +175,11 @@ export async function runSession(api, files, options = {}) {
     seen.set(key, n);
     const given = options.labels?.[key];
     t.virtualOptions = { labels: given, movingCopy: Boolean(options.movingCopy) };
-    t.virtualLabels = defaultLabels(t.result.axis ? 'axis' : 'centre', t.identity, given, options.movingCopy).map((l) => (n > 1 ? `${l}_${n}` : l));
+    // The core's labels (given ones checked there); given labels it refuses go on to
+    // writeVirtualMarkers, which names the problem.
+    const names = await api.virtualLabels({ kind: t.result.axis ? 'axis' : 'centre', side: t.identity.side, joint: t.identity.joint,
+      ...(given?.length ? { labels: given } : {}), movingCopy: Boolean(options.movingCopy) });
+    t.virtualLabels = names.ok ? Array.from(names.value, (l) => (n > 1 ? `${l}_${n}` : l)) : given ?? [];
     t.virtualOptions.labels = t.virtualLabels.slice(0, t.result.axis ? 3 : 1);
   }
   const rows = trials.map(sessionRow);
@@ -234,18 +228,4 @@ export function hipWarnings(c, rightLabel = 'RHJC', leftLabel = 'LHJC') {
     if (d > HIP_PREDICTION_LIMIT_MM)
       w.push(`${label} is ${d.toFixed(1)} mm from the Harrington et al. 2007 prediction (more than ${HIP_PREDICTION_LIMIT_MM} mm): check that trial's segments and the pelvis markers`);
   return w;
-}
-
-/**
- * The labels the core gives by default (analysis/virtual_markers.h defaultVirtualLabels), for the
- * table before writing: side letter + joint letter (K, H, A, S, E, W) + JC / AX_LAT / AX_MED; a
- * joint of unknown kind gets the neutral JC1, never a knee's or a hip's name.
- */
-export function defaultLabels(kind, identity, given, movingCopy) {
-  const side = identity.side === 'right' ? 'R' : identity.side === 'left' ? 'L' : '';
-  const letter = { knee: 'K', hip: 'H', ankle: 'A', shoulder: 'S', elbow: 'E', wrist: 'W' }[identity.joint];
-  const stem = letter ? `${side}${letter}` : `${side}JC1`;
-  const base = given?.length ? given : !letter ? (kind === 'axis' ? [stem, `${stem}_AX_LAT`, `${stem}_AX_MED`] : [stem])
-    : kind === 'axis' ? [`${stem}JC`, `${stem}AX_LAT`, `${stem}AX_MED`] : [`${stem}JC`];
-  return movingCopy ? [...base, ...base.map((l) => `${l}_MOV`)] : base;
 }

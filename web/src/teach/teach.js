@@ -13,7 +13,6 @@
 //
 // No WebAssembly on this side (the page bundle stays small): the workers hold the module.
 import { CoreWorker, spawnCoreWorker } from '../worker/client.js';
-import { reproductionCsv } from '../lib/results.js';
 import { METHODS } from './methods.js';
 import { GridRunner } from '../worker/grid-runner.js';
 import { GridPlots } from './plots.js';
@@ -434,8 +433,13 @@ export function mountTeaching(root, { core } = {}) {
     $('teach-run').disabled = false;
     $('teach-cancel').disabled = true;
     if (disposed) return;
-    if (r.ok) {
-      csv = reproductionCsv(r.value);
+    // The CSV is the core's (simulation/reproduction.h), byte for byte the native program's.
+    const text = r.ok ? await core.call('reproductionCsv', { rows: r.value }) : null;
+    if (disposed) return;
+    if (text && !text.ok) {
+      setGrid('error', `The experiment's CSV could not be written: ${text.error.message} [${text.error.code}]`);
+    } else if (r.ok) {
+      csv = text.value;
       const variant = Object.entries(DEFAULT_CHOICES).every(([k, d]) => choices[k] === d) ? ''
         : `-${choices.layout}-${choices.angleLaw}-${choices.fitStart}-planes${choices.planeOffsetMm}`;
       csvName = `reproduction-n${trials}-seed${seed}${variant}.csv`;

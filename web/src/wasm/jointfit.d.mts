@@ -146,8 +146,10 @@ export interface SegmentSuggestionData {
   message: string; clusters: Cluster[]; reference: number; moving: number; relativeRomDeg: number;
   side: Side | null; sideSource: 'user' | 'labels' | 'file-name' | null;
   joint: JointNameData | null; jointSource: 'user' | 'labels' | 'file-name' | null;
+  /** 'fused' for a hip or knee whose landmarks are found, else functionalMethod */
+  defaultMethod: 'fused' | 'score' | 'sara' | null;
   /** 'score' for a hip or a ball-like motion, 'sara' for a knee, a hinge or an unclear motion */
-  defaultMethod: 'score' | 'sara' | null;
+  functionalMethod: 'score' | 'sara' | null;
   /** proposed lateral, medial landmark of a knee (marker indices), or empty */
   landmarks: Int32Array; stillMarkers: Int32Array; anatomical: boolean; jointLike: boolean; thresholdMm: number;
   /** the pair's joint residual, and what the two clusters' own deformation explains of it (mm) */
@@ -192,6 +194,14 @@ export interface JointfitModule {
   fusionStudy(options: FusionStudyOptions): Outcome<FusionStudyData>;
   /** the RoMs teaching mode sweeps for "knee" or "hip" */
   fusionStudyRoms(joint: string): Outcome<Float64Array>;
+  /** side and joint a file name names (analysis/anatomy.h sideFromFileName, jointFromFileName) */
+  identityFromFileName(fileName: string): Outcome<{ side: Side | null; joint: JointNameData | null }>;
+  /** the method when none is asked for (analysis/segments.h functionalMethodFor) */
+  defaultMethod(query: { joint: JointNameData | null; jointKind: 'hinge' | 'ball' | 'unclear' | null }): Outcome<{ method: 'score' | 'sara'; reason: string }>;
+  /** the labels of a result's virtual markers (analysis/virtual_markers.h defaultVirtualLabels, or labels checked) */
+  virtualLabels(query: { kind: 'axis' | 'centre'; side?: Side | null; joint?: JointNameData | null; labels?: string[]; movingCopy?: boolean }): Outcome<string[]>;
+  /** summariseCell's rows as the reproduce CSV (simulation/reproduction.h reproductionCsv) */
+  reproductionCsv(rows: CellRow[]): Outcome<string>;
   /** bytes of the wasm heap in use by malloc */
   memoryInUse(): number;
   /** readFile, keeping the decoded trial in the module under `handle` (until releaseTrial) */

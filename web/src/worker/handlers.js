@@ -100,6 +100,11 @@ const simple = {
   convert: ({ trial, format }) => jf.convert(trial, format),
   writeVirtualMarkers: ({ bytes, fileName, joints, format }) => jf.writeVirtualMarkers(new Uint8Array(bytes), fileName, joints, format),
   checkHipCentres: ({ bytes, fileName, right, left }) => jf.checkHipCentres(new Uint8Array(bytes), fileName, right, left),
+  // The core's rules the page applies: side and joint from a file name, virtual-marker labels,
+  // the reproduction CSV.
+  identityFromFileName: ({ fileName }) => jf.identityFromFileName(fileName),
+  virtualLabels: ({ query }) => jf.virtualLabels(query),
+  reproductionCsv: ({ rows }) => jf.reproductionCsv(rows),
   // Teaching mode (web/src/worker/live-trial.js): one virtual-joint trial, every axis method, each
   // scored by Eq. 3 in the design frame, in one round trip.
   liveTrial: ({ options }) => liveTrial(jf, options),

@@ -46,6 +46,10 @@ export type Requests = {
   /** teaching mode's study of the fusion at one RoM (lib/jointfit.js fusionStudy) */
   fusionStudy: { data: { options: FusionStudyOptions }; value: FusionStudyData };
   fusionStudyRoms: { data: { joint: 'knee' | 'hip' }; value: number[] };
+  /** the core's rules the page applies (lib/jointfit.js identityFromFileName, virtualLabels, reproductionCsv) */
+  identityFromFileName: { data: { fileName: string }; value: { side: 'left' | 'right' | null; joint: string | null } };
+  virtualLabels: { data: { query: { kind: 'axis' | 'centre'; side?: string | null; joint?: string | null; labels?: string[]; movingCopy?: boolean } }; value: string[] };
+  reproductionCsv: { data: { rows: CellRow[] }; value: string };
   /** teaching mode: web/src/worker/live-trial.js */
   liveTrial: {
     data: { options: SimulationOptions & { fitStart?: FitStart; planeOffsetMm?: number; biasTrials?: number } };

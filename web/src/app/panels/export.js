@@ -45,7 +45,8 @@ export function mountExport(app) {
     let original = rec.bytes ? rec.bytes.slice(0) : null;
     if (!original && rec.file) original = await rec.file.arrayBuffer().catch(() => null);  // load.js: the file, read again
     if (!original) return status('The original file bytes are not available; load the file again.', 'error');
-    const identity = trialIdentity(rec.fileName, x, store.suggestion);
+    const named = await core.call('identityFromFileName', { fileName: rec.fileName });
+    const identity = trialIdentity(named.ok ? named.value : null, x, store.suggestion);
     const joint = virtualJoint(x, a.poses, rec.trial.labels, identity, { movingCopy: $('moving-copy')?.checked });
     const r = await core.call('writeVirtualMarkers', { bytes: original, fileName: rec.fileName, joints: [joint], format });
     if (!r.ok) return status(`Could not write the virtual markers: ${r.error.message} [${r.error.code}]`, 'error');

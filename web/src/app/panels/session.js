@@ -20,6 +20,8 @@ export function mountSession(app) {
     detectSegments: (trial, options) => core.call('detectSegments', { trial, options }),
     estimate: (trial, request) => core.call('estimate', { trial, request }),
     writeVirtualMarkers: (bytes, fileName, joints, format) => core.call('writeVirtualMarkers', { bytes, fileName, joints, format }),
+    identityFromFileName: (fileName) => core.call('identityFromFileName', { fileName }),
+    virtualLabels: (query) => core.call('virtualLabels', { query }),
     checkHipCentres: (bytes, fileName, right, left) => core.call('checkHipCentres', { bytes, fileName, right, left }),
   };
 
