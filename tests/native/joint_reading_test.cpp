@@ -328,15 +328,3 @@ TEST(JointReading, TheRatioIsSaraSigma6OverSigma5AndTheSharedQuaternionsGiveTheS
   }
 }
 
-// The virtual hinges' noise rotations (rotationFromVector, estimators/geometry.h): Rodrigues'
-// formula with A = sin a / a and B = (1 - cos a) / a^2 as series below 0.05 rad, against Eigen's
-// AngleAxis on both sides of that bound, on tiny and on large rotations.
-TEST(JointReading, NoiseRotationsAreTheRotationsOfTheirVectors) {
-  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.5, 0.8).normalized();
-  for (double a : {0.0, 1e-9, 1e-4, 0.003, 0.02, 0.0499, 0.05, 0.0501, 0.2, 1.0, 3.0}) {
-    const Eigen::Matrix3d R = rotationFromVector(a * axis);
-    const Eigen::Matrix3d E = Eigen::AngleAxisd(a, axis).toRotationMatrix();
-    EXPECT_LT((R - E).cwiseAbs().maxCoeff(), 4e-16) << a;
-    EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-15) << a;
-  }
-}

@@ -16,6 +16,7 @@
 #include "pose/rigid_fit.h"
 #include "simulation/virtual_joint.h"
 #include "util/rng.h"
+#include "util/so3.h"
 
 namespace jointfit {
 
@@ -27,6 +28,7 @@ constexpr std::uint64_t kPilotStream = 0x70696cULL;     ///< "pil"
 constexpr std::uint64_t kCalibrationStream = 0x63616cULL;  ///< "cal"
 constexpr std::uint64_t kSplitStream = 0x73706cULL;        ///< "spl"
 constexpr double kMaxCalibrationGain = 10.0;  ///< most a spectrum bin is scaled up by the calibration
+constexpr double kIdentityAngle = 1e-15;      ///< rad: a rotation vector this short is the identity
 
 /// A stationary AR(1) series of SD sd: x_0 ~ N(0, sd^2), x_i = phi x_{i-1} + sd sqrt(1 - phi^2) eps_i.
 struct Ar1 {
@@ -119,18 +121,6 @@ double rmsSd(const std::vector<Eigen::Vector3d>& sd) {
   return sd.empty() ? 0.0 : std::sqrt(s / (3.0 * sd.size()));
 }
 
-/// Rotation vector of a unit quaternion (angle in (-pi, pi]).
-Eigen::Vector3d rotationVector(Eigen::Quaterniond q) {
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const double s = q.vec().norm();
-  return s > 1e-15 ? Eigen::Vector3d(q.vec() * (2.0 * std::atan2(s, q.w()) / s)) : Eigen::Vector3d(2.0 * q.vec());
-}
-
-Eigen::Matrix3d expRotation(const Eigen::Vector3d& v) {
-  const double a = v.norm();
-  return a > 1e-15 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
-}
-
 /// Swing-twist split of the relative rotations about the axis a, with the swing's cubic fit in
 /// the twist angle: Q_i = exp(s_i) Rot(a, theta_i), s_i = fit_i + residual_i.
 struct SwingTwist {
@@ -149,12 +139,9 @@ SwingTwist swingTwist(const std::vector<Eigen::Matrix3d>& Q, const Eigen::Vector
   double mean = 0;
   for (int i = 0; i < n; ++i) {
     const Eigen::Quaterniond q(Q[i]);
-    const double p = q.vec().dot(a);
-    Eigen::Quaterniond twist(q.w(), p * a.x(), p * a.y(), p * a.z());
-    const double norm = twist.norm();
-    twist = norm > 1e-12 ? Eigen::Quaterniond(twist.coeffs() / norm) : Eigen::Quaterniond::Identity();
-    st.theta[i] = 2.0 * std::atan2(twist.vec().dot(a), twist.w());
-    swing[i] = rotationVector(q * twist.conjugate());
+    const Eigen::Quaterniond twist = twistAbout(q, a);  // util/so3.h
+    st.theta[i] = twistAngle(twist, a);
+    swing[i] = logRotation(q * twist.conjugate());
     mean += st.theta[i] / n;
   }
   // The swing as a cubic in the (centred, scaled) twist angle: the rotation that follows the angle.
@@ -272,7 +259,7 @@ std::vector<Eigen::Vector3d> angleSeries(const std::vector<Eigen::Matrix3d>& Q) 
   const Eigen::Matrix3d mean = U * svd.matrixV().transpose();
   Eigen::Vector3d m = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
-    w[i] = rotationVector(Eigen::Quaterniond(Q[i] * mean.transpose()));
+    w[i] = logRotation(Eigen::Quaterniond(Q[i] * mean.transpose()));
     m += w[i] / n;
   }
   double ms = 0;
@@ -494,7 +481,7 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
     if (rotates) {
       const double r1 = noise.rotationSpectrum.empty() ? rotation[0].next(rng) : spectralRotation[0][f];
       const double r2 = noise.rotationSpectrum.empty() ? rotation[1].next(rng) : spectralRotation[1][f];
-      const Eigen::Matrix3d E = expRotation(r1 * e1 + r2 * e2);
+      const Eigen::Matrix3d E = expRotationAngleAxis(r1 * e1 + r2 * e2, kIdentityAngle);
       Q = E * Q;
       q = E * (q - p) + p;
     }
@@ -508,7 +495,7 @@ Trial virtualTrial(const VirtualJoint& joint, const MarkerNoise& noise, std::uin
     Eigen::Vector3d lockMove[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
     if (locked)
       for (int s = 0; s < 2; ++s) {
-        lockRot[s] = expRotation(lockR[s] * noise.angleSeries[f]);
+        lockRot[s] = expRotationAngleAxis(lockR[s] * noise.angleSeries[f], kIdentityAngle);
         lockMove[s] = lockT[s] * noise.angleSeries[f];
       }
     for (int m = 0; m < nr + nm; ++m) {
@@ -571,7 +558,7 @@ void buildTruth(Simulation& sim, const SegmentPoses& reference, const SegmentPos
     sim.joint.R.push_back(data.R[i]);
     sim.joint.t.push_back(data.t[i]);
     const Eigen::Matrix3d Q =
-        r.isAxis ? Eigen::Matrix3d(expRotation(sim.realSt.fit[i]) * Eigen::AngleAxisd(sim.realSt.theta[i], r.axisRef.direction.normalized()))
+        r.isAxis ? Eigen::Matrix3d(expRotationAngleAxis(sim.realSt.fit[i], kIdentityAngle) * Eigen::AngleAxisd(sim.realSt.theta[i], r.axisRef.direction.normalized()))
                  : sim.realQ[i];
     sim.joint.Q.push_back(Q);
   }

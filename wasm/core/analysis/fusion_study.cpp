@@ -8,6 +8,7 @@
 #include "analysis/fusion.h"
 #include "simulation/reproduction.h"
 #include "util/rng.h"
+#include "util/so3.h"
 #include "util/statistics.h"
 
 namespace jointfit {
@@ -22,10 +23,8 @@ constexpr std::uint64_t kSubjectStream = 0x7375626aULL;  ///< "subj"
 constexpr std::uint64_t kNoiseStream = 0x6e6f6973ULL;    ///< "nois"
 
 double rad(double deg) { return deg * kPi / 180.0; }
-Eigen::Matrix3d rotation(const Eigen::Vector3d& v) {
-  const double a = v.norm();
-  return a > 0 ? Eigen::AngleAxisd(a, v / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
-}
+/// exp([v]x) (util/so3.h), the identity only for v = 0.
+Eigen::Matrix3d rotation(const Eigen::Vector3d& v) { return expRotationAngleAxis(v, 0.0); }
 // The draws are sequenced statements: the order of a call's arguments is unspecified in C++ (GCC
 // and clang differ), and a seed must give the same subject natively and in WebAssembly.
 Eigen::Vector3d gaussian3(Rng& r, double sd) {

@@ -9,8 +9,8 @@
 
 #include "estimators/geometry.h"
 #include "estimators/joint_reading.h"
-#include "util/arctangent.h"
 #include "util/lanes.h"
+#include "util/so3.h"
 
 namespace jointfit {
 
@@ -109,21 +109,16 @@ MotionRange motionRange(const JointData& data, std::vector<Eigen::Quaterniond>* 
   std::vector<Eigen::Vector3d> r(static_cast<std::size_t>(n));
   using lanes::F64x2;
   const double mw = meanInv.w(), mx = meanInv.x(), my = meanInv.y(), mz = meanInv.z();
-  // Frames' quaternions q (w, x, y, z) in lanes: d = q meanInv, sign-flipped to d.w >= 0, and
-  // its rotation vector d.vec 2 atan2(|d.vec|, d.w) / |d.vec| (0 below |d.vec| = 1e-15).
+  // Frames' quaternions q (w, x, y, z) in lanes: d = q meanInv, and its rotation vector
+  // (util/so3.h, logRotationLanes: sign-flipped to d.w >= 0, 0 below |d.vec| = 1e-15).
   auto rotationVector = [&](auto qw, auto qx, auto qy, auto qz, auto& rx, auto& ry, auto& rz) {
     using V = std::decay_t<decltype(qw)>;
     const auto b = [](double c) { return lanes::broadcast<V>(c); };
     const V dw = qw * b(mw) - qx * b(mx) - qy * b(my) - qz * b(mz);
-    V dx = qw * b(mx) + qx * b(mw) + qy * b(mz) - qz * b(my);
-    V dy = qw * b(my) + qy * b(mw) + qz * b(mx) - qx * b(mz);
-    V dz = qw * b(mz) + qz * b(mw) + qx * b(my) - qy * b(mx);
-    const V sign = lanes::select(lanes::less(dw, b(0.0)), b(-1.0), b(1.0));
-    dx = dx * sign; dy = dy * sign; dz = dz * sign;
-    const V s = lanes::sqrt(dx * dx + dy * dy + dz * dz);
-    const auto some = lanes::greater(s, b(1e-15));
-    const V f = lanes::select(some, b(2.0) * arctan2(s, dw * sign) / lanes::select(some, s, b(1.0)), b(0.0));
-    rx = dx * f; ry = dy * f; rz = dz * f;
+    const V dx = qw * b(mx) + qx * b(mw) + qy * b(mz) - qz * b(my);
+    const V dy = qw * b(my) + qy * b(mw) + qz * b(mx) - qx * b(mz);
+    const V dz = qw * b(mz) + qz * b(mw) + qx * b(my) - qy * b(mx);
+    logRotationLanes(dw, dx, dy, dz, rx, ry, rz);
   };
   F64x2 acc[9];  // sum r (3), then sum r r^T: xx xy xz yy yz zz
   for (F64x2& a : acc) a = F64x2::splat(0.0);

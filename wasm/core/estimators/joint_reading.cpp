@@ -11,6 +11,7 @@
 #include "estimators/geometry.h"
 #include "util/rng.h"
 #include "util/selection.h"
+#include "util/so3.h"
 
 namespace jointfit {
 namespace {
@@ -47,7 +48,7 @@ Eigen::Matrix3d noisyRotation(const Eigen::Matrix3d& L, const Eigen::Vector3d& a
   const double x = rng.normal(), y = rng.normal(), z = rng.normal();
   Eigen::Vector3d v = L * Eigen::Vector3d(x, y, z);
   v -= axis * axis.dot(v);
-  return rotationFromVector(v);
+  return expRotation(v);  // util/so3.h
 }
 
 /// E[exp([v]x)] for v ~ N(0, P C P), P = I - axis axis^T (the draw of noisyRotation), to second
@@ -152,20 +153,14 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
   // The virtual hinges turn through the trial's own angles: every frame's, or on a long trial
   // those of m = maxDrawFrames frames spread evenly over it (see the scaling below).
   const std::size_t m = std::min<std::size_t>(sel.size(), static_cast<std::size_t>(std::max(3, maxDrawFrames)));
-  // The twist of Q_i Qbar^T about a is 2 atan2(v, w) for the quaternion q_i qbar^-1 = (w, v a + ...):
-  // w and v are linear in q_i's coefficients (c = (x, y, z, w) as Eigen stores them), w = c . W and
-  // v = c . V with, for r = qbar^-1, W = (-r_vec, r_w) and V = (r_w a + r_vec x a, a . r_vec)
-  // (from the product p r = (p_w r_vec + r_w p_vec + p_vec x r_vec, p_w r_w - p_vec . r_vec)).
-  const Eigen::Quaterniond qbarInv(Qbar.transpose());
-  Eigen::Vector4d W, V;
-  W << -qbarInv.vec(), qbarInv.w();
-  V << qbarInv.w() * a + qbarInv.vec().cross(a), a.dot(qbarInv.vec());
+  // The twist of Q_i Qbar^T about a, from the quaternion q_i qbar^-1 (util/so3.h, TwistOfProduct:
+  // its scalar part and its part along a are linear in q_i's coefficients).
+  const TwistOfProduct twistOf(Eigen::Quaterniond(Qbar.transpose()), a);
   std::vector<Eigen::Matrix3d> hinge;
   hinge.reserve(m);
   for (std::size_t j = 0; j < m; ++j) {
     const int i = m == sel.size() ? sel[j] : sel[j * (sel.size() - 1) / (m - 1)];
-    const Eigen::Vector4d& c = relative[static_cast<std::size_t>(i)].coeffs();
-    const double twist = 2.0 * std::atan2(c.dot(V), c.dot(W));
+    const double twist = twistOf.angle(relative[static_cast<std::size_t>(i)]);
     hinge.push_back(Eigen::AngleAxisd(twist, a).toRotationMatrix() * Qbar);
   }
   // Virtual perfect hinges with the measured pose noise: Q = exp(e_ref) H exp(e_mov).
@@ -187,8 +182,8 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
     const Eigen::Matrix3d Emov = meanNoisyRotation(data.orientationCovMov, aMov);
     double C = 0, S = 0;
     for (int i : sel) {
-      const Eigen::Vector4d& c = relative[static_cast<std::size_t>(i)].coeffs();
-      const double w = c.dot(W), v = c.dot(V), r2 = w * w + v * v;  // theta = 2 atan2(v, w)
+      const Eigen::Quaterniond& q = relative[static_cast<std::size_t>(i)];
+      const double w = twistOf.w(q), v = twistOf.v(q), r2 = w * w + v * v;  // theta = 2 atan2(v, w)
       if (!(r2 > 0)) { C += 1; continue; }
       C += (w * w - v * v) / r2;
       S += 2 * w * v / r2;
