@@ -1,6 +1,7 @@
 // util/selection.h: the sampled selection gives exactly std::nth_element's value, for every kind
 // of array the per-frame medians meet and for orders built to defeat its sample.
 #include "util/selection.h"
+#include "util/statistics.h"
 
 #include <gtest/gtest.h>
 

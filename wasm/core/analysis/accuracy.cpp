@@ -17,6 +17,7 @@
 #include "simulation/virtual_joint.h"
 #include "util/rng.h"
 #include "util/so3.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 
@@ -42,16 +43,8 @@ struct Ar1 {
   }
 };
 
-double quantile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(pos);
-  const std::size_t hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
-ErrorQuantiles quantiles(const std::vector<double>& v) { return {quantile(v, 0.5), quantile(v, 0.95)}; }
+/// The median and the 95th percentile, interpolated (util/statistics.h).
+ErrorQuantiles quantiles(const std::vector<double>& v) { return {interpolatedQuantile(v, 0.5), interpolatedQuantile(v, 0.95)}; }
 
 /// The poses and joint data of a virtual trial (markers 0..nr-1 reference, the rest moving).
 struct VirtualRun {

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "analysis/fusion.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 
@@ -65,20 +66,16 @@ void keepMarkersThatDeformWithTheSegment(const Trial& trial, int first, int last
   if (!cr.assessed || cr.nonRigid.empty() || cr.markers.size() < 4 || cr.core.size() < 3) return;
   // Against the rigid core (two markers that slide together would make each other look alike).
   const std::vector<int> core = cr.core;
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
-  };
   std::vector<double> among;
   for (std::size_t x = 0; x < core.size(); ++x)
     for (std::size_t y = x + 1; y < core.size(); ++y) among.push_back(distanceSd(trial, core[x], core[y], first, last));
-  const double others = median(among);
+  const double others = upperMedian(among);  // util/statistics.h
   std::vector<int> still;
   for (MarkerMotion& m : cr.markers) {
     if (m.rigid) continue;
     std::vector<double> own;
     for (int c : core) own.push_back(distanceSd(trial, m.marker, c, first, last));
-    if (median(own) <= kLooseFactor * others) m.rigid = true;
+    if (upperMedian(own) <= kLooseFactor * others) m.rigid = true;
     else still.push_back(m.marker);
   }
   if (still.size() == cr.nonRigid.size()) return;
@@ -104,7 +101,8 @@ void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analy
       const double explained = std::sqrt(explainedResidualTerm(a.reference.shapeLocal, sRef, pr) +
                                          explainedResidualTerm(a.moving.shapeLocal, sMov, pm));
       if (r.residualRmsMm > kResidualFactor * explained + kResidualFloorMm)
-        add(r, "residual " + mm(r.residualRmsMm) + " mm is " + mm(r.residualRmsMm / std::max(explained, 1e-9)) +
+        add(r, "residual " + mm(r.residualRmsMm) + " mm is " +
+                   mm(r.residualRmsMm / std::max(explained, 1e-9)) +
                    " times what the two segments' own marker motion explains (" + mm(explained) +
                    " mm): a segment may not be one bone (markers of two bones, across a joint that bends) or a marker "
                    "is loose; check the segments");
@@ -130,7 +128,8 @@ void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analy
         const double cosA = std::min(1.0, std::abs(u.dot((knee.lateral - knee.medial).normalized())));
         const double angle = std::acos(cosA) * 180.0 / kPi;
         if (off.norm() > kKneeAxisFromEpicondylesMm || angle > kKneeAxisAngleDeg)
-          add(r, "knee axis " + mm(off.norm()) + " mm from the epicondyles' midpoint and " + mm(angle) +
+          add(r, "knee axis " + mm(off.norm()) + " mm from the epicondyles' midpoint and " +
+                     mm(angle) +
                      " deg from the line through them: the segments may not be the thigh and the shank, or a landmark "
                      "is misplaced; check the segments and landmarks");
       }

@@ -13,7 +13,7 @@
 #include "estimators/joint_reading.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
-#include "util/selection.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 

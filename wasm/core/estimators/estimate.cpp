@@ -8,21 +8,13 @@
 #include "estimators/geometry.h"
 #include "estimators/joint_reading.h"
 #include "util/rng.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 
 // runMethod: method_registry.cpp (the registry holds each method's function).
 
 namespace {
-
-double percentile95(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = 0.95 * static_cast<double>(v.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(pos);
-  const std::size_t hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 std::string fmt(const char* f, double x) {
   char buf[64];
@@ -68,8 +60,8 @@ BootstrapSummary bootstrapResult(Method method, const JointData& data, const Res
       dists.push_back((r.centreRef - estimateResult.centreRef).norm());
     }
   }
-  b.coneHalfAngleDeg = percentile95(angles);
-  b.pointSpreadMm = percentile95(dists);
+  b.coneHalfAngleDeg = interpolatedQuantile(angles, 0.95);
+  b.pointSpreadMm = interpolatedQuantile(dists, 0.95);
   return b;
 }
 

@@ -10,8 +10,8 @@
 
 #include "estimators/geometry.h"
 #include "util/rng.h"
-#include "util/selection.h"
 #include "util/so3.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 namespace {
@@ -207,15 +207,8 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
     if (scaled) sum = meanAll + std::sqrt(grow) * (sum - meanDrawn);
     ratios[static_cast<std::size_t>(k)] = ratioOfSum(sum, n);
   }
-  std::sort(ratios.begin(), ratios.end());
-  const auto pct = [&](double p) {
-    const double pos = p * (kHingeDraws - 1);
-    const int lo = static_cast<int>(pos);
-    const int hi = std::min(kHingeDraws - 1, lo + 1);
-    return ratios[lo] + (pos - lo) * (ratios[hi] - ratios[lo]);
-  };
-  out.expectedHingeRatio = pct(0.5);
-  out.hingeUpperRatio = pct(0.95);
+  out.expectedHingeRatio = interpolatedQuantile(ratios, 0.5);  // util/statistics.h
+  out.hingeUpperRatio = interpolatedQuantile(ratios, 0.95);
   out.valid = true;
   const double hingeLimit = std::max(kConsistentFactor * out.hingeUpperRatio, hingeAllowance);
   const double ballLimit = std::max(kBallFactor * out.hingeUpperRatio, kBallFloor);

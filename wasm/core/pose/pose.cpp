@@ -9,7 +9,7 @@
 #include "pose/qcp_kernels.h"
 #include "pose/rigid_fit.h"
 #include "util/lanes.h"
-#include "util/selection.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 

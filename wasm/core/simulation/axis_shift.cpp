@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "estimators/geometry.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 
@@ -35,16 +36,8 @@ AxisShiftSummary axisShift(const ReproductionOptions& o, int cell, Method m, int
     toR.push_back(x.dot(uReference));
     ss += x.squaredNorm();
   }
-  auto meanSd = [](const std::vector<double>& v, double& mean, double& sd) {
-    mean = sd = 0;
-    if (v.empty()) return;
-    for (double x : v) mean += x;
-    mean /= static_cast<double>(v.size());
-    for (double x : v) sd += (x - mean) * (x - mean);
-    sd = v.size() > 1 ? std::sqrt(sd / static_cast<double>(v.size() - 1)) : 0.0;
-  };
-  meanSd(toM, s.meanTowardMovingMm, s.sdTowardMovingMm);
-  meanSd(toR, s.meanTowardReferenceMm, s.sdTowardReferenceMm);
+  meanAndSampleSd(toM, s.meanTowardMovingMm, s.sdTowardMovingMm);
+  meanAndSampleSd(toR, s.meanTowardReferenceMm, s.sdTowardReferenceMm);
   s.rmsInPlaneMm = toM.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(toM.size()));
   return s;
 }

@@ -9,6 +9,7 @@
 // values below the bracket and copies those inside it, and only those (about 1 in 8) are
 // selected. The answer is the same value std::nth_element gives, always: when the bracket misses
 // the rank (possible only for values whose order defeats the sample), the whole array is selected.
+// The medians over these arrays: util/statistics.h (upperMedian).
 #pragma once
 #include <algorithm>
 #include <cstddef>
@@ -51,12 +52,6 @@ inline double kthSmallest(const double* v, std::size_t n, std::size_t k, std::ve
   double* const at = buf + (k - below);
   std::nth_element(buf, at, buf + m);
   return *at;
-}
-
-/// The median as the poses, the hinge-or-ball reading and the segment suggestion's noise define
-/// it: the value of rank n / 2 (the upper of the two middle values for even n); 0 for no values.
-inline double upperMedian(const std::vector<double>& v, std::vector<double>& scratch) {
-  return v.empty() ? 0.0 : kthSmallest(v.data(), v.size(), v.size() / 2, scratch);
 }
 
 }  // namespace jointfit
