@@ -44,6 +44,7 @@
 #include "simulation/virtual_joint.h"
 #include "estimators/method_registry.h"
 #include "util/error_codes.h"
+#include "util/format.h"
 
 namespace {
 
@@ -143,11 +144,8 @@ std::string typeName(const char* e) {
   return t;
 }
 
-std::string number(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
+/// A JSON number: every digit of x (util/format.h).
+std::string number(double x) { return jointfit::formatNumber("%.17g", x); }
 
 /// One option of a call, as JSON: {"type", "default", "min", "max", "exclusiveMin", "unit", "enum"}.
 /// type: integer, number, boolean, enum (one of enums[enum].values), string, indices (marker

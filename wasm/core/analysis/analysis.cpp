@@ -9,16 +9,11 @@
 #include "analysis/accuracy.h"
 #include "analysis/plausibility.h"
 #include "estimators/joint_reading.h"
+#include "util/format.h"
 
 namespace jointfit {
 
 namespace {
-
-std::string fmt(const char* f, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
-}
 
 int rank(const std::string& v) { return v == "good" ? 0 : v == "fair" ? 1 : 2; }
 const char* verdictName(int r) { return r == 0 ? "good" : r == 1 ? "fair" : "poor"; }
@@ -58,13 +53,13 @@ Quality resultQuality(const Result& r, const Analysis& a, const EstimateOptions&
     errDeg = r.isAxis ? acc.angleDeg.p95 : 0.0;
     const int byError = (errMm <= kGoodErrorMm && errDeg <= kGoodErrorDeg) ? 0
                         : (errMm <= kFairErrorMm && errDeg <= kFairErrorDeg) ? 1 : 2;
-    std::string e = "expected error " + fmt("%.0f", errMm) + " mm" + (r.isAxis ? ", " + fmt("%.1f", errDeg) + " deg" : "") +
-                    " (p95; good up to " + fmt("%.0f", kGoodErrorMm) + " mm" +
-                    (r.isAxis ? " and " + fmt("%.0f", kGoodErrorDeg) + " deg" : "") + ", fair up to " + fmt("%.0f", kFairErrorMm) +
-                    " mm" + (r.isAxis ? " and " + fmt("%.0f", kFairErrorDeg) + " deg" : "") + ")";
+    std::string e = "expected error " + formatNumber("%.0f", errMm) + " mm" + (r.isAxis ? ", " + formatNumber("%.1f", errDeg) + " deg" : "") +
+                    " (p95; good up to " + formatNumber("%.0f", kGoodErrorMm) + " mm" +
+                    (r.isAxis ? " and " + formatNumber("%.0f", kGoodErrorDeg) + " deg" : "") + ", fair up to " + formatNumber("%.0f", kFairErrorMm) +
+                    " mm" + (r.isAxis ? " and " + formatNumber("%.0f", kFairErrorDeg) + " deg" : "") + ")";
     if (acc.artefactPrior != "none") {
       const double prior = r.isAxis ? acc.priorEq3Mm.p95 : acc.priorCentreMm.p95;
-      e += "; from artefact the data cannot show (literature prior, " + acc.artefactPrior + "): " + fmt("%.1f", prior) + " mm";
+      e += "; from artefact the data cannot show (literature prior, " + acc.artefactPrior + "): " + formatNumber("%.1f", prior) + " mm";
     }
     cap(byError, e);
     if (acc.failed * 5 > acc.trials)
@@ -77,13 +72,13 @@ Quality resultQuality(const Result& r, const Analysis& a, const EstimateOptions&
   const double residualLimit = std::max(kPoorResidualMm, kPoorResidualNoiseFactor * noise);
   const bool badResidual = std::isfinite(r.residualRmsMm) && r.residualRmsMm > residualLimit;
   if (badResidual)
-    cap(2, "residual " + fmt("%.0f", r.residualRmsMm) + " mm RMS, far above what the markers' noise (" + fmt("%.1f", noise) +
+    cap(2, "residual " + formatNumber("%.0f", r.residualRmsMm) + " mm RMS, far above what the markers' noise (" + formatNumber("%.1f", noise) +
                " mm) explains: the two segments do not keep a common " + (r.isAxis ? "axis" : "point"));
   if (r.romDeg < kPoorRomDeg)
-    cap(2, "RoM " + fmt("%.1f", r.romDeg) + " deg: too little motion to locate the joint");
+    cap(2, "RoM " + formatNumber("%.1f", r.romDeg) + " deg: too little motion to locate the joint");
   for (const NonRigidMarker& n : a.nonRigidMarkers)
     cap(1, std::string("a marker of the ") + (n.moving ? "moving" : "reference") + " segment is not rigid with it (" +
-               fmt("%.1f", n.motion.motionMm) + " mm RMS); its motion is in the expected error; drop it (--drop-non-rigid) if it slides");
+               formatNumber("%.1f", n.motion.motionMm) + " mm RMS); its motion is in the expected error; drop it (--drop-non-rigid) if it slides");
   for (bool moving : a.collinearSegments)
     cap(1, std::string("the ") + (moving ? "moving" : "reference") + " segment is nearly collinear for its noise");
   const std::string contradiction = readingContradiction(r, a.anatomy);

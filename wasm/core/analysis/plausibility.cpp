@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "analysis/fusion.h"
+#include "util/format.h"
 #include "util/statistics.h"
 
 namespace jointfit {
@@ -12,12 +13,6 @@ namespace jointfit {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string mm(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f", v);
-  return b;
-}
 
 bool residualIsCommonPoint(Method m) { return m == Method::Sara || m == Method::Att || m == Method::Score; }
 
@@ -101,9 +96,9 @@ void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analy
       const double explained = std::sqrt(explainedResidualTerm(a.reference.shapeLocal, sRef, pr) +
                                          explainedResidualTerm(a.moving.shapeLocal, sMov, pm));
       if (r.residualRmsMm > kResidualFactor * explained + kResidualFloorMm)
-        add(r, "residual " + mm(r.residualRmsMm) + " mm is " +
-                   mm(r.residualRmsMm / std::max(explained, 1e-9)) +
-                   " times what the two segments' own marker motion explains (" + mm(explained) +
+        add(r, "residual " + formatNumber("%.1f", r.residualRmsMm) + " mm is " +
+                   formatNumber("%.1f", r.residualRmsMm / std::max(explained, 1e-9)) +
+                   " times what the two segments' own marker motion explains (" + formatNumber("%.1f", explained) +
                    " mm): a segment may not be one bone (markers of two bones, across a joint that bends) or a marker "
                    "is loose; check the segments");
     }
@@ -113,7 +108,7 @@ void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analy
       if (hip.ok) {
         const double d = (r.centreRef - hip.centre).norm();
         if (d > kHipFromPredictionMm)
-          add(r, "hip centre " + mm(d) + " mm from the Harrington et al. 2007 prediction from the pelvis markers (its "
+          add(r, "hip centre " + formatNumber("%.1f", d) + " mm from the Harrington et al. 2007 prediction from the pelvis markers (its "
                      "spread is about 12 mm RMS): the moving segment may not be the thigh, or a pelvis marker is loose; "
                      "check the segments");
       }
@@ -128,8 +123,8 @@ void addPlausibilityFindings(const Trial& trial, const AnalysisRequest& q, Analy
         const double cosA = std::min(1.0, std::abs(u.dot((knee.lateral - knee.medial).normalized())));
         const double angle = std::acos(cosA) * 180.0 / kPi;
         if (off.norm() > kKneeAxisFromEpicondylesMm || angle > kKneeAxisAngleDeg)
-          add(r, "knee axis " + mm(off.norm()) + " mm from the epicondyles' midpoint and " +
-                     mm(angle) +
+          add(r, "knee axis " + formatNumber("%.1f", off.norm()) + " mm from the epicondyles' midpoint and " +
+                     formatNumber("%.1f", angle) +
                      " deg from the line through them: the segments may not be the thigh and the shank, or a landmark "
                      "is misplaced; check the segments and landmarks");
       }

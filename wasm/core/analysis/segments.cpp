@@ -13,6 +13,7 @@
 #include "estimators/joint_reading.h"
 #include "pose/marker_rigidity.h"
 #include "pose/pose.h"
+#include "util/format.h"
 #include "util/statistics.h"
 
 namespace jointfit {
@@ -50,19 +51,6 @@ constexpr double kStillDeg = 5.0;
 constexpr double kLooseMinMm = 3.0;  // and kLooseFactor, analysis/plausibility.h
 // The joint residual against what the two clusters' own deformation explains: the limits of
 // analysis/plausibility.h (kResidualFactor, kResidualFloorMm).
-
-std::string fmt(double v, int decimals = 1) {
-  if (!std::isfinite(v)) return "n/a";
-  const double scale = std::pow(10.0, decimals);
-  const long long r = std::llround(v * scale);
-  std::string s = std::to_string(std::llabs(r) / static_cast<long long>(scale));
-  if (decimals > 0) {
-    std::string frac = std::to_string(std::llabs(r) % static_cast<long long>(scale));
-    while (static_cast<int>(frac.size()) < decimals) frac = "0" + frac;
-    s += "." + frac;
-  }
-  return (r < 0 ? "-" : "") + s;
-}
 
 // Rotation range of a set of orientations about their mean (deg): motionRange with an
 // identity reference.
@@ -822,7 +810,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   const int K = static_cast<int>(work.size());
   if (K < 2)
     return fail("no two rigid clusters found (" + std::to_string(K) + " moving cluster" + (K == 1 ? "" : "s") +
-                " of >= 3 markers whose distances vary by less than " + fmt(thr0) + " mm SD" +
+                " of >= 3 markers whose distances vary by less than " + roundedDecimals(thr0) + " mm SD" +
                 (out.stillMarkers.empty() ? std::string()
                                           : "; " + std::to_string(out.stillMarkers.size()) +
                                                 " markers stand still in the lab and are not a body segment") + ")");
@@ -836,11 +824,11 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   };
   if (pc.eligible == 0)
     return fail("no two rigid clusters that can form a joint are visible in enough frames within " +
-                fmt(kMaxCentroidDistanceMm, 0) + " mm of each other (" + std::to_string(K) + " clusters found)" +
+                roundedDecimals(kMaxCentroidDistanceMm, 0) + " mm of each other (" + std::to_string(K) + " clusters found)" +
                 refusedNote());
   if (!(pc.rom > kMinRelativeRomDeg))
-    return fail("no pair of rigid clusters rotates more than " + fmt(kMinRelativeRomDeg, 0) +
-                " deg relative to each other (largest " + fmt(pc.rom) + " deg)" + refusedNote());
+    return fail("no pair of rigid clusters rotates more than " + roundedDecimals(kMinRelativeRomDeg, 0) +
+                " deg relative to each other (largest " + roundedDecimals(pc.rom) + " deg)" + refusedNote());
   const int bestRef = pc.ref, bestMov = pc.mov;
   out.jointResidualMm = pc.fit.rmsMm;
   out.explainedResidualMm = pc.explainedMm;
@@ -849,17 +837,17 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   // turn about one joint. Without labels that name the joint this is no suggestion; with them
   // the pair stands, with a warning.
   const bool implausible = !(pc.fit.rmsMm <= kResidualFactor * pc.explainedMm + kResidualFloorMm);
-  std::string residualWords = "the joint residual " + fmt(pc.fit.rmsMm) + " mm is " +
-                              fmt(pc.fit.rmsMm / std::max(pc.explainedMm, 1e-9)) +
-                              " times what the two clusters' own deformation explains (" + fmt(pc.explainedMm) + " mm)";
+  std::string residualWords = "the joint residual " + roundedDecimals(pc.fit.rmsMm) + " mm is " +
+                              roundedDecimals(pc.fit.rmsMm / std::max(pc.explainedMm, 1e-9)) +
+                              " times what the two clusters' own deformation explains (" + roundedDecimals(pc.explainedMm) + " mm)";
   if (pc.anatomy <= 0 && !(out.jointGapMm <= options.maxJointGapMm))
-    return fail("no pair of clusters behaves like one joint: for the pair that rotates most (" + fmt(pc.rom) +
-                " deg), the point fixed in both is " + fmt(out.jointGapMm, 0) + " mm from the nearest marker of a "
-                "cluster (a joint lies within " + fmt(options.maxJointGapMm, 0) + " mm), so the clusters are not two "
+    return fail("no pair of clusters behaves like one joint: for the pair that rotates most (" + roundedDecimals(pc.rom) +
+                " deg), the point fixed in both is " + roundedDecimals(out.jointGapMm, 0) + " mm from the nearest marker of a "
+                "cluster (a joint lies within " + roundedDecimals(options.maxJointGapMm, 0) + " mm), so the clusters are not two "
                 "bones meeting at a joint; choose the segments by hand" + refusedNote());
   if (implausible && pc.anatomy <= 0)
     return fail("no pair of clusters behaves like one joint: for the pair that rotates most (" +
-                fmt(pc.rom) + " deg), " + residualWords +
+                roundedDecimals(pc.rom) + " deg), " + residualWords +
                 ", so the clusters are not two rigid bones meeting at a joint (several bones, or both legs, in one "
                 "cluster); choose the segments by hand" + refusedNote());
   if (implausible)
@@ -899,7 +887,7 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
     cl.confirmedRigidityMm = confirmedRigidity(trial, cl.markers);
     if (cl.confirmedRigidityMm > 1.5 * std::max(thrExt, cl.labelled ? cl.rigidityMm : 0.0))
       unconfirmed += std::string(unconfirmed.empty() ? "" : "; ") + (w == bestRef ? "reference" : "moving") +
-                     " cluster's distances vary by " + fmt(cl.confirmedRigidityMm) + " mm SD over all frames";
+                     " cluster's distances vary by " + roundedDecimals(cl.confirmedRigidityMm) + " mm SD over all frames";
   }
   out.ok = true;
   out.reference = bestRef;
@@ -908,11 +896,11 @@ SegmentSuggestion suggestSegments(const Trial& trial, const SegmentOptions& opti
   out.jointLike = pc.jointLike;
   out.message = "reference " + std::to_string(work[bestRef].cluster.markers.size()) + " markers, moving " +
                 std::to_string(work[bestMov].cluster.markers.size()) + " markers, relative rotation " +
-                fmt(pc.rom) + " deg" +
-                (pc.jointLike ? ", joint residual " + fmt(out.jointResidualMm) + " mm"
+                roundedDecimals(pc.rom) + " deg" +
+                (pc.jointLike ? ", joint residual " + roundedDecimals(out.jointResidualMm) + " mm"
                               : "; no pair of clusters behaves like a joint (residual <= " +
-                                    fmt(options.maxJointResidualMm) + " mm, centre within " +
-                                    fmt(options.maxJointGapMm, 0) + " mm of both), so this is only the pair "
+                                    roundedDecimals(options.maxJointResidualMm) + " mm, centre within " +
+                                    roundedDecimals(options.maxJointGapMm, 0) + " mm of both), so this is only the pair "
                                     "that rotates most");
   if (out.joint != JointName::Unknown || out.side != Side::Unknown)
     out.message += std::string("; ") + (out.side != Side::Unknown ? sideName(out.side) : "side unknown") + " " +

@@ -7,6 +7,7 @@
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "estimators/joint_reading.h"
+#include "util/format.h"
 #include "util/rng.h"
 #include "util/statistics.h"
 
@@ -15,12 +16,6 @@ namespace jointfit {
 // runMethod: method_registry.cpp (the registry holds each method's function).
 
 namespace {
-
-std::string fmt(const char* f, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
-}
 
 }  // namespace
 
@@ -96,15 +91,15 @@ Result estimate(Method method, const JointData& data, const JointMotion& motion,
   }
   if (!r.ok()) return r;
   if (range.primaryDeg < o.warnRomDeg)
-    r.warnings.push_back("RoM " + fmt("%.0f", range.primaryDeg) +
-                         " deg: the paper shows errors of several cm below " + fmt("%.0f", o.warnRomDeg) + " deg");
+    r.warnings.push_back("RoM " + formatNumber("%.0f", range.primaryDeg) +
+                         " deg: the paper shows errors of several cm below " + formatNumber("%.0f", o.warnRomDeg) + " deg");
   if (reading.valid && r.isAxis && reading.kind == JointKind::Unclear) r.warnings.push_back(reading.words);
   if (reading.valid && !r.isAxis && reading.kind == JointKind::Hinge)
     r.warnings.push_back(reading.words + "; the motion is close to a hinge, so the centre is poorly defined along the axis");
   // An axis (or centre) far from both segments is not a joint's: say so rather than let it pass.
   const double offJoint = r.isAxis ? (r.axisRef.point - data.jointRef).norm() : (r.centreRef - data.jointRef).norm();
   if (offJoint > o.farFromJointMm)
-    r.warnings.push_back(std::string(r.isAxis ? "the axis passes " : "the centre lies ") + fmt("%.0f", offJoint) +
+    r.warnings.push_back(std::string(r.isAxis ? "the axis passes " : "the centre lies ") + formatNumber("%.0f", offJoint) +
                          " mm from the midpoint between the two segments: implausible for a joint (" +
                          (range.primaryDeg < o.warnRomDeg ? "too little motion for this method?" : "check the segments") + ")");
   if (o.bootstrap > 0) r.bootstrap = bootstrapResult(method, data, r, o);

@@ -40,6 +40,7 @@
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "estimators/marker_samples.h"
+#include "util/format.h"
 #include "util/lanes.h"
 
 namespace jointfit {
@@ -55,14 +56,6 @@ constexpr double kFlatScatterRatio = 1e-12;
 /// A sample this close to the axis has no defined radial direction; its radial derivatives are
 /// taken as zero.
 constexpr double kTinyRadiusMm = 1e-9;
-
-/// A number for a message: three significant digits.
-std::string num(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", x);
-  return buf;
-}
-
 
 /// An axis in the samples' centred coordinates: p0 is its point nearest the samples' centroid.
 struct Axis {
@@ -83,7 +76,7 @@ bool algebraicAxis(const MarkerSamples& s, Method m, Axis& axis, Result& fail) {
   const Eigen::Vector3d l = es.eigenvalues();
   if (l[2] / s.markers() < kNoMotionVarianceMm2) {
     fail = failed(m, Status::NoRotation, "the moving markers barely move relative to the reference segment "
-                                         "(RMS scatter " + num(std::sqrt(l[2] / s.markers())) + " mm)");
+                                         "(RMS scatter " + formatNumber("%.3g", std::sqrt(l[2] / s.markers())) + " mm)");
     return false;
   }
   if (l[1] <= kFlatScatterRatio * l[2]) {
@@ -464,14 +457,14 @@ Result iterativeAxisFit(Method m, const JointData& data, const std::vector<int>&
     const double dist = (nearestOnLine(ends[k].axis.p0, nk, joint) - nearestOnLine(kept.axis.p0, nb, joint)).norm();
     if (lineAngleDeg(nk, nb) > kStartsDifferDeg || dist > kStartsDifferMm)
       r.warnings.push_back("the fit reached different minima from the " + std::string(starts[best].from) + " and the " +
-                           starts[k].from + " starts (cost " + num(kept.cost) + " vs " + num(ends[k].cost) +
-                           " mm^2, lines " + num(lineAngleDeg(nk, nb)) + " deg and " + num(dist) +
+                           starts[k].from + " starts (cost " + formatNumber("%.3g", kept.cost) + " vs " + formatNumber("%.3g", ends[k].cost) +
+                           " mm^2, lines " + formatNumber("%.3g", lineAngleDeg(nk, nb)) + " deg and " + formatNumber("%.3g", dist) +
                            " mm apart at the joint); the lower one is kept");
   }
   if (!kept.converged) {
     r.status = Status::NotConverged;
     r.message = std::string(methodName(m)) + " axis fit did not converge in " + std::to_string(kept.iterations) +
-                " iterations (last relative cost decrease " + num(kept.lastDecrease) +
+                " iterations (last relative cost decrease " + formatNumber("%.3g", kept.lastDecrease) +
                 "); the axis given is the last iterate";
   }
   return r;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "estimators/geometry.h"
+#include "util/format.h"
 #include "util/rng.h"
 #include "util/so3.h"
 #include "util/statistics.h"
@@ -27,12 +28,6 @@ constexpr double kConsistentFactor = 1.25;
 /// and at least kBallFloor: circumduction gives 0.5-1.
 constexpr double kBallFactor = 2.0;
 constexpr double kBallFloor = 0.45;
-
-std::string fmt(const char* f, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
-}
 
 /// sigma6/sigma5 of the SARA system from the sum of the n relative rotations (header comment).
 double ratioOfSum(const Eigen::Matrix3d& sumQ, double n, double* sigma5sq = nullptr) {
@@ -212,10 +207,10 @@ JointReading readJoint(const JointData& data, const std::vector<int>& sel, const
   out.valid = true;
   const double hingeLimit = std::max(kConsistentFactor * out.hingeUpperRatio, hingeAllowance);
   const double ballLimit = std::max(kBallFactor * out.hingeUpperRatio, kBallFloor);
-  const std::string observed = "sigma6/sigma5 = " + fmt("%.2f", out.ratio);
-  const std::string expected = "a perfect hinge gives " + fmt("%.2f", out.expectedHingeRatio) + " (95% up to " +
-                               fmt("%.2f", out.hingeUpperRatio) + ") with this trial's angles and pose noise (" +
-                               fmt("%.2g", out.noiseDeg) + " deg)";
+  const std::string observed = "sigma6/sigma5 = " + formatNumber("%.2f", out.ratio);
+  const std::string expected = "a perfect hinge gives " + formatNumber("%.2f", out.expectedHingeRatio) + " (95% up to " +
+                               formatNumber("%.2f", out.hingeUpperRatio) + ") with this trial's angles and pose noise (" +
+                               formatNumber("%.2g", out.noiseDeg) + " deg)";
   if (out.ratio <= hingeLimit) {
     out.kind = JointKind::Hinge;
     out.words = observed + "; " + expected + ": the motion is consistent with a hinge";

@@ -43,6 +43,7 @@
 #include "estimators/estimators.h"
 #include "estimators/geometry.h"
 #include "estimators/marker_samples.h"
+#include "util/format.h"
 
 namespace jointfit {
 namespace {
@@ -63,14 +64,6 @@ constexpr double kBiasKeepFraction = 0.5;
 // The LM driver of the geometric fit and its tolerances: damped_newton.h.
 /// A sample this close to the centre has no defined radial direction; derivatives set to zero.
 constexpr double kTinyRadiusMm = 1e-9;
-
-/// A number for a message: three significant digits.
-std::string num(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", x);
-  return buf;
-}
-
 
 /// The algebraic system and the bias-compensation terms, in centred coordinates.
 struct SphereSystem {
@@ -102,14 +95,14 @@ bool checkSystem(const MarkerSamples& s, Method m, SphereSystem& sys, Result& fa
   const double lmax = sys.eigenvalues[2], lmin = sys.eigenvalues[0];
   if (lmax / (2.0 * s.markers()) < kNoMotionVarianceMm2) {
     fail = failed(m, Status::NoRotation, "the moving markers barely move relative to the reference segment "
-                                         "(RMS scatter " + num(std::sqrt(lmax / (2.0 * s.markers()))) +
+                                         "(RMS scatter " + formatNumber("%.3g", std::sqrt(lmax / (2.0 * s.markers()))) +
                                          " mm)");
     return false;
   }
   if (!(lmin > kMinEigenRatio * lmax)) {
     fail = failed(m, Status::IllConditioned, "the motion looks like a hinge (or a translation): the markers move "
                                              "on circles, and the centre is not defined along the axis "
-                                             "(eigenvalue ratio " + num(lmin / lmax) + ")");
+                                             "(eigenvalue ratio " + formatNumber("%.3g", lmin / lmax) + ")");
     return false;
   }
   return true;
@@ -258,7 +251,7 @@ Result sphereFitBiasCompensated(const JointData& data, const std::vector<int>& s
   Result r = centreResult(m, data, sel, s, c, cost, it);
   if (r.ok() && clamped)
     r.warnings.push_back("bias compensation: the noise variance estimate was clamped to " +
-                         num(sigma2) + " mm^2 to keep the system positive definite");
+                         formatNumber("%.3g", sigma2) + " mm^2 to keep the system positive definite");
   return r;
 }
 
@@ -305,7 +298,7 @@ Result sphereFitGeometric(const JointData& data, const std::vector<int>& sel, co
   if (r.ok() && !converged) {
     r.status = Status::NotConverged;
     r.message = "geometric sphere fit did not converge in " + std::to_string(it) +
-                " iterations (last relative cost decrease " + num(lastDecrease) +
+                " iterations (last relative cost decrease " + formatNumber("%.3g", lastDecrease) +
                 "); the centre given is the last iterate";
   }
   return r;

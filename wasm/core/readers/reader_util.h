@@ -18,29 +18,14 @@
 #endif
 
 #include "readers/recording.h"
+#include "util/format.h"
 
 namespace jointfit {
 namespace readers_detail {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/// printf into a std::string (messages and notes only; never on a hot path).
-inline std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-inline std::string format(const char* fmt, ...) {
-  char buf[512];
-  va_list ap;
-  va_start(ap, fmt);
-  int n = std::vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  if (n < 0) return std::string();
-  if (static_cast<std::size_t>(n) < sizeof buf) return std::string(buf, static_cast<std::size_t>(n));
-  std::string s(static_cast<std::size_t>(n) + 1, '\0');
-  va_start(ap, fmt);
-  std::vsnprintf(&s[0], s.size(), fmt, ap);
-  va_end(ap);
-  s.resize(static_cast<std::size_t>(n));
-  return s;
-}
+using jointfit::format;  // printf into a std::string (util/format.h)
 
 inline ReadOutcome fail(const char* code, std::string message, std::size_t offset) {
   ReadOutcome out;
