@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "estimators/geometry.h"
+#include "simulation/virtual_joint.h"
 #include "util/statistics.h"
 
 namespace jointfit {
@@ -26,11 +27,10 @@ AxisShiftSummary axisShift(const ReproductionOptions& o, int cell, Method m, int
   const std::vector<Line> axes = cellAxes(o, cell, 0, trials);
   std::vector<double> toM, toR;
   double ss = 0;
-  constexpr double kMinCos = 1e-3;  // as Eq. 3: a (nearly) perpendicular estimate has no crossing
   for (int t = 0; t < trials; ++t) {
     const Line& l = axes[static_cast<std::size_t>(t) * methods.size() + k];
     const Eigen::Vector3d a = l.direction.normalized();
-    if (!l.point.allFinite() || !a.allFinite() || std::abs(a.z()) < kMinCos) { ++s.failures; continue; }
+    if (!l.point.allFinite() || !a.allFinite() || std::abs(a.z()) < kNearPerpendicularCos) { ++s.failures; continue; }
     const Eigen::Vector3d x = l.point - (l.point.z() / a.z()) * a;  // crossing of the plane z = 0
     toM.push_back(x.dot(uMoving));
     toR.push_back(x.dot(uReference));

@@ -137,12 +137,10 @@ SimulatedTrial simulateHinge(const SimulationOptions& o) {
 
 bool axisDistanceEq3(const Line& estimate, const Line& exact, const Eigen::Vector3d& jointCentre, double& d,
                      double planeOffsetMm) {
-  // A line closer than this to perpendicular (|cos| of the angle) has no usable intersection.
-  constexpr double kPerpendicularCos = 1e-3;
   const Eigen::Vector3d ax = exact.direction.normalized();
   const Eigen::Vector3d a = estimate.direction.normalized();
   const double c = a.dot(ax);
-  if (std::abs(c) < kPerpendicularCos || !estimate.point.allFinite() || !a.allFinite()) {
+  if (std::abs(c) < kNearPerpendicularCos || !estimate.point.allFinite() || !a.allFinite()) {
     d = std::numeric_limits<double>::infinity();
     return false;
   }

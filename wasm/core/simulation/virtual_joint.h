@@ -78,10 +78,16 @@ struct SimulatedTrial {
 
 SimulatedTrial simulateHinge(const SimulationOptions& options);
 
+/// An estimated axis whose direction has |cos| below this with the exact axis (the normal of
+/// Eq. 3's planes) is (nearly) perpendicular to it: its crossings of those planes are not usable.
+/// The one cut-off of Eq. 3 (axisDistanceEq3) and of the axis-shift study's crossing of the plane
+/// z = 0 (simulation/axis_shift.cpp).
+constexpr double kNearPerpendicularCos = 1e-3;
+
 /// Paper Eq. 3: distance between an estimated axis and the exact one (both in the design frame),
 /// from their intersections with two planes normal to the exact axis at +-planeOffsetMm from
 /// the joint centre. Returns false (a failure, d = infinity) when the estimate is (nearly)
-/// perpendicular to the exact axis and so misses a plane.
+/// perpendicular to the exact axis (kNearPerpendicularCos) and so misses a plane.
 bool axisDistanceEq3(const Line& estimate, const Line& exact, const Eigen::Vector3d& jointCentre, double& d,
                      double planeOffsetMm = 10.0);
 
