@@ -5,6 +5,8 @@
 #include <cmath>
 
 #include "estimators/geometry.h"
+#include "simulation/virtual_joint.h"
+#include "util/statistics.h"
 
 namespace jointfit {
 
@@ -25,26 +27,17 @@ AxisShiftSummary axisShift(const ReproductionOptions& o, int cell, Method m, int
   const std::vector<Line> axes = cellAxes(o, cell, 0, trials);
   std::vector<double> toM, toR;
   double ss = 0;
-  constexpr double kMinCos = 1e-3;  // as Eq. 3: a (nearly) perpendicular estimate has no crossing
   for (int t = 0; t < trials; ++t) {
     const Line& l = axes[static_cast<std::size_t>(t) * methods.size() + k];
     const Eigen::Vector3d a = l.direction.normalized();
-    if (!l.point.allFinite() || !a.allFinite() || std::abs(a.z()) < kMinCos) { ++s.failures; continue; }
+    if (!l.point.allFinite() || !a.allFinite() || std::abs(a.z()) < kNearPerpendicularCos) { ++s.failures; continue; }
     const Eigen::Vector3d x = l.point - (l.point.z() / a.z()) * a;  // crossing of the plane z = 0
     toM.push_back(x.dot(uMoving));
     toR.push_back(x.dot(uReference));
     ss += x.squaredNorm();
   }
-  auto meanSd = [](const std::vector<double>& v, double& mean, double& sd) {
-    mean = sd = 0;
-    if (v.empty()) return;
-    for (double x : v) mean += x;
-    mean /= static_cast<double>(v.size());
-    for (double x : v) sd += (x - mean) * (x - mean);
-    sd = v.size() > 1 ? std::sqrt(sd / static_cast<double>(v.size() - 1)) : 0.0;
-  };
-  meanSd(toM, s.meanTowardMovingMm, s.sdTowardMovingMm);
-  meanSd(toR, s.meanTowardReferenceMm, s.sdTowardReferenceMm);
+  meanAndSampleSd(toM, s.meanTowardMovingMm, s.sdTowardMovingMm);
+  meanAndSampleSd(toR, s.meanTowardReferenceMm, s.sdTowardReferenceMm);
   s.rmsInPlaneMm = toM.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(toM.size()));
   return s;
 }
