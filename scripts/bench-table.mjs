@@ -12,8 +12,11 @@ const byKey = new Map();
 for (const r of rows) byKey.set(key(r) + '|' + r.impl, r);
 const fmtS = (s) => (s < 1e-3 ? `${(s * 1e6).toFixed(0)} us` : s < 1 ? `${(s * 1e3).toFixed(2)} ms` : `${s.toFixed(2)} s`);
 // The README's rows: SARA against numpy and native, the grid, the readers, the page.
-const HEADLINE = new Set(['sara-numpy', 'sara-vs-numpy', 'sara-analysis-paired', 'grid-trial', 'reproduce', 'read-c3d', 'open-c3d',
+// The README's rows (it stays short): numpy and the page's wasm against it, the grid, the C3D read
+// in wasm, the page. The native pairs and the other reads are in docs/benchmarks.md.
+const HEADLINE = new Set(['sara-numpy', 'sara-vs-numpy', 'grid-trial', 'reproduce', 'read-c3d',
   'browser grid', 'app-file-size', 'app-right-knee-to-axis', 'app-large-c3d-to-axis']);
+const headline = (r) => HEADLINE.has(r.bench) && !(r.impl === 'native' && (r.bench === 'sara-vs-numpy' || r.bench === 'read-c3d'));
 const cells = (r) => {
   const label = [r.bench, r.method, r.frames && `${r.frames} frames`, r.bytes && `${(r.bytes / 1e6).toFixed(0)} MB`,
     r.trials && `N=${r.trials}`, r.resamples && `x${r.resamples}`].filter(Boolean).join(' ');
@@ -37,9 +40,11 @@ function writeBlock(file, list) {
   const table = [md(['bench', 'impl', 'median', 'extra', 'wasm/native']), '|---|---|---|---|---|', ...list.map((r) => md(cells(r)))];
   const body = [...(opt('--note') ? [opt('--note'), ''] : []), ...table].join('\n');
   const text = readFileSync(file, 'utf8'), begin = '<!-- bench:begin -->', end = '<!-- bench:end -->';
-  const i = text.indexOf(begin), j = text.indexOf(end);
+  // The markers stand alone on their lines (a document may name them in its prose).
+  const line = (m) => new RegExp(`^${m}$`, 'm');
+  const i = text.search(line(begin)), j = text.search(line(end));
   if (i < 0 || j < i) { console.error(`bench-table: no ${begin} ... ${end} block in ${file}`); return; }
   writeFileSync(file, `${text.slice(0, i + begin.length)}\n${body}\n${text.slice(j)}`);
 }
 if (opt('--write')) writeBlock(opt('--write'), rows);
-if (opt('--write-headline')) writeBlock(opt('--write-headline'), rows.filter((r) => HEADLINE.has(r.bench)));
+if (opt('--write-headline')) writeBlock(opt('--write-headline'), rows.filter(headline));
