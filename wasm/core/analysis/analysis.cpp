@@ -15,7 +15,6 @@ namespace jointfit {
 
 namespace {
 
-int rank(const std::string& v) { return v == "good" ? 0 : v == "fair" ? 1 : 2; }
 const char* verdictName(int r) { return r == 0 ? "good" : r == 1 ? "fair" : "poor"; }
 
 }  // namespace
